@@ -1,0 +1,1 @@
+"""The ``armpa`` command-line interface."""

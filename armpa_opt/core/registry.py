@@ -1,0 +1,60 @@
+"""Name-keyed registries of solvers (one per layer)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from typing import Generic, TypeVar
+
+from armpa_opt.core.errors import ArmpaError
+
+T = TypeVar("T")
+
+
+class UnknownNameError(ArmpaError):
+    """A name was looked up that no entry of the registry carries."""
+
+
+class Registry(Generic[T]):
+    """A mapping from names to classes that refuses duplicate names.
+
+    Args:
+        kind: What the registry holds, used in error messages (e.g. "mission solver").
+    """
+
+    def __init__(self, kind: str):
+        self.kind = kind
+        self._entries: dict[str, T] = {}
+
+    def register(self, name: str) -> Callable[[T], T]:
+        """Class decorator that adds the class under ``name``."""
+
+        def decorator(obj: T) -> T:
+            if name in self._entries:
+                raise ValueError(f"{self.kind} {name!r} is already registered")
+            self._entries[name] = obj
+            return obj
+
+        return decorator
+
+    def get(self, name: str) -> T:
+        """Return the entry called ``name``; the error lists the known names."""
+        try:
+            return self._entries[name]
+        except KeyError:
+            known = ", ".join(sorted(self._entries))
+            raise UnknownNameError(
+                f"unknown {self.kind} {name!r}; registered: {known}"
+            ) from None
+
+    def names(self, where: Callable[[T], bool] | None = None) -> list[str]:
+        """Sorted names, optionally only those whose entry satisfies ``where``."""
+        return sorted(n for n, e in self._entries.items() if where is None or where(e))
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._entries
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(sorted(self._entries))
+
+    def __len__(self) -> int:
+        return len(self._entries)
