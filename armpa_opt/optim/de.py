@@ -1,0 +1,84 @@
+"""Differential evolution as the book describes it (5-6 ... 5-9).
+
+Mutation adds a scaled difference of two random members to a *donor* that is
+a random convex combination of the three picked members (5-7); the scale
+factor is drawn per individual from ``[f_min, f_max]``. Binomial crossover
+(5-8) takes the mutant's coordinate where ``rand <= cr`` and always at one
+index ``k`` drawn once per generation. Selection (5-9) compares the parent
+with the crossed offspring and, when ``mutant_selection`` is on, also with the
+mutant itself, keeping the best of them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.optim.base import Engine, EngineConfig, check_range
+
+
+@dataclass(frozen=True, kw_only=True)
+class DEConfig(EngineConfig):
+    """Book DE settings (mission layer defaults: pop 70, 100 iterations, F 0.2-0.8, CR 0.2).
+
+    Attributes:
+        f_min: Lower end of the scale factor ``F``.
+        f_max: Upper end of the scale factor ``F``.
+        cr: Crossover rate ``r_C`` of (5-8).
+        mutant_selection: Also evaluate the mutant and let it compete in (5-9).
+    """
+
+    f_min: float = 0.2
+    f_max: float = 0.8
+    cr: float = 0.2
+    mutant_selection: bool = True
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range(self, "f_min", 0.0, 2.0)
+        check_range(self, "f_max", 0.0, 2.0)
+        check_range(self, "cr", 0.0, 1.0)
+        if self.f_min > self.f_max:
+            raise ConfigError("f_min", f"must be <= f_max ({self.f_max}), got {self.f_min}")
+
+    def build(self, lower, upper, rng, init=None) -> DE:
+        return DE(self, lower, upper, rng, init)
+
+
+class DE(Engine):
+    """Running state of the book's DE."""
+
+    config: DEConfig
+
+    def _propose(self) -> np.ndarray:
+        cfg, P, rng = self.config, self.population, self.rng
+        n, d = P.shape
+        # three distinct members, all different from i (5-6)
+        r = np.argsort(rng.random((n, n - 1)), axis=1)[:, :3]
+        idx = np.arange(n)[:, None]
+        r = r + (r >= idx)  # skip i itself
+        x1, x2, x3 = P[r[:, 0]], P[r[:, 1]], P[r[:, 2]]
+        # (5-7) donor: random convex combination of the triplet
+        lam = rng.random((n, 3))
+        lam /= lam.sum(axis=1, keepdims=True)
+        donor = lam[:, :1] * x1 + lam[:, 1:2] * x2 + lam[:, 2:] * x3
+        F = rng.uniform(cfg.f_min, cfg.f_max, size=(n, 1))
+        mutant = self.clip(donor + F * (x1 - x2))
+        # (5-8) binomial crossover, index k forced once per generation
+        mask = rng.random((n, d)) <= cfg.cr
+        mask[:, rng.integers(d)] = True
+        trial = np.where(mask, mutant, P)
+        return np.vstack([trial, mutant]) if cfg.mutant_selection else trial
+
+    def _select(self, X: np.ndarray, f: np.ndarray) -> None:
+        # (5-9) greedy one-to-one selection; ties favour the offspring
+        n = len(self.population)
+        cand = [(X[:n], f[:n])]
+        if self.config.mutant_selection:
+            cand.append((X[n:], f[n:]))
+        for Xc, fc in cand:
+            better = fc <= self.fitness
+            self.population[better] = Xc[better]
+            self.fitness[better] = fc[better]
