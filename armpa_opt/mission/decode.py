@@ -1,0 +1,144 @@
+"""Priority-based route decoding (book 5.2, Fig 5.2; SPEC 2.3).
+
+A candidate is a real key per node in [-100, 100]. Decoding walks from S to
+the unvisited neighbour with the highest key; a visited node is never entered
+again (its key becomes -inf) and, since nodes are never revisited, no edge is
+traversed twice. The book does not say what to do at a dead end: here the walk
+backtracks depth-first (in key order), so the decoded route is always a
+structurally valid S-D route whenever D is reachable. Every simple S-D path is
+the decoding of some key vector (see :func:`encode`).
+
+:func:`decode_batch` runs the depth-first walk for a whole population at once
+with numpy (one step of every walk per iteration, at most 2k iterations).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from armpa_opt.core.errors import InputError
+from armpa_opt.mission.network import OperationNetwork
+
+KEY_LOW, KEY_HIGH = -100.0, 100.0
+"""Bounds of the key vectors (book 5.2)."""
+
+
+def decode(network: OperationNetwork, keys: Sequence[float] | np.ndarray) -> list[int]:
+    """Decode one key vector into a route (reference implementation, pure Python).
+
+    Args:
+        network: The network.
+        keys: One key per node, ``(k,)``.
+
+    Returns:
+        The route as node ids, from S to D.
+    """
+    keys = _check_keys(network, np.asarray(keys, dtype=float)[None, :])[0]
+    nbrs = network.neighbours
+    visited = np.zeros(network.n_nodes, dtype=bool)
+    visited[network.start] = True
+    stack = [network.start]
+    while stack[-1] != network.end:
+        cur = stack[-1]
+        best, best_key = -1, -np.inf
+        for j in nbrs[cur]:
+            if not visited[j] and (best < 0 or keys[j] > best_key):
+                best, best_key = int(j), keys[j]
+        if best < 0:  # dead end: backtrack (depth-first)
+            stack.pop()
+            if not stack:
+                raise InputError("end is not reachable from start")
+            continue
+        visited[best] = True
+        stack.append(best)
+    return stack
+
+
+def decode_batch(network: OperationNetwork, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Decode a population of key vectors at once (vectorised depth-first walk).
+
+    Args:
+        network: The network.
+        keys: ``(n, k)`` key vectors.
+
+    Returns:
+        ``(routes, lengths)``: ``routes`` is ``(n, k)`` with route ``i`` in
+        ``routes[i, :lengths[i]]``; entries past the length are meaningless.
+    """
+    keys = _check_keys(network, np.atleast_2d(np.asarray(keys, dtype=float)))
+    n, k = keys.shape
+    adj = network.adjacency
+    s, d = network.start, network.end
+    visited = np.zeros((n, k), dtype=bool)
+    visited[:, s] = True
+    stack = np.zeros((n, k), dtype=np.int64)
+    stack[:, 0] = s
+    depth = np.ones(n, dtype=np.int64)
+    cur = np.full(n, s, dtype=np.int64)
+    active = np.arange(n)
+    for _ in range(2 * k + 1):
+        if active.size == 0:
+            break
+        c = cur[active]
+        cand = adj[c] & ~visited[active]
+        score = np.where(cand, keys[active], -np.inf)
+        nxt = np.argmax(score, axis=1)
+        move = cand[np.arange(active.size), nxt]
+        # step forward to the highest-key unvisited neighbour
+        p, q = active[move], nxt[move]
+        stack[p, depth[p]] = q
+        depth[p] += 1
+        visited[p, q] = True
+        cur[p] = q
+        # dead end: backtrack one node
+        b = active[~move]
+        if b.size:
+            depth[b] -= 1
+            if np.any(depth[b] == 0):
+                raise InputError("end is not reachable from start")
+            cur[b] = stack[b, depth[b] - 1]
+        active = active[cur[active] != d]
+    return stack, depth
+
+
+def routes_from_batch(routes: np.ndarray, lengths: np.ndarray) -> list[tuple[int, ...]]:
+    """Split the output of :func:`decode_batch` into tuples of node ids."""
+    return [tuple(int(x) for x in r[:m]) for r, m in zip(routes, lengths, strict=True)]
+
+
+def encode(
+    network: OperationNetwork,
+    route: Sequence[int],
+    rng: np.random.Generator | None = None,
+) -> np.ndarray:
+    """A key vector whose decoding is exactly ``route`` (a simple S-D path).
+
+    Route nodes get keys decreasing from ``KEY_HIGH`` along the route; every other
+    node gets a key below all of them (random if ``rng`` is given). The next route
+    node is then always the best unvisited neighbour, so the walk never leaves the
+    route. Used to warm-start re-planning from a previous route.
+    """
+    r = [int(x) for x in route]
+    k = network.n_nodes
+    top = KEY_HIGH
+    step = (KEY_HIGH - KEY_LOW) / (2 * max(len(r), 1))
+    route_keys = top - step * np.arange(len(r))
+    floor = route_keys[-1] - step
+    if rng is None:
+        keys = np.full(k, KEY_LOW)
+    else:
+        keys = rng.uniform(KEY_LOW, floor, k)
+    keys[r] = route_keys
+    return keys
+
+
+def _check_keys(network: OperationNetwork, keys: np.ndarray) -> np.ndarray:
+    if keys.ndim != 2 or keys.shape[1] != network.n_nodes:
+        raise InputError(
+            f"keys: expected shape (n, {network.n_nodes}) (one key per node), got {keys.shape}"
+        )
+    if np.any(np.isnan(keys)):
+        raise InputError("keys: NaN key")
+    return keys

@@ -1,0 +1,29 @@
+"""Mission solvers, registered by name in :data:`REGISTRY`.
+
+Importing this package registers every solver: the book's metaheuristics
+(``de``, ``pso``, ``bbo``), pymoo's multi-objective ``nsga2`` / ``nsga3``, the
+exact ``milp-cpsat``, ``milp-mip`` and ``milp-cvxpy`` models, the
+``knapsack-bound`` relaxation and ``brute-force`` enumeration.
+"""
+
+from armpa_opt.mission.solvers import (  # noqa: F401  (importing registers the solvers)
+    bounds,
+    brute,
+    cpsat,
+    cvxpy_model,
+    metaheuristics,
+    mip,
+    moo,
+)
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, as_problem, route_result
+
+__all__ = ["REGISTRY", "MissionSolver", "as_problem", "get_solver", "route_result"]
+
+
+def get_solver(name: str, **config: object) -> MissionSolver:
+    """Instantiate the solver registered as ``name`` with configuration overrides.
+
+    Raises:
+        UnknownNameError: If no solver has that name (the message lists the known ones).
+    """
+    return REGISTRY.get(name)(**config)

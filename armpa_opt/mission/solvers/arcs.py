@@ -1,0 +1,114 @@
+"""The directed-arc view of a network that the exact formulations share.
+
+Each undirected edge {u, v} gives the arcs u->v and v->u, except arcs into S or
+out of D (a route leaves S once and ends at D). Nodes and edges that cannot lie
+on any S-D route within T_nabla (fastest S->i->D time over budget) are pruned;
+this is exact, since route times only grow with more edges.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+
+from armpa_opt.mission.network import OperationNetwork
+
+_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class ArcData:
+    """Arcs, nodes and coefficients of the orienteering model of a network.
+
+    Attributes:
+        start: S.
+        end: D.
+        nodes: Node ids kept (S and D first), ascending after them.
+        arcs: ``(a, b)`` pairs of kept directed arcs.
+        arc_edge: Edge row (in ``network.edges``) of each arc.
+        arc_time: True time t of each arc's edge.
+        arc_weight: True weight w of each arc's edge.
+        node_score: Score of each kept node, aligned with ``nodes``.
+        budget: T_nabla.
+        reachable: Whether the fastest S-D route fits the budget.
+    """
+
+    start: int
+    end: int
+    nodes: tuple[int, ...]
+    arcs: tuple[tuple[int, int], ...]
+    arc_edge: np.ndarray
+    arc_time: np.ndarray
+    arc_weight: np.ndarray
+    node_score: np.ndarray
+    budget: float
+    reachable: bool
+
+    @property
+    def interior(self) -> tuple[int, ...]:
+        """Kept nodes other than S and D."""
+        return self.nodes[2:]
+
+
+def arc_data(network: OperationNetwork) -> ArcData:
+    """Build the pruned arc view of ``network``."""
+    g = network.graph
+    s, d, budget = network.start, network.end, network.budget
+    ds = nx.single_source_dijkstra_path_length(g, s, weight="time")
+    dd = nx.single_source_dijkstra_path_length(g, d, weight="time")
+    limit = budget * (1 + _TOL)
+    reachable = ds.get(d, np.inf) <= limit
+    keep = {
+        i
+        for i in range(network.n_nodes)
+        if i in ds and i in dd and ds[i] + dd[i] <= limit
+    } | {s, d}
+    arcs, arc_edge = [], []
+    for e, (u, v) in enumerate(network.edges.tolist()):
+        if u not in keep or v not in keep:
+            continue
+        t = float(network.times[e])
+        for a, b in ((u, v), (v, u)):
+            if a == d or b == s:
+                continue
+            if ds.get(a, np.inf) + t + dd.get(b, np.inf) > limit:
+                continue
+            arcs.append((a, b))
+            arc_edge.append(e)
+    ae = np.array(arc_edge, dtype=np.int64)
+    nodes = (s, d, *sorted(keep - {s, d}))
+    return ArcData(
+        start=s,
+        end=d,
+        nodes=nodes,
+        arcs=tuple(arcs),
+        arc_edge=ae,
+        arc_time=np.asarray(network.times)[ae] if len(ae) else np.zeros(0),
+        arc_weight=np.asarray(network.weights)[ae] if len(ae) else np.zeros(0),
+        node_score=np.asarray(network.scores)[list(nodes)],
+        budget=budget,
+        reachable=bool(reachable),
+    )
+
+
+def route_from_arcs(data: ArcData, chosen: list[tuple[int, int]]) -> list[int] | None:
+    """Follow the chosen arcs from S to D; ``None`` if they do not form such a path."""
+    succ = dict(chosen)
+    route = [data.start]
+    while route[-1] != data.end:
+        nxt = succ.get(route[-1])
+        if nxt is None or nxt in route:
+            return None
+        route.append(nxt)
+    return route
+
+
+def integer_scale(values: np.ndarray, resolution: float) -> float:
+    """1 if ``values`` are all integers (exact), else ``resolution / max|value|``."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 0 or np.allclose(v, np.round(v), rtol=0, atol=1e-9):
+        return 1.0
+    top = float(np.max(np.abs(v)))
+    return resolution / top if top > 0 else 1.0

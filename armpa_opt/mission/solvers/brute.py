@@ -1,0 +1,93 @@
+"""Brute-force enumeration of every simple S-D route: exact for any objective.
+
+Only for tiny networks (at most ``max_nodes`` nodes with edges, 12 by default):
+the number of simple paths grows exponentially. Both objectives are optimised
+over the routes within T_nabla: W_R (ties: larger T_R) or C_R (5-5).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+
+from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.result import SolveResult, Status
+from armpa_opt.core.solver import SolverConfig, Timer
+from armpa_opt.mission.evaluate import batch_metrics
+from armpa_opt.mission.problem import MissionProblem
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, route_result
+
+
+@dataclass(frozen=True, kw_only=True)
+class BruteForceConfig(SolverConfig):
+    """Settings of the enumeration.
+
+    Attributes:
+        max_nodes: Largest number of nodes with edges accepted.
+    """
+
+    max_nodes: int = 12
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.max_nodes, int) or not 2 <= self.max_nodes <= 20:
+            raise ConfigError("max_nodes", f"must be an integer in [2, 20], got {self.max_nodes!r}")
+
+
+def all_routes(problem: MissionProblem) -> list[list[int]]:
+    """Every simple S-D path of the network."""
+    net = problem.network
+    return [list(p) for p in nx.all_simple_paths(net.graph, net.start, net.end)]
+
+
+@REGISTRY.register("brute-force")
+class BruteForceSolver(MissionSolver):
+    """Enumerates all simple S-D routes (networkx); exact for C_R and W_R."""
+
+    name = "brute-force"
+    exact = True
+    stochastic = False
+    objectives = ("orienteering", "book")
+    requires = ("networkx",)
+    Config = BruteForceConfig
+
+    def _solve(
+        self,
+        problem: MissionProblem,
+        *,
+        seed: int | None,
+        time_limit: float | None,
+        timer: Timer,
+    ) -> SolveResult:
+        cfg: BruteForceConfig = self.config  # type: ignore[assignment]
+        net = problem.network
+        active = int(net.adjacency.any(axis=1).sum())
+        if active > cfg.max_nodes:
+            raise InputError(
+                f"brute-force enumerates all routes and accepts at most {cfg.max_nodes} "
+                f"connected nodes; this network has {active} (use an exact MILP solver)"
+            )
+        routes = all_routes(problem)
+        width = max(len(r) for r in routes)
+        arr = np.zeros((len(routes), width), dtype=np.int64)
+        lengths = np.array([len(r) for r in routes])
+        for i, r in enumerate(routes):
+            arr[i, : len(r)] = r
+        m = batch_metrics(net, arr, lengths, problem.phi)
+        ok = m["route_time"] <= net.budget * (1 + 1e-12)
+        if not ok.any():
+            return route_result(self.name, problem, None, status=Status.INFEASIBLE,
+                                evaluations=len(routes), message="no route fits the budget")
+        idx = np.flatnonzero(ok)
+        if problem.objective == "orienteering":
+            # lexicographic: largest W_R, then largest T_R
+            order = np.lexsort((-m["route_time"][idx], -m["weight"][idx]))
+            best = int(idx[order[0]])
+        else:
+            best = int(idx[np.argmin(m["cost"][idx])])
+        value = float(m["weight"][best] if problem.objective == "orienteering" else m["cost"][best])
+        bound = value if math.isfinite(value) else math.nan
+        return route_result(self.name, problem, routes[best], status=Status.OPTIMAL, bound=bound,
+                            evaluations=len(routes), message=f"{len(routes)} routes enumerated")

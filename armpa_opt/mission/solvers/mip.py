@@ -1,0 +1,150 @@
+"""Exact orienteering baseline as a MIP with MTZ subtour elimination (OR-Tools).
+
+Variables: x_ab in {0, 1} per kept arc, y_i in {0, 1} per node (visited),
+u_i >= 0 the position of node i on the route (Miller-Tucker-Zemlin).
+The model is solved through ``pywraplp`` with SCIP (default), HiGHS or CBC.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from armpa_opt.core.errors import ConfigError, SolverUnavailableError
+from armpa_opt.core.result import SolveResult, Status
+from armpa_opt.core.solver import SolverConfig, Timer
+from armpa_opt.mission.problem import MissionProblem
+from armpa_opt.mission.solvers.arcs import arc_data, route_from_arcs
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, route_result
+
+BACKENDS = ("SCIP", "HIGHS", "CBC")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MIPConfig(SolverConfig):
+    """Settings of the MTZ MIP.
+
+    Attributes:
+        backend: ``pywraplp`` backend: ``"SCIP"``, ``"HIGHS"`` or ``"CBC"``.
+        threads: Solver threads.
+    """
+
+    backend: str = "SCIP"
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        if self.backend not in BACKENDS:
+            raise ConfigError("backend", f"must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
+        if not isinstance(self.threads, int) or self.threads < 1:
+            raise ConfigError("threads", f"must be an integer >= 1, got {self.threads!r}")
+
+
+def _status_map() -> dict[int, Status]:
+    from ortools.linear_solver import pywraplp
+
+    S = pywraplp.Solver
+    return {
+        S.OPTIMAL: Status.OPTIMAL,
+        S.FEASIBLE: Status.FEASIBLE,
+        S.INFEASIBLE: Status.INFEASIBLE,
+        S.UNBOUNDED: Status.ERROR,
+        S.ABNORMAL: Status.NUMERICAL_ERROR,
+        S.MODEL_INVALID: Status.ERROR,
+        S.NOT_SOLVED: Status.TIME_LIMIT,
+    }
+
+
+@REGISTRY.register("milp-mip")
+class MIPSolver(MissionSolver):
+    """MIP with MTZ subtour elimination via OR-Tools ``pywraplp`` (SCIP/HiGHS/CBC)."""
+
+    name = "milp-mip"
+    exact = True
+    stochastic = False
+    objectives = ("orienteering",)
+    requires = ("ortools",)
+    Config = MIPConfig
+
+    def _solve(
+        self,
+        problem: MissionProblem,
+        *,
+        seed: int | None,
+        time_limit: float | None,
+        timer: Timer,
+    ) -> SolveResult:
+        from ortools.linear_solver import pywraplp
+
+        cfg: MIPConfig = self.config  # type: ignore[assignment]
+        data = arc_data(problem.network)
+        if not data.reachable:
+            return route_result(
+                self.name, problem, None, status=Status.INFEASIBLE,
+                message="the fastest S-D route exceeds the budget",
+            )
+        solver = pywraplp.Solver.CreateSolver(cfg.backend)
+        if solver is None:
+            raise SolverUnavailableError(f"OR-Tools was built without the {cfg.backend} backend")
+        s, d = data.start, data.end
+        n = len(data.nodes)
+        x = [solver.BoolVar(f"x_{a}_{b}") for a, b in data.arcs]
+        y = {i: solver.BoolVar(f"y_{i}") for i in data.nodes}
+        u = {i: solver.NumVar(0.0, n - 1, f"u_{i}") for i in data.nodes}
+        out_arcs: dict[int, list] = {i: [] for i in data.nodes}
+        in_arcs: dict[int, list] = {i: [] for i in data.nodes}
+        for (a, b), var in zip(data.arcs, x, strict=True):
+            out_arcs[a].append(var)
+            in_arcs[b].append(var)
+        # route leaves S once and enters D once
+        solver.Add(y[s] == 1)
+        solver.Add(y[d] == 1)
+        solver.Add(sum(out_arcs[s]) == 1)
+        solver.Add(sum(in_arcs[d]) == 1)
+        # flow conservation: a visited interior node is entered and left once
+        for i in data.interior:
+            solver.Add(sum(in_arcs[i]) == y[i])
+            solver.Add(sum(out_arcs[i]) == y[i])
+        # each undirected edge in at most one direction
+        lit = dict(zip(data.arcs, x, strict=True))
+        for (a, b), var in lit.items():
+            if a < b and (b, a) in lit:
+                solver.Add(var + lit[(b, a)] <= 1)
+        # MTZ subtour elimination: positions increase along used arcs
+        solver.Add(u[s] == 0)
+        for (a, b), var in lit.items():
+            solver.Add(u[b] >= u[a] + 1 - n * (1 - var))
+        # (5-4)/(5-5) budget
+        solver.Add(
+            sum(float(t) * v for t, v in zip(data.arc_time, x, strict=True)) <= data.budget
+        )
+        # W_R: edge weights and node scores
+        solver.Maximize(
+            sum(float(w) * v for w, v in zip(data.arc_weight, x, strict=True))
+            + sum(float(sc) * y[i] for i, sc in zip(data.nodes, data.node_score, strict=True))
+        )
+        solver.SetNumThreads(cfg.threads)
+        if time_limit is not None:
+            solver.SetTimeLimit(max(int(1000 * (time_limit - timer.elapsed())), 1))
+        code = solver.Solve()
+        status = _status_map().get(code, Status.ERROR)
+        route = None
+        if code in (pywraplp.Solver.OPTIMAL, pywraplp.Solver.FEASIBLE):
+            chosen = [arc for arc, var in lit.items() if var.solution_value() > 0.5]
+            route = route_from_arcs(data, chosen)
+        bound = math.nan
+        if code in (pywraplp.Solver.OPTIMAL, pywraplp.Solver.FEASIBLE):
+            bound = float(solver.Objective().BestBound())
+        limited = time_limit is not None and timer.elapsed() >= 0.95 * time_limit
+        if status is Status.FEASIBLE and limited:
+            status = Status.TIME_LIMIT
+        if code == pywraplp.Solver.NOT_SOLVED and not limited:
+            status = Status.ERROR
+        if route is None and status.has_solution:
+            status = Status.TIME_LIMIT if limited else Status.ERROR
+        result = route_result(self.name, problem, route, status=status, bound=bound,
+                              message=f"{cfg.backend} status {code}")
+        if route is not None and not result.metrics["feasible"]:
+            # the backend's feasibility tolerance let the route overrun T_nabla
+            result = route_result(self.name, problem, route, status=Status.NUMERICAL_ERROR,
+                                  bound=bound, message="route overruns the budget (tolerance)")
+        return result

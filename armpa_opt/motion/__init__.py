@@ -1,0 +1,26 @@
+"""Motion layer: leg problems, B-spline paths, kinematics, cost (6-14), solvers, re-planning."""
+
+from armpa_opt.motion.cost import Evaluation, cost, evaluate
+from armpa_opt.motion.metrics import Path, make_path, path_metrics, profiles
+from armpa_opt.motion.problem import (
+    VIOLATION_KINDS,
+    CostWeights,
+    LegProblem,
+    make_leg_problem,
+)
+from armpa_opt.motion.spline import SplineBasis
+
+__all__ = [
+    "VIOLATION_KINDS",
+    "CostWeights",
+    "Evaluation",
+    "LegProblem",
+    "Path",
+    "SplineBasis",
+    "cost",
+    "evaluate",
+    "make_leg_problem",
+    "make_path",
+    "path_metrics",
+    "profiles",
+]

@@ -1,0 +1,200 @@
+"""Along-path kinematics and travel time in a current (6-10 ... 6-13, SPEC 3.2).
+
+Two named models turn the current ``c`` met on a path segment with unit
+tangent ``t̂`` into an along-track ground speed ``v_g``:
+
+* ``crab`` (default, physical): the vehicle keeps its water speed ``|υ|`` and
+  crabs to cancel the cross-track current,
+  ``v_g = c·t̂ + sqrt(|υ|² − |c − (c·t̂) t̂|²)``; the segment is infeasible when
+  the root is imaginary or ``v_g`` is not positive;
+* ``book``: the body axis lies along the tangent and the current simply adds,
+  ``v_g = |υ| + c·t̂``.
+
+Travel time is marched along the samples so that the field is read at the
+time each segment is entered: ``t_{k+1} = t_k + ds_k / v_g(p_{k+½}, t_k)``,
+with ``p_{k+½}`` the segment midpoint (second-order accurate in space for
+static fields). The march is vectorised over the population; only the ``m``
+samples are looped over, and a static field is evaluated in one call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from armpa_opt.core.errors import ConfigError
+
+KinematicsModel = Literal["crab", "book"]
+MODELS: tuple[str, ...] = ("crab", "book")
+
+MIN_GROUND_FRACTION = 0.05
+"""Ground speed floor (fraction of ``|υ|``) used to keep times finite where
+the current is too strong; such segments are flagged infeasible."""
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Kinematic profile of sampled paths (leading axis: population).
+
+    Attributes:
+        ds: Segment lengths ``(pop, m-1)``.
+        tangent: Unit segment tangents ``(pop, m-1, 3)``.
+        times: Time at each sample ``(pop, m)`` (absolute, from mission start).
+        ground_speed: Along-track ground speed per segment ``(pop, m-1)``.
+        surge: Along-track water speed ``u`` per segment ``(pop, m-1)``.
+        sway: Lateral (horizontal cross-track) current to reject ``v`` ``(pop, m-1)``.
+        cross_current: Full cross-track current magnitude ``(pop, m-1)``.
+        heading: Track heading ``ψ`` per segment (rad, from east) ``(pop, m-1)``.
+        pitch: Track pitch ``θ`` per segment (rad, positive climbing) ``(pop, m-1)``.
+        yaw_rate: Heading change rate at interior samples (rad/s) ``(pop, m-2)``.
+        infeasible: Segments the vehicle cannot make good ``(pop, m-1)``.
+    """
+
+    ds: np.ndarray
+    tangent: np.ndarray
+    times: np.ndarray
+    ground_speed: np.ndarray
+    surge: np.ndarray
+    sway: np.ndarray
+    cross_current: np.ndarray
+    heading: np.ndarray
+    pitch: np.ndarray
+    yaw_rate: np.ndarray
+    infeasible: np.ndarray
+
+    @property
+    def duration(self) -> np.ndarray:
+        """Travel time ``T_℘`` of each path ``(pop,)``."""
+        return self.times[:, -1] - self.times[:, 0]
+
+    @property
+    def length(self) -> np.ndarray:
+        """Path length ``L_℘`` of each path ``(pop,)`` (6-13)."""
+        return self.ds.sum(axis=1)
+
+
+def ground_speed(
+    c: np.ndarray, tangent: np.ndarray, speed: float, model: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Ground speed, surge, cross-track current and feasibility for one model.
+
+    Args:
+        c: Current vectors ``(..., 3)``.
+        tangent: Unit tangents ``(..., 3)``.
+        speed: Water-referenced speed ``|υ|``.
+        model: ``"crab"`` or ``"book"``.
+
+    Returns:
+        ``(v_g, surge, cross, feasible)``, each of shape ``c.shape[:-1]``.
+    """
+    along = np.sum(c * tangent, axis=-1)
+    cross2 = np.maximum(np.sum(c * c, axis=-1) - along**2, 0.0)
+    cross = np.sqrt(cross2)
+    if model == "crab":
+        disc = speed**2 - cross2
+        surge = np.sqrt(np.maximum(disc, 0.0))
+        vg = along + surge
+        feasible = (disc > 0.0) & (vg > MIN_GROUND_FRACTION * speed)
+    elif model == "book":
+        surge = np.full_like(along, speed)
+        vg = speed + along
+        feasible = vg > MIN_GROUND_FRACTION * speed
+    else:
+        raise ConfigError("kinematics", f"must be one of {MODELS}, got {model!r}")
+    return vg, surge, cross, feasible
+
+
+def _is_static(current: object) -> bool:
+    """Whether the field is known not to vary in time (one evaluation suffices)."""
+    flag = getattr(current, "time_varying", None)
+    if flag is not None:
+        return not bool(flag)
+    return type(current).__name__ in ("NoCurrent", "UniformCurrent", "ShearCurrent")
+
+
+def march(
+    points: np.ndarray,
+    current: object,
+    t0: float,
+    speed: float,
+    model: str = "crab",
+) -> Kinematics:
+    """Integrate travel time and kinematic profiles along sampled paths.
+
+    Args:
+        points: Sample points ``(pop, m, 3)`` (or ``(m, 3)`` for one path).
+        current: Field with ``velocity(points, t)``.
+        t0: Time at the first sample.
+        speed: Water-referenced speed ``|υ|``.
+        model: Kinematics model, ``"crab"`` or ``"book"``.
+    """
+    if model not in MODELS:
+        raise ConfigError("kinematics", f"must be one of {MODELS}, got {model!r}")
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim == 2:
+        pts = pts[None]
+    pop, m, _ = pts.shape
+    d = np.diff(pts, axis=1)
+    ds = np.linalg.norm(d, axis=-1)
+    tangent = d / np.maximum(ds, 1e-12)[..., None]
+    mid = 0.5 * (pts[:, 1:] + pts[:, :-1])
+    floor = MIN_GROUND_FRACTION * speed
+    times = np.empty((pop, m))
+    times[:, 0] = t0
+    if _is_static(current):
+        c = np.asarray(current.velocity(mid, t0), dtype=float)
+        vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
+        # (6-13) T = sum ds / v_g with the floor where the vehicle cannot make way
+        times[:, 1:] = t0 + np.cumsum(ds / np.where(ok, np.maximum(vg, floor), floor), axis=1)
+    elif hasattr(current, "snapshot_index"):
+        # Piecewise-constant field in time: the current met on a segment depends only
+        # on the snapshot in force when the segment is entered. Guess the entry times,
+        # evaluate the whole population in one call, re-march, and repeat until no
+        # segment changes snapshot; the result equals the sample-by-sample march.
+        guess = np.concatenate(
+            [np.zeros((pop, 1)), np.cumsum(ds / speed, axis=1)[:, :-1]], axis=1
+        ) + t0
+        for _ in range(int(getattr(current, "n_snapshots", 1)) + 2):
+            c = np.asarray(current.velocity(mid, guess), dtype=float)
+            vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
+            step = np.where(ok, np.maximum(vg, floor), floor)
+            times[:, 1:] = t0 + np.cumsum(ds / step, axis=1)
+            entry = times[:, :-1]
+            if np.array_equal(current.snapshot_index(entry), current.snapshot_index(guess)):
+                break
+            guess = entry.copy()
+    else:
+        c = np.empty_like(mid)
+        for k in range(m - 1):
+            c[:, k] = current.velocity(mid[:, k], times[:, k])
+            vg_k, _, _, ok_k = ground_speed(c[:, k], tangent[:, k], speed, model)
+            step = np.where(ok_k, np.maximum(vg_k, floor), floor)
+            times[:, k + 1] = times[:, k] + ds[:, k] / step
+        vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
+    # lateral current in the horizontal plane: component along the left normal
+    horiz = np.hypot(tangent[..., 0], tangent[..., 1])
+    nx = -tangent[..., 1] / np.maximum(horiz, 1e-12)
+    ny = tangent[..., 0] / np.maximum(horiz, 1e-12)
+    sway = c[..., 0] * nx + c[..., 1] * ny
+    # (6-10) heading and pitch of each segment
+    heading = np.arctan2(d[..., 1], d[..., 0])
+    pitch = np.arctan2(-d[..., 2], np.hypot(d[..., 0], d[..., 1]))
+    dpsi = np.angle(np.exp(1j * np.diff(heading, axis=1)))
+    dt = np.diff(times, axis=1)
+    dt_node = 0.5 * (dt[:, 1:] + dt[:, :-1])
+    yaw_rate = dpsi / np.maximum(dt_node, 1e-9)
+    return Kinematics(
+        ds=ds,
+        tangent=tangent,
+        times=times,
+        ground_speed=vg,
+        surge=surge,
+        sway=sway,
+        cross_current=cross,
+        heading=heading,
+        pitch=pitch,
+        yaw_rate=yaw_rate,
+        infeasible=~ok,
+    )

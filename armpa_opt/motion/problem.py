@@ -1,0 +1,313 @@
+"""The leg problem of the motion layer (6.2, SPEC 3.1–3.3).
+
+A :class:`LegProblem` bundles everything one path optimisation needs: the
+leg's fixed ends and start time, the map window around the leg (or none for
+open water), the current field, the obstacles as the planner senses them, the
+vehicle's limits, the spline parameterisation and the cost weights. Its
+decision vector holds the ``n`` free control points, bounded by the leg's
+operating window (not the bare box of the two ends) and the depth range.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.motion.kinematics import MODELS
+from armpa_opt.motion.spline import SplineBasis
+from armpa_opt.world.current import CurrentField, NoCurrent
+from armpa_opt.world.grid import LEG_WINDOW_SIZE, GridMap
+from armpa_opt.world.obstacles import ObstacleSet
+from armpa_opt.world.vehicle import Vehicle
+
+OBJECTIVES = ("time", "length")
+MIN_LEG_LENGTH = 1.0
+"""Legs shorter than this (metres) are rejected as zero-length."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class CostWeights:
+    """Penalty weights Φ of (6-14), per unit of each violation measure.
+
+    Each penalty is ``T_ref · Φ_k · violation_k`` with ``T_ref`` the straight
+    leg's still-water time (or length for the length objective), so the same
+    weights serve legs of any size. Units of the violations are given in
+    :mod:`armpa_opt.motion.cost`.
+    """
+
+    depth: float = 1.0
+    surge: float = 10.0
+    sway: float = 20.0
+    yaw_rate: float = 200.0
+    coast: float = 10.0
+    obstacle: float = 10.0
+    ground_speed: float = 20.0
+
+    def __post_init__(self) -> None:
+        for name, value in self.as_dict().items():
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"weights.{name}", f"must be a finite number >= 0, got {value}")
+
+    def as_dict(self) -> dict[str, float]:
+        """Weights by violation kind."""
+        return {k: float(getattr(self, k)) for k in VIOLATION_KINDS}
+
+
+VIOLATION_KINDS = ("depth", "surge", "sway", "yaw_rate", "coast", "obstacle", "ground_speed")
+"""Kinds of constraint violation reported for every path."""
+
+
+def free_leg_bounds(
+    a: np.ndarray, b: np.ndarray, size: float = LEG_WINDOW_SIZE
+) -> tuple[float, float, float, float]:
+    """Operating window of a leg without a map (SPEC 3.1, unclipped).
+
+    The larger, per axis, of the ``size`` square centred on the leg and the
+    leg's bounding box grown by half the leg length on each side.
+    """
+    pa, pb = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
+    half = 0.5 * float(np.hypot(*(pb - pa)))
+    mid = 0.5 * (pa + pb)
+    lo = np.minimum(mid - 0.5 * size, np.minimum(pa, pb) - half)
+    hi = np.maximum(mid + 0.5 * size, np.maximum(pa, pb) + half)
+    return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class LegProblem:
+    """One motion-planning problem: a path from ``start`` to ``goal`` from time ``t0``.
+
+    Build it with :func:`make_leg_problem`, which validates the inputs.
+
+    Attributes:
+        start: Leg start ``(x, y, z)``, metres (z depth, positive down).
+        goal: Leg goal ``(x, y, z)``.
+        t0: Time the leg starts, seconds from mission start.
+        current: Current field (``velocity(points, t)``).
+        grid: Map window around the leg, or ``None`` for open water.
+        obstacles: Obstacles as the planner knows them.
+        vehicle: Vehicle limits.
+        bounds: Operating window ``(xmin, xmax, ymin, ymax)``.
+        basis: Spline sampling operator.
+        kinematics: ``"crab"`` or ``"book"``.
+        objective: ``"time"`` (T_℘) or ``"length"`` (L_℘).
+        weights: Penalty weights Φ.
+        coast_margin: Required clearance from non-water cells, metres.
+        obstacle_margin: Required clearance from obstacle boundaries, metres.
+        name: Label (scenario name, leg id).
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    t0: float = 0.0
+    current: CurrentField = field(default_factory=NoCurrent)
+    grid: GridMap | None = None
+    obstacles: ObstacleSet = field(default_factory=ObstacleSet)
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    bounds: tuple[float, float, float, float]
+    basis: SplineBasis = field(default_factory=SplineBasis)
+    kinematics: str = "crab"
+    objective: str = "time"
+    weights: CostWeights = field(default_factory=CostWeights)
+    coast_margin: float = 10.0
+    obstacle_margin: float = 5.0
+    name: str = "leg"
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def n_var(self) -> int:
+        """Number of decision variables (``3 n``)."""
+        return self.basis.n_var
+
+    @property
+    def speed(self) -> float:
+        """Water-referenced speed |υ| (m/s)."""
+        return float(self.vehicle.speed)
+
+    @property
+    def distance(self) -> float:
+        """Straight-line distance between the leg ends (m)."""
+        return float(np.linalg.norm(self.goal - self.start))
+
+    @property
+    def reference(self) -> float:
+        """Scale of the objective: still-water straight time (or the distance)."""
+        return self.distance / self.speed if self.objective == "time" else self.distance
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower bounds of the decision vector."""
+        xmin, _, ymin, _ = self.bounds
+        one = np.array([xmin, ymin, self.vehicle.depth_min])
+        return np.tile(one, self.basis.n_free)
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper bounds of the decision vector."""
+        _, xmax, _, ymax = self.bounds
+        one = np.array([xmax, ymax, self.vehicle.depth_max])
+        return np.tile(one, self.basis.n_free)
+
+    def straight(self) -> np.ndarray:
+        """Decision vector of the straight segment from start to goal."""
+        return np.clip(self.basis.straight(self.start, self.goal), self.lower, self.upper)
+
+    def sample(self, X: np.ndarray) -> np.ndarray:
+        """Sample points of decision vector(s) ``X`` (see :meth:`SplineBasis.sample`)."""
+        return self.basis.sample(X, self.start, self.goal)
+
+    def cost(self, X: np.ndarray) -> np.ndarray:
+        """Path cost (6-14) of a population ``(pop, 3n)`` → ``(pop,)``."""
+        from armpa_opt.motion.cost import evaluate
+
+        return evaluate(self, np.atleast_2d(X)).cost
+
+    def replace(self, **changes: Any) -> LegProblem:
+        """A copy with some fields changed (e.g. a new start and time for re-planning)."""
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+
+def _as_point(p: object, name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(p, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected three numbers x, y, z, got {p!r}") from None
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: expected three finite numbers x, y, z, got {p!r}")
+    return arr
+
+
+def make_leg_problem(
+    start: object,
+    goal: object,
+    *,
+    t0: float = 0.0,
+    grid: GridMap | None = None,
+    current: CurrentField | None = None,
+    obstacles: ObstacleSet | None = None,
+    vehicle: Vehicle | None = None,
+    n_ctrl: int = 5,
+    degree: int = 3,
+    samples: int = 120,
+    kinematics: str = "crab",
+    objective: str = "time",
+    weights: CostWeights | None = None,
+    window_size: float = LEG_WINDOW_SIZE,
+    coast_margin: float = 10.0,
+    obstacle_margin: float = 5.0,
+    check_reachable: bool = True,
+    name: str = "leg",
+) -> LegProblem:
+    """Validate a leg and build its :class:`LegProblem`.
+
+    Args:
+        start: Leg start ``(x, y, z)``.
+        goal: Leg goal ``(x, y, z)``.
+        t0: Start time of the leg, seconds.
+        grid: Whole map (the leg's window is cut from it) or ``None`` for open water.
+        current: Current field (default: still water).
+        obstacles: Obstacles as sensed by the planner (default: none).
+        vehicle: Vehicle limits (default: REMUS-100).
+        n_ctrl: Number of free control points ``n`` (book: 5).
+        degree: Spline degree (order ``K = degree + 1``).
+        samples: Sample points ``m`` along the path.
+        kinematics: ``"crab"`` (default) or ``"book"``.
+        objective: ``"time"`` (default) or ``"length"``.
+        weights: Penalty weights Φ of (6-14).
+        window_size: Side of the square operating window, metres (book: 3500).
+        coast_margin: Clearance kept from non-water cells, metres.
+        obstacle_margin: Clearance kept from obstacle boundaries, metres.
+        check_reachable: Reject legs where the current beats the vehicle everywhere.
+        name: Label of the problem.
+
+    Raises:
+        InputError: Start or goal malformed, outside the map, on land, outside the
+            depth range; zero-length leg; current stronger than the vehicle over
+            the whole window.
+        ConfigError: A setting is out of range.
+    """
+    a, b = _as_point(start, "start"), _as_point(goal, "goal")
+    vehicle = vehicle or Vehicle()
+    if kinematics not in MODELS:
+        raise ConfigError("kinematics", f"must be one of {', '.join(MODELS)}, got {kinematics!r}")
+    if objective not in OBJECTIVES:
+        raise ConfigError("objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    if not math.isfinite(t0):
+        raise ConfigError("t0", "start time must be finite")
+    if float(np.linalg.norm(b - a)) < MIN_LEG_LENGTH:
+        raise InputError(
+            f"zero-length leg: start {tuple(a)} and goal {tuple(b)} are less than "
+            f"{MIN_LEG_LENGTH:g} m apart"
+        )
+    for p, nm in ((a, "start"), (b, "goal")):
+        if not vehicle.depth_min <= p[2] <= vehicle.depth_max:
+            raise InputError(
+                f"{nm}: depth {p[2]:g} m outside [{vehicle.depth_min:g}, {vehicle.depth_max:g}] m"
+            )
+    window = None
+    if grid is not None:
+        for p, nm in ((a, "start"), (b, "goal")):
+            if not bool(grid.contains(p[:2])):
+                raise InputError(
+                    f"{nm}: ({p[0]:g}, {p[1]:g}) lies outside the map extent {grid.extent}"
+                )
+            if not bool(grid.is_water(p[:2])):
+                raise InputError(
+                    f"{nm}: ({p[0]:g}, {p[1]:g}) lies on coast or uncertain water "
+                    f"(cell value {float(grid.value_at(p[:2])):.2f})"
+                )
+        bounds = grid.leg_bounds(a, b, window_size)
+        window = grid.window(*bounds)
+        bounds = window.extent
+    else:
+        bounds = free_leg_bounds(a, b, window_size)
+    current = current if current is not None else NoCurrent()
+    basis = SplineBasis(n_free=n_ctrl, degree=degree, samples=samples)
+    problem = LegProblem(
+        start=a,
+        goal=b,
+        t0=float(t0),
+        current=current,
+        grid=window,
+        obstacles=obstacles if obstacles is not None else ObstacleSet(),
+        vehicle=vehicle,
+        bounds=tuple(float(v) for v in bounds),  # type: ignore[arg-type]
+        basis=basis,
+        kinematics=kinematics,
+        objective=objective,
+        weights=weights or CostWeights(),
+        coast_margin=float(coast_margin),
+        obstacle_margin=float(obstacle_margin),
+        name=name,
+    )
+    if check_reachable:
+        _check_reachable(problem)
+    return problem
+
+
+def _check_reachable(problem: LegProblem, n: int = 25) -> None:
+    """Reject a leg whose whole window has current at least as fast as the vehicle.
+
+    A current that beats the vehicle everywhere leaves no path at all, which is
+    an input error; a current that is too strong only in places is left to the
+    solvers (they report ``INFEASIBLE`` when no feasible path is found).
+    """
+    xmin, xmax, ymin, ymax = problem.bounds
+    gx, gy = np.meshgrid(np.linspace(xmin, xmax, n), np.linspace(ymin, ymax, n))
+    zs = {problem.start[2], problem.goal[2], 0.5 * (problem.start[2] + problem.goal[2])}
+    pts = np.concatenate(
+        [np.stack([gx, gy, np.full_like(gx, z)], -1).reshape(-1, 3) for z in zs]
+        + [problem.start[None], problem.goal[None]]
+    )
+    c = problem.current.velocity(pts, problem.t0)
+    if float(np.linalg.norm(c, axis=-1).min()) >= problem.speed:
+        raise InputError(
+            f"goal unreachable: the current is at least as fast as the vehicle "
+            f"({problem.speed:g} m/s) everywhere in the leg window at t = {problem.t0:g} s"
+        )

@@ -1,0 +1,307 @@
+"""Online re-planning inside a leg (6.2.2, Figs 6.4–6.5, SPEC 3.5).
+
+When the environment changes while the vehicle is on a leg — the current
+steps to a new snapshot, or the sonar returns a new obstacle measurement —
+the planner re-plans from the vehicle's present position and time to the
+same goal. The previous path is *re-projected* onto the new leg (a
+least-squares fit of the new spline, with the new start, to the part of the
+old path still ahead) and handed to the solver as its warm start. The new
+path is adopted only if it is feasible and cheaper than continuing on the old
+one under the updated world; otherwise the vehicle keeps its old path.
+
+:func:`simulate_leg` runs this loop while the world evolves: the vehicle
+follows its path in the *true* current, the truth obstacles move on, the
+sonar senses them with noise, and a re-plan is considered every
+``update_period`` seconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from armpa_opt.core.errors import ArmpaError
+from armpa_opt.core.result import SolveResult
+from armpa_opt.core.rng import as_generator
+from armpa_opt.motion.cost import evaluate_points
+from armpa_opt.motion.kinematics import march
+from armpa_opt.motion.metrics import Path
+from armpa_opt.motion.problem import LegProblem, make_leg_problem
+from armpa_opt.motion.solvers.base import MotionSolver
+from armpa_opt.world.obstacles import ObstacleSet, Sonar
+
+
+@dataclass(frozen=True)
+class ReplanOutcome:
+    """Result of one re-planning attempt.
+
+    Attributes:
+        adopted: Whether the new path replaces the old one.
+        path: The path to follow from now on (the new one, or the old one).
+        result: The solver's result on the updated problem.
+        previous_cost: Cost (6-14) of continuing on the old path, updated world.
+        new_cost: Cost of the new path (``inf`` without a solution).
+        warm_start: The re-projected decision vector given to the solver.
+    """
+
+    adopted: bool
+    path: Path
+    result: SolveResult
+    previous_cost: float
+    new_cost: float
+    warm_start: np.ndarray
+
+
+def remaining_points(previous: Path, position: np.ndarray) -> np.ndarray:
+    """The part of ``previous`` still ahead of ``position``, starting at ``position``."""
+    pts = previous.points
+    i = int(np.argmin(np.linalg.norm(pts - position, axis=1)))
+    rest = pts[i + 1 :]
+    if len(rest) == 0:
+        rest = pts[-1:]
+    return np.vstack([position[None], rest])
+
+
+def reproject(previous: Path, problem: LegProblem) -> np.ndarray:
+    """Re-project a previous path onto ``problem``'s leg (new start, same goal).
+
+    Returns:
+        A decision vector of ``problem`` whose spline best follows what was left
+        of the previous path, clipped to the new window.
+    """
+    rest = remaining_points(previous, problem.start)
+    if np.linalg.norm(rest[-1] - problem.goal) > 1e-6:
+        rest = np.vstack([rest, problem.goal[None]])
+    x = problem.basis.fit(rest, problem.start, problem.goal)
+    return np.clip(x, problem.lower, problem.upper)
+
+
+def replan(
+    problem_now: LegProblem,
+    previous_path: Path,
+    solver: MotionSolver,
+    *,
+    seed: int | None = None,
+    budget: int | None = None,
+    time_limit: float | None = None,
+) -> ReplanOutcome:
+    """Re-plan from the vehicle's current state, seeded by the previous path (Fig 6.5).
+
+    Args:
+        problem_now: The leg problem now: start = vehicle position, ``t0`` = now,
+            current and sensed obstacles as known now.
+        previous_path: The path the vehicle is following.
+        solver: Any motion solver (warm-started with the re-projected path).
+        seed: Seed of the solver run.
+        budget: Iteration budget of the re-plan (``None``: the solver's own).
+        time_limit: Wall-clock limit of the re-plan, seconds.
+    """
+    x_warm = reproject(previous_path, problem_now)
+    rest = remaining_points(previous_path, problem_now.start)
+    prev_eval = evaluate_points(problem_now, rest[None])
+    previous_cost = float(prev_eval.cost[0])
+    result = solver.with_budget(budget).solve(
+        problem_now, seed=seed, time_limit=time_limit, warm_start=x_warm
+    )
+    ok = result.solution is not None and bool(result.metrics.get("feasible", False))
+    new_cost = float(result.metrics["cost"]) if result.solution is not None else math.inf
+    # (Fig 6.5) follow the new path only if it satisfies (6-14) and improves on the old one
+    adopted = ok and new_cost < previous_cost
+    return ReplanOutcome(
+        adopted=adopted,
+        path=result.solution if adopted else previous_path,
+        result=result,
+        previous_cost=previous_cost,
+        new_cost=new_cost,
+        warm_start=x_warm,
+    )
+
+
+@dataclass(frozen=True)
+class ReplanEvent:
+    """One entry of a leg's timeline."""
+
+    time: float
+    position: tuple[float, float, float]
+    reason: str
+    adopted: bool
+    previous_cost: float = math.nan
+    new_cost: float = math.nan
+    evaluations: int = 0
+    cpu_time: float = 0.0
+    status: str = ""
+
+
+@dataclass(frozen=True)
+class LegExecution:
+    """What happened on a leg executed with online re-planning.
+
+    Attributes:
+        trajectory: Positions actually visited ``(k, 3)``.
+        times: Time at each position ``(k,)``.
+        path_time: Executed travel time ``T_℘`` (s).
+        reached: Whether the vehicle reached the goal.
+        events: Initial plan and every re-planning attempt.
+        plans: Every path followed (initial first, then each adopted re-plan).
+        initial: The initial solver result.
+        collision_free: No executed sample on a non-water cell or inside a true
+            obstacle boundary.
+        min_clearance_coast: Smallest coast clearance along the trajectory (m).
+        min_clearance_obstacles: Smallest clearance to the true obstacles (m).
+        truth: The true obstacles of the leg.
+        cpu_time: Planner CPU time summed over all plans (s).
+        evaluations: Cost evaluations summed over all plans.
+    """
+
+    trajectory: np.ndarray
+    times: np.ndarray
+    path_time: float
+    reached: bool
+    events: tuple[ReplanEvent, ...]
+    plans: tuple[Path, ...]
+    initial: SolveResult
+    collision_free: bool
+    min_clearance_coast: float
+    min_clearance_obstacles: float
+    truth: ObstacleSet
+    cpu_time: float
+    evaluations: int
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_replans(self) -> int:
+        """Number of re-plans adopted."""
+        return sum(e.adopted for e in self.events if e.reason != "initial")
+
+
+def _snapshot(current: object, t: float) -> int:
+    f = getattr(current, "snapshot_index", None)
+    return int(f(t)) if f is not None else 0
+
+
+def simulate_leg(
+    world: Any,
+    start: object,
+    goal: object,
+    t0: float,
+    solver: MotionSolver,
+    sonar: Sonar | None = None,
+    update_period: float = 120.0,
+    rng: int | np.random.Generator | None = None,
+    *,
+    truth: ObstacleSet | None = None,
+    budget: int | None = None,
+    replan_solver: MotionSolver | None = None,
+    stop_distance: float = 100.0,
+    max_steps: int = 200,
+    problem_options: dict[str, Any] | None = None,
+) -> LegExecution:
+    """Execute a leg while the world evolves, re-planning inside it (SPEC 3.5).
+
+    Args:
+        world: A :class:`~armpa_opt.world.World` (map, true current, vehicle, sonar).
+        start: Leg start ``(x, y, z)``.
+        goal: Leg goal.
+        t0: Time the leg starts (s).
+        solver: Planner of the initial path.
+        sonar: Obstacle sensor (default: ``world.sonar``).
+        update_period: Seconds between environment updates (sonar pings, checks
+            for a current step).
+        rng: Seed or generator of sensing noise, obstacle draws and solver seeds.
+        truth: True obstacles (default: drawn with ``world.leg_obstacles``).
+        budget: Iteration budget of each re-plan (``None``: the solver's own).
+        replan_solver: Planner used for re-plans (default: ``solver``).
+        stop_distance: No re-planning closer than this to the goal (m).
+        max_steps: Safety bound on the number of update periods.
+        problem_options: Extra keyword arguments of :func:`make_leg_problem`.
+
+    Raises:
+        InputError: If the leg itself is invalid (see :func:`make_leg_problem`).
+    """
+    gen = as_generator(rng)
+    opts = dict(problem_options or {})
+    sonar = sonar if sonar is not None else world.sonar
+    a, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    if truth is None:
+        truth = world.leg_obstacles(a, b, gen, t0)
+    replanner = replan_solver or solver
+
+    def problem_at(pos: np.ndarray, t: float) -> LegProblem:
+        sensed = sonar.sense(truth, pos, t, gen)
+        return make_leg_problem(
+            pos, b, t0=t, grid=world.grid, current=world.current, obstacles=sensed,
+            vehicle=world.vehicle, **opts,
+        )
+
+    problem = problem_at(a, t0)
+    first = solver.solve(problem, seed=int(gen.integers(2**31 - 1)))
+    if first.solution is None:
+        raise ArmpaError(f"initial plan failed: {first.status.value} {first.message}")
+    path: Path = first.solution
+    plans = [path]
+    events = [ReplanEvent(t0, tuple(a), "initial", True, math.nan, float(first.objective),
+                          first.stats.evaluations, first.stats.cpu_time, first.status.value)]
+    traj, times = [a.copy()], [float(t0)]
+    pos, t = a.copy(), float(t0)
+    n_sensed = len(problem.obstacles)
+    snap = _snapshot(world.current, t0)
+    cpu, evals = first.stats.cpu_time, first.stats.evaluations
+    reached = False
+    model = opts.get("kinematics", "crab")
+    for _ in range(max_steps):
+        ahead = remaining_points(path, pos)
+        # the vehicle follows its path in the true current
+        tt = march(ahead[None], world.current, t, world.vehicle.speed, model).times[0]
+        horizon = t + update_period
+        # advance to the last sample reached before the next update (at least one)
+        j = max(int(np.searchsorted(tt, horizon, side="right")) - 1, 1)
+        if j >= len(ahead) - 1:
+            traj.extend(ahead[1:])
+            times.extend(tt[1:])
+            reached = True
+            break
+        traj.extend(ahead[1 : j + 1])
+        times.extend(tt[1 : j + 1])
+        pos, t = ahead[j].copy(), float(tt[j])
+        if np.linalg.norm(b - pos) < stop_distance:
+            continue
+        new_snap = _snapshot(world.current, t)
+        try:
+            problem_now = problem_at(pos, t)
+        except ArmpaError as exc:  # e.g. the vehicle was pushed onto a non-water cell
+            events.append(ReplanEvent(t, tuple(pos), f"skipped: {exc}", False))
+            continue
+        reasons = []
+        if new_snap != snap:
+            reasons.append("current step")
+        if len(problem_now.obstacles) > 0 or n_sensed > 0:
+            reasons.append("obstacle measurement")
+        if not reasons:
+            continue
+        out = replan(problem_now, path, replanner, seed=int(gen.integers(2**31 - 1)),
+                     budget=budget)
+        snap, n_sensed = new_snap, len(problem_now.obstacles)
+        cpu += out.result.stats.cpu_time
+        evals += out.result.stats.evaluations
+        events.append(ReplanEvent(t, tuple(pos), " + ".join(reasons), out.adopted,
+                                  out.previous_cost, out.new_cost,
+                                  out.result.stats.evaluations, out.result.stats.cpu_time,
+                                  out.result.status.value))
+        if out.adopted:
+            path = out.path
+            plans.append(path)
+    traj_arr, times_arr = np.array(traj), np.array(times)
+    clr_c = (world.grid.clearance_at(traj_arr[:, :2]) if world.grid is not None
+             else np.full(len(traj_arr), np.inf))
+    clr_o = truth.clearance(traj_arr, times_arr) if len(truth) else np.full(len(traj_arr),
+                                                                            np.inf)
+    return LegExecution(
+        trajectory=traj_arr, times=times_arr, path_time=float(times_arr[-1] - t0),
+        reached=reached, events=tuple(events), plans=tuple(plans), initial=first,
+        collision_free=bool(clr_c.min() >= 0 and clr_o.min() >= 0),
+        min_clearance_coast=float(clr_c.min()), min_clearance_obstacles=float(clr_o.min()),
+        truth=truth, cpu_time=cpu, evaluations=evals,
+    )

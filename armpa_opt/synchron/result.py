@@ -1,0 +1,213 @@
+"""Immutable records of a simulated ARMPA mission."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from armpa_opt.synchron.events import Event
+
+
+@dataclass(frozen=True)
+class PlanRecord:
+    """One mission plan (first plan or re-plan) and how it ended.
+
+    Attributes:
+        index: 0 for the first plan, then 1, 2, ... for re-plans.
+        start: Waypoint the plan starts from.
+        start_time: Simulated time the plan was made at.
+        budget: Available time T_nabla handed to the mission planner.
+        route: Planned node sequence.
+        route_time: Planned T_R of the route.
+        weight: Planned route weight W_R.
+        cost: Mission cost C_R (5-5) of the plan.
+        status: Mission solver status.
+        cpu_time: Mission planner CPU seconds.
+        reason: Why the plan was made ("initial", "late leg i->j", "fallback").
+        legs_flown: Number of the plan's legs flown before it was replaced or completed.
+        total_cost: C_nabla (7-3) of the part of the mission flown under this plan.
+    """
+
+    index: int
+    start: int
+    start_time: float
+    budget: float
+    route: tuple[int, ...]
+    route_time: float
+    weight: float
+    cost: float
+    status: str
+    cpu_time: float
+    reason: str
+    legs_flown: int = 0
+    total_cost: float = float("nan")
+
+
+@dataclass(frozen=True)
+class LegRecord:
+    """One leg flown between two waypoints.
+
+    Attributes:
+        plan: Index of the mission plan the leg belongs to.
+        i: Waypoint left.
+        j: Waypoint reached.
+        start_time: Simulated departure time.
+        path_time: T_p of the executed path (travel only).
+        task_time: Duration of the task on the edge (0 without one).
+        expected_time: T_eps = t_ij of the mission model (travel + task).
+        weight: Edge weight collected.
+        has_task: Whether the edge carries a task.
+        motion_replans: In-leg motion re-plans adopted.
+        motion_cost: Motion cost C_p (6-14) of the executed path.
+        collision: Whether the executed path violated map or obstacle clearance.
+        violations: Constraint violation totals of the executed path by kind.
+        cpu_time: Motion planner CPU seconds for the leg (plan and re-plans).
+        path: Executed positions ``(m, 3)``.
+        path_times: Times at the executed positions ``(m,)``.
+        obstacles: Obstacle tracks for drawing: centre at start and end, radius at both.
+    """
+
+    plan: int
+    i: int
+    j: int
+    start_time: float
+    path_time: float
+    task_time: float
+    expected_time: float
+    weight: float
+    has_task: bool
+    motion_replans: int
+    motion_cost: float
+    collision: bool
+    violations: dict[str, float]
+    cpu_time: float
+    path: np.ndarray = field(repr=False)
+    path_times: np.ndarray = field(repr=False)
+    planned_paths: tuple[np.ndarray, ...] = field(default=(), repr=False)
+    obstacles: tuple[dict[str, Any], ...] = field(default=(), repr=False)
+
+    @property
+    def total_time(self) -> float:
+        """Time the leg used: travel plus task."""
+        return self.path_time + self.task_time
+
+    @property
+    def late(self) -> bool:
+        """Whether the leg took longer than the mission model expected."""
+        return self.total_time > self.expected_time
+
+
+@dataclass(frozen=True)
+class MissionResult:
+    """Everything a simulated mission produced."""
+
+    success: bool
+    budget: float
+    route_time: float
+    route: tuple[int, ...]
+    start: int
+    end: int
+    weight: float
+    tasks: int
+    collisions: int
+    mission_solver: str
+    motion_solver: str
+    seed: int | None
+    cpu_mission: float
+    cpu_motion: float
+    wall_time: float
+    total_cost: float
+    plans: tuple[PlanRecord, ...]
+    legs: tuple[LegRecord, ...]
+    events: tuple[Event, ...]
+    concurrent: bool = False
+    waiting_time: float = 0.0
+    message: str = ""
+
+    @property
+    def remaining(self) -> float:
+        """T_nabla - T_R (negative when the mission overran)."""
+        return self.budget - self.route_time
+
+    @property
+    def mission_replans(self) -> int:
+        """Mission re-plans after the first plan (fallback included)."""
+        return max(len(self.plans) - 1, 0)
+
+    @property
+    def motion_replans(self) -> int:
+        """In-leg motion re-plans adopted over the mission."""
+        return sum(leg.motion_replans for leg in self.legs)
+
+    @property
+    def nodes(self) -> int:
+        """Waypoints on the flown route, start and destination included."""
+        return len(self.route)
+
+    def summary(self) -> dict[str, Any]:
+        """Flat JSON-ready summary (one store row)."""
+        return {
+            "success": self.success,
+            "route_time": self.route_time,
+            "budget": self.budget,
+            "remaining": self.remaining,
+            "route": list(self.route),
+            "nodes": self.nodes,
+            "tasks": self.tasks,
+            "weight": self.weight,
+            "mission_replans": self.mission_replans,
+            "motion_replans": self.motion_replans,
+            "collisions": self.collisions,
+            "cpu_mission": self.cpu_mission,
+            "cpu_motion": self.cpu_motion,
+            "wall_time": self.wall_time,
+            "waiting_time": self.waiting_time,
+            "total_cost": self.total_cost,
+            "mission_solver": self.mission_solver,
+            "motion_solver": self.motion_solver,
+            "seed": self.seed,
+            "concurrent": self.concurrent,
+            "message": self.message,
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """Full JSON-ready record: summary, plans, legs (with paths) and events."""
+        out = self.summary()
+        out["plans"] = [asdict(p) for p in self.plans]
+        out["legs"] = [_leg_dict(leg) for leg in self.legs]
+        out["events"] = [e.to_dict() for e in self.events]
+        return out
+
+    def save_json(self, path: str | Path) -> Path:
+        """Write :meth:`to_dict` as JSON."""
+        path = Path(path)
+        path.write_text(json.dumps(_jsonable(self.to_dict()), indent=1))
+        return path
+
+
+def _leg_dict(leg: LegRecord) -> dict[str, Any]:
+    d = {k: v for k, v in asdict(leg).items() if k not in ("path", "path_times", "planned_paths")}
+    d["path"] = np.round(leg.path, 2).tolist()
+    d["path_times"] = np.round(leg.path_times, 3).tolist()
+    d["late"] = leg.late
+    return d
+
+
+def _jsonable(obj: Any) -> Any:
+    import math
+
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return _jsonable(obj.item())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj

@@ -1,0 +1,219 @@
+"""Validated configuration of a world (the ``[world]`` part of a formulation TOML).
+
+Every model forbids unknown keys and bounds its numbers, so a misspelt key
+or an out-of-range value fails with the field's dotted path and its allowed
+range (:func:`validation_to_config_error`).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.world.vehicle import Vehicle
+
+MAP_KEYWORDS = ("whitsunday", "synthetic", "none", "image")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class MapConfig(_Strict):
+    """Where the map comes from.
+
+    ``source`` is ``"whitsunday"`` (shipped GSHHG map), ``"synthetic"`` (seeded
+    islands), ``"none"`` (open water of ``width_km × height_km``), ``"image"``
+    (k-means pipeline on ``image``), or directly a path to an image file.
+    """
+
+    source: str = "whitsunday"
+    image: str | None = None
+    width_km: float = Field(10.0, gt=0.0, le=200.0)
+    height_km: float = Field(10.0, gt=0.0, le=200.0)
+    resolution: float = Field(10.0, gt=0.0, le=1000.0)
+    land_fraction: float = Field(0.18, ge=0.0, le=0.95)
+    smoothness: float = Field(400.0, gt=0.0, le=50_000.0)
+    shallow_band: float = Field(40.0, ge=0.0, le=1000.0)
+    origin: tuple[float, float] = (0.0, 0.0)
+    seed: int | None = Field(None, ge=0)
+
+    @model_validator(mode="after")
+    def _image_given(self) -> MapConfig:
+        if self.source == "image" and not self.image:
+            raise ValueError("source = 'image' needs the key image = 'path/to/map.png'")
+        if self.source == "" or self.source.isspace():
+            raise ValueError(f"source must be one of {MAP_KEYWORDS} or an image path")
+        return self
+
+    @property
+    def image_path(self) -> str | None:
+        """The image to cluster, if the map comes from one."""
+        if self.source == "image":
+            return self.image
+        return None if self.source in MAP_KEYWORDS else self.source
+
+
+class CurrentConfig(_Strict):
+    """Which current field to build (``kind``) and its parameters."""
+
+    kind: Literal["none", "uniform", "shear", "vortices"] = "vortices"
+    u: float = Field(0.0, ge=-5.0, le=5.0)
+    v: float = Field(0.0, ge=-5.0, le=5.0)
+    w: float = Field(0.0, ge=-1.0, le=1.0)
+    k: float = Field(0.001, ge=-0.1, le=0.1)
+    count: int = Field(6, ge=1, le=50)
+    layers: int = Field(3, ge=1, le=20)
+    noise: float = Field(0.3, ge=0.0, le=5.0)
+    layer_noise: float = Field(0.3, ge=0.0, le=5.0)
+    update_period: float = Field(600.0, gt=0.0, le=86_400.0)
+    horizon: float = Field(14_400.0, ge=0.0, le=864_000.0)
+    speed_max: float = Field(1.0, gt=0.0, le=5.0)
+    gamma: float = Field(0.02, ge=0.0, le=1.0)
+    radius_min: float = Field(0.05, gt=0.0, le=1.0)
+    radius_max: float = Field(0.15, gt=0.0, le=1.0)
+    seed: int | None = Field(None, ge=0)
+
+    @model_validator(mode="after")
+    def _radius_order(self) -> CurrentConfig:
+        if self.radius_max < self.radius_min:
+            raise ValueError(
+                f"radius_max ({self.radius_max}) must be >= radius_min ({self.radius_min})"
+            )
+        return self
+
+
+class FixedObstacle(_Strict):
+    """An obstacle placed by hand (static, or buoyant drifting from ``centre``)."""
+
+    kind: Literal["static", "buoyant"] = "static"
+    centre: tuple[float, float, float]
+    radius: float = Field(gt=0.0, le=10_000.0)
+    growth: float = Field(0.0, ge=0.0, le=10.0)
+    velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+class ObstacleConfig(_Strict):
+    """Obstacles drawn per leg (6-4, 6-5), hand-placed ones, and the sonar."""
+
+    n_static: int = Field(2, ge=0, le=100)
+    n_buoyant: int = Field(2, ge=0, le=100)
+    radius_min: float = Field(40.0, gt=0.0, le=5000.0)
+    radius_max: float = Field(120.0, gt=0.0, le=5000.0)
+    radius_sigma_max: float = Field(20.0, ge=0.0, le=1000.0)
+    growth_max: float = Field(0.02, ge=0.0, le=10.0)
+    self_speed_sigma: float = Field(0.3, ge=0.0, le=3.0)
+    horizon: float = Field(3600.0, ge=0.0, le=864_000.0)
+    sonar_range: float = Field(300.0, gt=0.0, le=20_000.0)
+    sonar_noise: float = Field(5.0, ge=0.0, le=1000.0)
+    fixed: list[FixedObstacle] = Field(default_factory=list)
+    seed: int | None = Field(None, ge=0)
+
+    @model_validator(mode="after")
+    def _radius_order(self) -> ObstacleConfig:
+        if self.radius_max < self.radius_min:
+            raise ValueError(
+                f"radius_max ({self.radius_max}) must be >= radius_min ({self.radius_min})"
+            )
+        return self
+
+
+class WorldConfig(_Strict):
+    """A whole world: map, current, obstacles, vehicle, and the root seed.
+
+    Component seeds left unset are derived from ``seed`` with
+    ``SeedSequence(seed).spawn(3)`` (map, current, obstacles).
+    """
+
+    seed: int = Field(0, ge=0)
+    map: MapConfig = Field(default_factory=MapConfig)
+    current: CurrentConfig = Field(default_factory=CurrentConfig)
+    obstacles: ObstacleConfig = Field(default_factory=ObstacleConfig)
+    vehicle: Vehicle = Field(default_factory=Vehicle)
+
+
+def _field_range(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
+    """Human-readable bounds of the field at ``loc`` (empty if unknown)."""
+    cls: Any = model
+    info = None
+    for part in loc:
+        if not (isinstance(cls, type) and issubclass(cls, BaseModel)):
+            if isinstance(part, int):
+                continue
+            return ""
+        if isinstance(part, int):
+            continue
+        info = cls.model_fields.get(str(part))
+        if info is None:
+            return ""
+        ann = info.annotation
+        args = getattr(ann, "__args__", ())
+        nested = next((a for a in (ann, *args) if isinstance(a, type)
+                       and issubclass(a, BaseModel)), None)
+        cls = nested if nested is not None else ann
+    if info is None:
+        return ""
+    lo = hi = None
+    lo_op = hi_op = ""
+    for m in info.metadata:
+        if getattr(m, "gt", None) is not None:
+            lo, lo_op = m.gt, "<"
+        if getattr(m, "ge", None) is not None:
+            lo, lo_op = m.ge, "<="
+        if getattr(m, "lt", None) is not None:
+            hi, hi_op = m.lt, "<"
+        if getattr(m, "le", None) is not None:
+            hi, hi_op = m.le, "<="
+    if lo is None and hi is None:
+        return ""
+    left = f"{lo:g} {lo_op} " if lo is not None else ""
+    right = f" {hi_op} {hi:g}" if hi is not None else ""
+    return f"allowed {left}value{right}"
+
+
+def _known_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
+    """Comma-separated keys of the model holding ``loc``'s last part."""
+    cls: Any = model
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        info = cls.model_fields.get(str(part)) if isinstance(cls, type) else None
+        if info is None:
+            return ""
+        ann = info.annotation
+        args = getattr(ann, "__args__", ())
+        cls = next((a for a in (ann, *args) if isinstance(a, type)
+                    and issubclass(a, BaseModel)), None)
+        if cls is None:
+            return ""
+    return ", ".join(cls.model_fields)
+
+
+def validation_to_config_error(exc: ValidationError, model: type[BaseModel],
+                               prefix: str = "") -> ConfigError:
+    """Turn a pydantic error into a :class:`ConfigError` naming fields and ranges.
+
+    Args:
+        exc: The validation error.
+        model: The model that was validated (to look up bounds and known keys).
+        prefix: Dotted path prepended to every field (e.g. ``"world"``).
+    """
+    parts = []
+    first = ""
+    for e in exc.errors():
+        loc = tuple(e["loc"])
+        name = ".".join(str(p) for p in ((prefix,) if prefix else ()) + loc) or "(root)"
+        first = first or name
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            keys = _known_keys(model, loc)
+            msg = "unknown key" + (f" (known keys: {keys})" if keys else "")
+        else:
+            rng = _field_range(model, loc)
+            if rng:
+                msg = f"{msg} ({rng}, got {e.get('input')!r})"
+        parts.append(f"{name}: {msg}" if name != first or len(parts) else msg)
+    message = "; ".join(parts)
+    return ConfigError(first, message)
