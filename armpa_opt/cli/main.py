@@ -11,6 +11,7 @@ import sys
 import typer
 
 from armpa_opt.cli import mission, motion, world
+from armpa_opt.cli.run import run
 from armpa_opt.cli.common import run_guarded
 
 app = typer.Typer(
@@ -23,6 +24,7 @@ app = typer.Typer(
 app.add_typer(world.app, name="world")
 app.add_typer(mission.app, name="mission")
 app.add_typer(motion.app, name="motion")
+app.command("run")(run)
 
 
 def main() -> None:

@@ -29,6 +29,9 @@ from armpa_opt.mission.evaluate import (
 from armpa_opt.mission.network import OperationNetwork
 
 OBJECTIVES = ("orienteering", "book")
+
+INFEASIBLE_OFFSET = 1e6
+"""Added to C_R of routes over T_nabla in the metaheuristics' fitness (feasibility first)."""
 """Names of the mission objectives."""
 
 
@@ -100,8 +103,11 @@ class MissionProblem:
         m, _, _ = self.evaluate(X)
         if self.objective == "orienteering":
             return orienteering_fitness(m["route_time"], m["weight"], self.network.budget)
-        # (5-5) mission cost with its built-in penalty Lambda_R
-        return m["cost"]
+        # (5-5) mission cost with its built-in penalty Lambda_R; on top, any route within
+        # T_nabla ranks before any route over it (the book's "big penalty" made strict:
+        # a tiny overrun makes Lambda_R tiny too, and C_R alone would let it win)
+        over = m["route_time"] > self.network.budget
+        return np.where(over, INFEASIBLE_OFFSET + m["cost"], m["cost"])
 
     def initial_keys(self, n: int, rng: np.random.Generator, oversample: int = 4) -> np.ndarray:
         """``n`` key vectors that decode to routes within T_nabla where possible.

@@ -40,12 +40,12 @@ class CostWeights:
     """
 
     depth: float = 1.0
-    surge: float = 10.0
-    sway: float = 20.0
-    yaw_rate: float = 200.0
-    coast: float = 10.0
-    obstacle: float = 10.0
-    ground_speed: float = 20.0
+    surge: float = 100.0
+    sway: float = 100.0
+    yaw_rate: float = 1000.0
+    coast: float = 20.0
+    obstacle: float = 20.0
+    ground_speed: float = 50.0
 
     def __post_init__(self) -> None:
         for name, value in self.as_dict().items():

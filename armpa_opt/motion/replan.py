@@ -198,6 +198,7 @@ def simulate_leg(
     stop_distance: float = 100.0,
     max_steps: int = 200,
     problem_options: dict[str, Any] | None = None,
+    initial: SolveResult | None = None,
 ) -> LegExecution:
     """Execute a leg while the world evolves, re-planning inside it (SPEC 3.5).
 
@@ -217,6 +218,7 @@ def simulate_leg(
         stop_distance: No re-planning closer than this to the goal (m).
         max_steps: Safety bound on the number of update periods.
         problem_options: Extra keyword arguments of :func:`make_leg_problem`.
+        initial: A path already planned for this leg (skips the initial solve).
 
     Raises:
         InputError: If the leg itself is invalid (see :func:`make_leg_problem`).
@@ -237,7 +239,9 @@ def simulate_leg(
         )
 
     problem = problem_at(a, t0)
-    first = solver.solve(problem, seed=int(gen.integers(2**31 - 1)))
+    seed0 = int(gen.integers(2**31 - 1))
+    # a path planned ahead (e.g. by a concurrent worker) replaces the initial solve
+    first = initial if initial is not None else solver.solve(problem, seed=seed0)
     if first.solution is None:
         raise ArmpaError(f"initial plan failed: {first.status.value} {first.message}")
     path: Path = first.solution

@@ -46,7 +46,7 @@ class ScenarioConfig(BaseModel):
     speed: float = Field(2.5, gt=0.0, le=10.0)
     expected_time: float = Field(1800.0, gt=0.0)
     current_steps: int = Field(4, ge=1, le=100)
-    current_speed_max: float = Field(1.0, gt=0.0, le=5.0)
+    current_speed_max: float = Field(0.8, gt=0.0, le=5.0)
     noise_min: float = Field(0.15, ge=0.0, le=5.0)
     noise_max: float = Field(0.7, ge=0.0, le=5.0)
     vortices_min: int = Field(5, ge=1, le=50)

@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.world import WATER_MIN, GridMap
@@ -132,3 +134,29 @@ def test_save_load_roundtrip(tmp_path):
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
     with pytest.raises(InputError):
         GridMap.load(tmp_path / "junk.npz")
+
+
+coords = st.floats(0.0, 10_000.0, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(ax=coords, ay=coords, bx=coords, by=coords)
+def test_leg_window_contains_leg_and_has_width(ax, ay, bx, by):
+    g = GridMap.all_water(10_000.0, 10_000.0, resolution=50.0)
+    xmin, xmax, ymin, ymax = g.leg_bounds((ax, ay), (bx, by))
+    assert xmin <= min(ax, bx) and xmax >= max(ax, bx)
+    assert ymin <= min(ay, by) and ymax >= max(ay, by)
+    # never narrower than the 3.5 km square, unless the map clips it
+    assert xmax - xmin >= 1750.0 - 1e-9 and ymax - ymin >= 1750.0 - 1e-9
+    w = g.leg_window((ax, ay), (bx, by))
+    assert w.contains(np.array([[ax, ay], [bx, by]]) * (1 - 1e-12)).all()
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_clearance_sign_matches_water(seed):
+    from armpa_opt.world import synthetic_map
+
+    g = synthetic_map(600.0, 400.0, land_fraction=0.3, smoothness=60.0, seed=seed)
+    pts = np.stack(np.meshgrid(g.x_centres, g.y_centres), axis=-1)
+    assert np.array_equal(g.clearance_at(pts) > 0, g.is_water(pts))

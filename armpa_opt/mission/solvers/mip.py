@@ -27,14 +27,19 @@ class MIPConfig(SolverConfig):
     Attributes:
         backend: ``pywraplp`` backend: ``"SCIP"``, ``"HIGHS"`` or ``"CBC"``.
         threads: Solver threads.
+        formulation: ``"time"`` (MTZ on arrival times, tighter) or ``"order"``
+            (classic MTZ on visit positions).
     """
 
     backend: str = "SCIP"
     threads: int = 1
+    formulation: str = "time"
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
             raise ConfigError("backend", f"must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
+        if self.formulation not in ("time", "order"):
+            raise ConfigError("formulation", f"must be 'time' or 'order', got {self.formulation!r}")
         if not isinstance(self.threads, int) or self.threads < 1:
             raise ConfigError("threads", f"must be an integer >= 1, got {self.threads!r}")
 
@@ -109,10 +114,18 @@ class MIPSolver(MissionSolver):
         for (a, b), var in lit.items():
             if a < b and (b, a) in lit:
                 solver.Add(var + lit[(b, a)] <= 1)
-        # MTZ subtour elimination: positions increase along used arcs
-        solver.Add(u[s] == 0)
-        for (a, b), var in lit.items():
-            solver.Add(u[b] >= u[a] + 1 - n * (1 - var))
+        # MTZ subtour elimination on arrival times a_i (time-indexed MTZ): times grow
+        # along used arcs, which also bounds T_R = a_D by the budget (5-4)/(5-5)
+        if cfg.formulation == "time":
+            arr = {i: solver.NumVar(0.0, data.budget, f"a_{i}") for i in data.nodes}
+            solver.Add(arr[s] == 0)
+            for ((a, b), var), t in zip(lit.items(), data.arc_time, strict=True):
+                big = data.budget + float(t)
+                solver.Add(arr[b] >= arr[a] + float(t) - big * (1 - var))
+        else:
+            solver.Add(u[s] == 0)
+            for (a, b), var in lit.items():
+                solver.Add(u[b] >= u[a] + 1 - n * (1 - var))
         # (5-4)/(5-5) budget
         solver.Add(
             sum(float(t) * v for t, v in zip(data.arc_time, x, strict=True)) <= data.budget

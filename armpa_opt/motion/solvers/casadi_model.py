@@ -8,10 +8,12 @@ metrics report:
   points (6-9);
 * the current is written as an expression: uniform and shear fields exactly,
   the Lamb–Oseen vortex field (6-2) with linear interpolation between depth
-  layers, **frozen at the snapshot in force at the leg's start time** (a
-  time-stepped field is handled by re-planning when it steps, as in 6.2.2);
-  any other field is tabulated on the window at the start time and read
-  through a B-spline interpolant;
+  layers; a time-stepped vortex field is written per snapshot and blended by
+  the arrival time of each segment with a smoothed step (width
+  :data:`SWITCH_WIDTH` seconds) at each snapshot change, so the NLP sees the
+  same forecast as the numpy cost (``current_mode="start"`` freezes the
+  snapshot at the leg's start instead); any other field is tabulated on the
+  window at the start time and read through a B-spline interpolant;
 * the coast clearance is a CasADi interpolant of the map's distance field;
 * obstacle centres and radii are interpolants over time, evaluated at the
   arrival time of each sample.
@@ -24,6 +26,9 @@ import numpy as np
 
 from armpa_opt.motion.problem import LegProblem
 from armpa_opt.world.current import NoCurrent, ShearCurrent, UniformCurrent, VortexCurrent
+
+SWITCH_WIDTH = 10.0
+"""Time scale (s) of the smoothed switch between current snapshots."""
 
 MAX_INTERP_CELLS = 180
 """Largest interpolant grid side; finer maps are subsampled for the NLP."""
@@ -46,8 +51,8 @@ def _lamb_oseen(x, y, centres, circulation, radius, gamma):
     return u, v, w
 
 
-def _vortex_expr(field: VortexCurrent, t0: float, x, y, z):
-    layers = field.layers(int(field.snapshot_index(t0)))
+def _vortex_expr(field: VortexCurrent, k: int, x, y, z):
+    layers = field.layers(int(k))
     d = layers.depths
     vel = [
         _lamb_oseen(x, y, layers.centres[i], layers.circulation[i], layers.radius[i],
@@ -90,18 +95,44 @@ def _tabulated_expr(problem: LegProblem, x, y, z, n: int = 60):
     return tuple(comps)
 
 
-def current_expr(problem: LegProblem, x, y, z):
-    """Current ``(u, v, w)`` at symbolic points, as in force at ``problem.t0``."""
+def current_snapshots(problem: LegProblem, x, y, z, t_end: float | None = None,
+                      mode: str = "piecewise") -> tuple[list[tuple], list[float]]:
+    """Current expressions per time snapshot over ``[t0, t_end]`` and the switch times.
+
+    Returns:
+        ``(fields, switches)``: ``fields[i]`` is ``(u, v, w)`` at the symbolic points
+        for the ``i``-th snapshot in force, ``switches[i]`` the time snapshot
+        ``i + 1`` takes over (``len(switches) == len(fields) - 1``).
+    """
     field = problem.current
     if isinstance(field, NoCurrent):
-        return 0 * x, 0 * x, 0 * x
+        return [(0 * x, 0 * x, 0 * x)], []
     if isinstance(field, UniformCurrent):
-        return 0 * x + field.u, 0 * x + field.v, 0 * x + field.w
+        return [(0 * x + field.u, 0 * x + field.v, 0 * x + field.w)], []
     if isinstance(field, ShearCurrent):
-        return field.k * (y - field.y0), 0 * x, 0 * x
+        return [(field.k * (y - field.y0), 0 * x, 0 * x)], []
     if isinstance(field, VortexCurrent):
-        return _vortex_expr(field, problem.t0, x, y, z)
-    return _tabulated_expr(problem, x, y, z)
+        k0 = int(field.snapshot_index(problem.t0))
+        k1 = k0 if mode == "start" or t_end is None else int(field.snapshot_index(t_end))
+        fields = [_vortex_expr(field, k, x, y, z) for k in range(k0, k1 + 1)]
+        switches = [float(k * field.update_period) for k in range(k0 + 1, k1 + 1)]
+        return fields, switches
+    return [_tabulated_expr(problem, x, y, z)], []
+
+
+def blend(fields: list[tuple], switches: list[float], t, i: int | None = None) -> tuple:
+    """The current in force at time ``t``: snapshots joined by smoothed steps.
+
+    ``i`` selects one row of column-vector fields (``None``: use them whole).
+    """
+    def pick(e):
+        return e if i is None else e[i]
+
+    out = [pick(c) for c in fields[0]]
+    for s, prev, nxt in zip(switches, fields[:-1], fields[1:], strict=True):
+        step = 0.5 * (1 + ca.tanh((t - s) / SWITCH_WIDTH))
+        out = [o + step * (pick(b) - pick(a)) for o, a, b in zip(out, prev, nxt, strict=True)]
+    return tuple(out)
 
 
 def clearance_function(problem: LegProblem, method: str = "bspline") -> ca.Function | None:

@@ -75,15 +75,18 @@ class NLPConfig(MotionSolverConfig):
         coast_interpolant: ``"bspline"`` or ``"linear"``.
         min_speed_fraction: Lower bound on ``v_g`` (and on the crab root) as a
             fraction of ``|υ|``.
+        current_mode: ``"piecewise"`` (snapshots blended by arrival time) or
+            ``"start"`` (the snapshot in force at the leg's start).
     """
 
     n_starts: int = 4
     start_spread: float = 0.15
     max_iter: int = 300
     tol: float = 1e-8
-    hessian: str = "exact"
+    hessian: str = "limited-memory"
     coast_interpolant: str = "bspline"
     min_speed_fraction: float = 0.1
+    current_mode: str = "piecewise"
 
 
 class _Model:
@@ -93,8 +96,9 @@ class _Model:
         import casadi as ca
 
         from armpa_opt.motion.solvers.casadi_model import (
+            blend,
             clearance_function,
-            current_expr,
+            current_snapshots,
             obstacle_functions,
         )
 
@@ -112,10 +116,38 @@ class _Model:
         dx, dy, dz = D[:, 0], D[:, 1], D[:, 2]
         ds = ca.sqrt(dx**2 + dy**2 + dz**2 + 1e-8)
         mid = 0.5 * (P[1:, :] + P[:-1, :])
-        cx, cy, cz = current_expr(problem, mid[:, 0], mid[:, 1], mid[:, 2])
-        along = (cx * dx + cy * dy + cz * dz) / ds
-        cross2 = cx**2 + cy**2 + cz**2 - along**2
+        t_end = problem.t0 + 3.0 * problem.distance / V + 300.0
+        fields, switches = current_snapshots(
+            problem, mid[:, 0], mid[:, 1], mid[:, 2], t_end, cfg.current_mode
+        )
         vmin = cfg.min_speed_fraction * V
+
+        def speed_terms(cx, cy, cz, dx, dy, dz, ds):
+            along = (cx * dx + cy * dy + cz * dz) / ds
+            cross2 = cx**2 + cy**2 + cz**2 - along**2
+            if problem.kinematics == "crab":
+                return along + ca.sqrt(V**2 - cross2), V**2 - cross2
+            return V + along, V**2 - cross2
+
+        if not switches:
+            cx, cy, cz = fields[0]
+            vg, disc = speed_terms(cx, cy, cz, dx, dy, dz, ds)
+            dt = ds / vg
+        else:
+            # march: the current of a segment is the one in force when it is entered
+            t, vgs, discs, dts, cs = problem.t0, [], [], [], []
+            for k in range(m - 1):
+                ck = blend(fields, switches, t, k)
+                vg_k, disc_k = speed_terms(*ck, dx[k], dy[k], dz[k], ds[k])
+                dt_k = ds[k] / vg_k
+                vgs.append(vg_k)
+                discs.append(disc_k)
+                dts.append(dt_k)
+                cs.append(ck)
+                t = t + dt_k
+            vg, disc, dt = ca.vertcat(*vgs), ca.vertcat(*discs), ca.vertcat(*dts)
+            cx = ca.vertcat(*[c[0] for c in cs])
+            cy = ca.vertcat(*[c[1] for c in cs])
         g, lbg, ubg = [], [], []
 
         def add(expr, lo, hi):
@@ -125,14 +157,9 @@ class _Model:
             ubg.extend([hi] * n)
 
         if problem.kinematics == "crab":
-            disc = V**2 - cross2
-            vg = along + ca.sqrt(disc)
             add(disc, vmin**2, math.inf)  # the crab angle exists
-        else:
-            vg = V + along
         add(vg, vmin, math.inf)  # positive ground speed
-        dt = ds / vg
-        T = ca.sum1(dt)
+        T = ca.sum1(dt)  # (6-13) T = sum ds / v_g
         # sway: horizontal cross-track current |v| <= v_max
         h2 = dx**2 + dy**2 + 1e-8
         add((cy * dx - cx * dy) ** 2 / h2, -math.inf, veh.sway_max**2)

@@ -1,0 +1,172 @@
+"""The Synchron closed loop on scripted worlds with known answers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.registry import UnknownNameError
+from armpa_opt.mission.evaluate import check_route
+from armpa_opt.mission.network import OperationNetwork, Task
+from armpa_opt.synchron import EventKind, Synchron, SynchronConfig
+from armpa_opt.world.world import build_world
+
+SMALL_MOTION = {"pop_size": 16, "iterations": 12}
+SMALL_MISSION = {"pop_size": 20, "iterations": 15}
+
+
+def open_water(current=None):
+    cfg = {
+        "map": {"source": "none", "width_km": 4.0, "height_km": 4.0},
+        "current": current or {"kind": "none"},
+        "obstacles": {"n_static": 0, "n_buoyant": 0},
+    }
+    return build_world(cfg)
+
+
+def square_network(budget=2800.0):
+    """S=0 -> A=1 -> B=2 -> D=3 around a 2 km square, plus the diagonal A-D and S-D."""
+    pos = [(1000, 1000, 50), (3000, 1000, 50), (3000, 3000, 50), (1000, 3000, 50)]
+    edges = [(0, 1), (1, 2), (2, 3), (1, 3), (0, 3)]
+    tasks = [
+        Task(priority=8, risk=10, duration=100),
+        Task(priority=9, risk=10, duration=100),
+        Task(priority=9, risk=10, duration=100),
+        None,
+        None,
+    ]
+    return OperationNetwork(pos, edges, start=0, end=3, budget=budget, speed=2.5, tasks=tasks)
+
+
+def harness(world, net, mission="milp-cpsat", motion="de", **cfg):
+    opts = {"objective": "orienteering", "late_tolerance": 1.0, "samples": 40, **cfg}
+    return Synchron(
+        world, net, mission_solver=mission, motion_solver=motion,
+        config=SynchronConfig(**opts),
+        mission_options=SMALL_MISSION if mission in ("de", "pso", "bbo") else None,
+        motion_options=SMALL_MOTION if motion in ("de", "pso", "bbo") else None,
+    )
+
+
+def test_late_leg_triggers_exactly_one_mission_replan():
+    # a 0.45 m/s current against the first leg (S -> A, along +x) makes it late;
+    # from A only the diagonal A -> D still fits the remaining time (the cross
+    # current stays below the 0.5 m/s sway limit on every leg)
+    world = open_water({"kind": "uniform", "u": -0.45, "v": 0.0})
+    net = square_network()
+    res = harness(world, net).run(seed=3)
+    assert res.plans[0].route == (0, 1, 2, 3)
+    assert res.mission_replans == 1
+    replan = res.plans[1]
+    assert replan.start == 1 and replan.route[0] == 1
+    assert replan.route == (1, 3)
+    # the traversed edge is gone from the re-planned network: the new route never uses it
+    assert (0, 1) not in set(zip(replan.route, replan.route[1:], strict=False))
+    late = [e for e in res.events if e.kind is EventKind.MISSION_REPLAN]
+    assert len(late) == 1 and late[0].node == 1
+    # the first leg took the closed-form time against the current: 2000 / (2.5 - 0.45)
+    assert res.legs[0].path_time == pytest.approx(2000 / 2.05, rel=5e-3)
+    assert res.success and res.route == (0, 1, 3)
+
+
+def test_benign_world_keeps_the_first_plan():
+    world = open_water()
+    net = square_network()
+    res = harness(world, net).run(seed=1)
+    assert res.mission_replans == 0
+    assert res.route == res.plans[0].route == (0, 1, 2, 3)
+    assert not any(e.kind is EventKind.MISSION_REPLAN for e in res.events)
+    assert res.success
+
+
+@pytest.mark.parametrize(
+    "mission, motion",
+    [("milp-cpsat", "nlp-ipopt"), ("pso", "bbo"), ("de", "de")],
+)
+def test_solver_pairs_run_through_the_same_loop(mission, motion):
+    world = open_water({"kind": "uniform", "u": 0.3, "v": -0.2})
+    net = square_network(budget=3400.0)
+    res = harness(world, net, mission=mission, motion=motion).run(seed=5)
+    check_successful_run(res, net)
+    assert res.mission_solver == mission and res.motion_solver == motion
+
+
+def check_successful_run(res, net):
+    assert res.success, res.message
+    assert res.route_time <= res.budget
+    assert res.collisions == 0
+    assert check_route(net, list(res.route)) == []
+    # time accounting: leg travel + task time adds up to T_R
+    total = sum(lg.path_time + lg.task_time for lg in res.legs)
+    assert total == pytest.approx(res.route_time, rel=1e-9)
+    assert [lg.i for lg in res.legs] + [res.legs[-1].j] == list(res.route)
+    assert res.tasks == sum(lg.has_task for lg in res.legs)
+    assert math.isfinite(res.total_cost)
+
+
+def test_determinism_by_seed_sequential_and_concurrent():
+    world = build_world({
+        "map": {"source": "none", "width_km": 4.0, "height_km": 4.0},
+        "current": {"kind": "vortices", "count": 5, "speed_max": 0.4},
+        "obstacles": {"n_static": 1, "n_buoyant": 1},
+    })
+    net = square_network(budget=3400.0)
+    for concurrent in (False, True):
+        a = harness(world, net, mission="de", concurrent=concurrent).run(seed=11)
+        b = harness(world, net, mission="de", concurrent=concurrent).run(seed=11)
+        assert a.route == b.route and a.route_time == b.route_time
+        assert [p.route for p in a.plans] == [p.route for p in b.plans]
+        assert all(np.array_equal(x.path, y.path) for x, y in zip(a.legs, b.legs, strict=True))
+        c = harness(world, net, mission="de", concurrent=concurrent).run(seed=12)
+        assert any(not np.array_equal(x.path, y.path) for x, y in zip(a.legs, c.legs, strict=False))
+
+
+def test_concurrent_mode_reports_its_waiting_time():
+    world = open_water()
+    net = square_network()
+    seq = harness(world, net, concurrent=False).run(seed=2)
+    con = harness(world, net, concurrent=True).run(seed=2)
+    assert con.concurrent and not seq.concurrent
+    # the concurrent run only waits for the first leg's plan and whatever is not hidden
+    assert 0 <= con.waiting_time and 0 < seq.waiting_time
+    assert con.route == seq.route
+
+
+def test_event_timeline_is_ordered_and_json_ready(tmp_path):
+    import json
+
+    world = open_water({"kind": "uniform", "u": -0.45, "v": 0.0})
+    res = harness(world, square_network()).run(seed=3)
+    times = [e.time for e in res.events]
+    assert times == sorted(times)
+    kinds = [e.kind for e in res.events]
+    assert kinds[0] is EventKind.MISSION_PLAN and kinds[-1] is EventKind.SUCCESS
+    assert kinds.count(EventKind.ARRIVAL) == len(res.legs)
+    path = res.save_json(tmp_path / "m.json")
+    data = json.loads(path.read_text())
+    assert data["mission_replans"] == 1 and len(data["legs"]) == len(res.legs)
+
+
+def test_unknown_solver_name_lists_the_registered_ones():
+    with pytest.raises(UnknownNameError, match="milp-cpsat"):
+        harness(open_water(), square_network(), mission="cplex")
+    with pytest.raises(UnknownNameError, match="nlp-ipopt"):
+        harness(open_water(), square_network(), motion="rrt")
+
+
+def test_budget_that_cannot_reach_destination_is_rejected_before_running():
+    with pytest.raises(ConfigError, match="budget"):
+        harness(open_water(), square_network(budget=500.0))
+
+
+def test_start_on_land_is_rejected():
+    world = build_world({"obstacles": {"n_static": 0, "n_buoyant": 0}})  # Whitsunday map
+    land = np.argwhere(world.grid.values == 0)[0]
+    x0, y0 = world.grid.origin
+    xy = (x0 + (land[1] + 0.5) * world.grid.resolution, y0 + (land[0] + 0.5) * world.grid.resolution)
+    water = np.argwhere(world.grid.values == 1)[0]
+    wxy = (x0 + (water[1] + 0.5) * world.grid.resolution, y0 + (water[0] + 0.5) * world.grid.resolution)
+    net = OperationNetwork([(*xy, 10), (*wxy, 10)], [(0, 1)], start=0, end=1, budget=1e5)
+    with pytest.raises(ConfigError, match="start"):
+        Synchron(world, net)
