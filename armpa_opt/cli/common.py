@@ -27,7 +27,7 @@ def format_validation_error(exc: ValidationError) -> str:
 def run_guarded(app: typer.Typer) -> int:
     """Invoke ``app``; known errors print ``error: ...`` and return 2."""
     try:
-        app(standalone_mode=False)
+        code = app(standalone_mode=False)
     except (ArmpaError, FileNotFoundError, IsADirectoryError, PermissionError) as exc:
         err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
         return 2
@@ -48,7 +48,8 @@ def run_guarded(app: typer.Typer) -> int:
             exc.show()
             return exc.exit_code
         raise
-    return 0
+    # with standalone_mode off, click returns the code of a typer.Exit instead of raising
+    return code if isinstance(code, int) else 0
 
 
 def print_json(obj: Any) -> None:

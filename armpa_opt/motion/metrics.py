@@ -64,7 +64,9 @@ def make_path(problem: LegProblem, x: np.ndarray) -> Path:
     return Path(x=x.copy(), control=control, points=ev.points[0], times=ev.kin.times[0])
 
 
-def dense_evaluation(problem: LegProblem, x: np.ndarray, spacing: float | None = None) -> Evaluation:
+def dense_evaluation(
+    problem: LegProblem, x: np.ndarray, spacing: float | None = None
+) -> Evaluation:
     """Evaluate ``x`` on a resampling with about ``spacing`` metres between samples.
 
     The default spacing is half a map cell (5 m without a map).

@@ -173,6 +173,10 @@ class LegProblem:
         return replace(self, **changes)
 
 
+def _fmt(p: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in p) + ")"
+
+
 def _as_point(p: object, name: str) -> np.ndarray:
     try:
         arr = np.asarray(p, dtype=float).reshape(-1)
@@ -237,12 +241,14 @@ def make_leg_problem(
     if kinematics not in MODELS:
         raise ConfigError("kinematics", f"must be one of {', '.join(MODELS)}, got {kinematics!r}")
     if objective not in OBJECTIVES:
-        raise ConfigError("objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+        raise ConfigError(
+            "objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}"
+        )
     if not math.isfinite(t0):
         raise ConfigError("t0", "start time must be finite")
     if float(np.linalg.norm(b - a)) < MIN_LEG_LENGTH:
         raise InputError(
-            f"zero-length leg: start {tuple(a)} and goal {tuple(b)} are less than "
+            f"zero-length leg: start {_fmt(a)} and goal {_fmt(b)} are less than "
             f"{MIN_LEG_LENGTH:g} m apart"
         )
     for p, nm in ((a, "start"), (b, "goal")):

@@ -309,3 +309,15 @@ def simulate_leg(
         min_clearance_coast=float(clr_c.min()), min_clearance_obstacles=float(clr_o.min()),
         truth=truth, cpu_time=cpu, evaluations=evals,
     )
+
+
+def evaluations_to_reach(result: SolveResult, target: float) -> float:
+    """Cost evaluations a population solver needed to reach ``target`` (``inf`` if never).
+
+    Reads the ``evaluation_trace`` (cumulative evaluations, best cost) the book's
+    engines record per generation.
+    """
+    for evals, best in result.extra.get("evaluation_trace", ()):
+        if best <= target:
+            return float(evals)
+    return math.inf

@@ -116,7 +116,7 @@ class Scenario:
 
     def simulate(self, solver, *, budget: int | None = None, update_period: float | None = None,
                  replan_solver=None, **options: Any):
-        """Execute the leg with online re-planning (see :func:`~armpa_opt.motion.replan.simulate_leg`)."""
+        """Execute the leg with online re-planning (:func:`.replan.simulate_leg`)."""
         from armpa_opt.motion.replan import simulate_leg
 
         period = update_period or self.config.update_period / 2.0

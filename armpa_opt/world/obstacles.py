@@ -309,13 +309,16 @@ def generate_leg_obstacles(
     grid: object | None = None, t0: float = 0.0, horizon: float = 3600.0,
     radius_range: tuple[float, float] = (40.0, 120.0), radius_sigma_max: float = 20.0,
     growth_max: float = 0.02, offset_frac: float = 0.1, self_speed_sigma: float = 0.3,
+    end_clearance: float = 50.0,
 ) -> ObstacleSet:
     """Draw the book's uncertain obstacles around a leg ``a → b`` (6-4, 6-5).
 
     Centres lie at a uniform fraction in [0.2, 0.8] of the leg plus a Gaussian
     offset of ``offset_frac × leg length`` per horizontal axis (depth: the leg's
     depth there plus ``N(0, 10 m)``, clipped to [0, 100]); when ``grid`` is given,
-    centres on non-water cells are redrawn (up to 50 tries). The nominal radius is
+    centres on non-water cells, or whose boundary comes within ``end_clearance`` of
+    either end of the leg, are redrawn (up to 50 tries; an obstacle that finds no
+    place, as on a very short leg, is left out). The nominal radius is
     ``U(radius_range)``, its uncertainty ``σ_r ~ U(0, radius_sigma_max)``; the 98 %
     boundary at ``t0`` is ``r̄ + Z98·σ_r`` and grows at ``U(0, growth_max)`` m/s.
     Buoyant objects drift with ``current`` plus a self-propelled horizontal
@@ -336,6 +339,7 @@ def generate_leg_obstacles(
         growth_max: Largest boundary growth rate, m/s.
         offset_frac: Standard deviation of the centre offset as a fraction of the leg.
         self_speed_sigma: Scale of the self-propelled speed, m/s.
+        end_clearance: Gap kept between an obstacle's initial boundary and the leg's ends, m.
     """
     pa = as_points(a, 3, "a").reshape(3)
     pb = as_points(b, 3, "b").reshape(3)
@@ -345,24 +349,31 @@ def generate_leg_obstacles(
     length = float(np.linalg.norm((pb - pa)[:2]))
     sigma = max(offset_frac * length, 1.0)
 
-    def draw_centre() -> np.ndarray:
+    def draw_centre(boundary: float) -> np.ndarray | None:
+        # the leg's own end points must stay outside the boundary (with a margin):
+        # an obstacle sitting on a waypoint leaves no collision-free way to reach it
+        keep_off = boundary + end_clearance
         for _ in range(50):
             s = gen.uniform(0.2, 0.8)
             # (6-4) centre between the leg's ends with a Gaussian offset
             c = pa + s * (pb - pa)
             c = c + np.array([gen.normal(0, sigma), gen.normal(0, sigma), gen.normal(0, 10.0)])
             c[2] = min(max(c[2], 0.0), 100.0)
+            if min(np.linalg.norm((c - pa)[:2]), np.linalg.norm((c - pb)[:2])) < keep_off:
+                continue
             if grid is None or bool(grid.is_water(c[:2])):  # type: ignore[attr-defined]
                 return c
-        return c
+        return None
 
     statics, floats = [], []
     for i in range(n_static + n_buoyant):
-        c = draw_centre()
         r_bar = gen.uniform(*radius_range)
         sigma_r = gen.uniform(0.0, radius_sigma_max)
         growth = gen.uniform(0.0, growth_max)
         boundary = r_bar + Z98 * sigma_r  # (6-4) uncertain radius → 98 % boundary
+        c = draw_centre(boundary)
+        if c is None:  # leg too short for this obstacle to sit between its ends
+            continue
         if i < n_static:
             statics.append(Obstacle.static(c, boundary, growth, t0))
         else:

@@ -1,7 +1,8 @@
 """Exact orienteering baseline as a MIP with MTZ subtour elimination (OR-Tools).
 
 Variables: x_ab in {0, 1} per kept arc, y_i in {0, 1} per node (visited),
-u_i >= 0 the position of node i on the route (Miller-Tucker-Zemlin).
+and Miller-Tucker-Zemlin potentials that grow along used arcs: arrival times
+a_i in [0, T_nabla] (default, tighter) or visit positions u_i in [0, k-1].
 The model is solved through ``pywraplp`` with SCIP (default), HiGHS or CBC.
 """
 
@@ -94,7 +95,6 @@ class MIPSolver(MissionSolver):
         n = len(data.nodes)
         x = [solver.BoolVar(f"x_{a}_{b}") for a, b in data.arcs]
         y = {i: solver.BoolVar(f"y_{i}") for i in data.nodes}
-        u = {i: solver.NumVar(0.0, n - 1, f"u_{i}") for i in data.nodes}
         out_arcs: dict[int, list] = {i: [] for i in data.nodes}
         in_arcs: dict[int, list] = {i: [] for i in data.nodes}
         for (a, b), var in zip(data.arcs, x, strict=True):
@@ -123,6 +123,7 @@ class MIPSolver(MissionSolver):
                 big = data.budget + float(t)
                 solver.Add(arr[b] >= arr[a] + float(t) - big * (1 - var))
         else:
+            u = {i: solver.NumVar(0.0, n - 1, f"u_{i}") for i in data.nodes}
             solver.Add(u[s] == 0)
             for (a, b), var in lit.items():
                 solver.Add(u[b] >= u[a] + 1 - n * (1 - var))

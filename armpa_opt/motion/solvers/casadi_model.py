@@ -142,7 +142,11 @@ def clearance_function(problem: LegProblem, method: str = "bspline") -> ca.Funct
         return None
     clr = np.asarray(grid.clearance)
     xs, ys = grid.x_centres, grid.y_centres
-    stride = max(int(np.ceil(max(len(xs), len(ys)) / MAX_INTERP_CELLS)), 1)
+    # "linear" on the full grid is exactly the bilinear field the numpy cost reads;
+    # "bspline" is smoother but subsampled to keep its construction cheap
+    stride = 1 if method == "linear" else max(
+        int(np.ceil(max(len(xs), len(ys)) / MAX_INTERP_CELLS)), 1
+    )
     if stride > 1:
         xs, ys, clr = xs[::stride], ys[::stride], clr[::stride, ::stride]
     if len(xs) < 2 or len(ys) < 2:

@@ -21,8 +21,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numpy as np
-
 from armpa_opt.motion.problem import LegProblem
 from armpa_opt.motion.solvers.base import (
     MotionSolver,

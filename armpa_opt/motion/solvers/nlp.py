@@ -84,7 +84,7 @@ class NLPConfig(MotionSolverConfig):
     max_iter: int = 300
     tol: float = 1e-8
     hessian: str = "limited-memory"
-    coast_interpolant: str = "bspline"
+    coast_interpolant: str = "linear"
     min_speed_fraction: float = 0.1
     current_mode: str = "piecewise"
 

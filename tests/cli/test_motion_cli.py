@@ -1,0 +1,69 @@
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from armpa_opt.cli.common import run_guarded
+from armpa_opt.cli.main import app
+
+
+def run(args, capsys):
+    import sys
+
+    old = sys.argv
+    sys.argv = ["armpa", *args]
+    try:
+        code = run_guarded(app)
+    finally:
+        sys.argv = old
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_zermelo_json(capsys):
+    code, out, err = run(["motion", "solve", "--solver", "nlp-ipopt", "--start", "0,0,50",
+                          "--goal", "1000,0,50", "--speed", "2", "--current", "shear:k=0.002",
+                          "--map", "none", "--kinematics", "crab", "--json"], capsys)
+    assert code == 0, err
+    row = json.loads(out)
+    for key in ("solver", "status", "path_time", "length", "collision_free", "violations",
+                "cost", "wall_time", "cpu_time", "evaluations"):
+        assert key in row
+    assert abs(row["path_time"] - 481.94) / 481.94 < 0.005
+    assert row["violations"]["sway"] == 0.0
+
+
+def test_scenario_with_plot(tmp_path, capsys):
+    fig = tmp_path / "leg.png"
+    code, out, err = run(["motion", "solve", "--solver", "pso", "--scenario", "ch6-s1",
+                          "--seed", "1", "--plot", str(fig), "--3d"], capsys)
+    assert code == 0, err
+    assert fig.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--start", "8275,1485,30", "--goal", "5000,5000,30"], "start"),
+        (["--start", "500,500,30", "--goal", "20000,500,30"], "outside the map"),
+        (["--start", "0,0,30", "--goal", "0,0,30", "--map", "none"], "zero-length"),
+        (["--start", "0,0,30", "--goal", "900,0,30", "--map", "none",
+          "--current", "uniform:u=3"], "unreachable"),
+        (["--start", "0,0,30", "--goal", "900,0,30", "--map", "none",
+          "--current", "shear:k=abc"], "--current"),
+        (["--start", "0,0,30", "--goal", "900,0,30", "--map", "none",
+          "--current", "tide:k=1"], "--current"),
+        (["--start", "0,0", "--goal", "900,0,30", "--map", "none"], "--start"),
+        (["--solver", "nope", "--start", "0,0,30", "--goal", "900,0,30"], "unknown motion"),
+        (["--scenario", "ch9"], "scenario"),
+    ],
+)
+def test_bad_input_exits_cleanly(args, message, capsys):
+    code, out, err = run(["motion", "solve", *args], capsys)
+    assert code == 2
+    assert message in err and "Traceback" not in err
+
+
+def test_list_solvers():
+    res = CliRunner().invoke(app, ["motion", "solvers"])
+    assert res.exit_code == 0 and "nlp-ipopt" in res.output

@@ -1,0 +1,100 @@
+"""``armpa run`` as a user runs it."""
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+SMALL = textwrap.dedent(
+    """
+    seed = 4
+    [network]
+    nodes_min = 12
+    nodes_max = 14
+    n_tasks = 10
+    budget = 9000.0
+    [loop]
+    samples = 40
+    update_period = 300.0
+    [solvers]
+    mission = "de"
+    motion = "de"
+    [solvers.mission_options]
+    pop_size = 20
+    iterations = 15
+    [solvers.motion_options]
+    pop_size = 16
+    iterations = 12
+    [world.map]
+    source = "synthetic"
+    width_km = 5.0
+    height_km = 5.0
+    land_fraction = 0.08
+    [world.current]
+    kind = "uniform"
+    u = 0.2
+    v = 0.1
+    [world.obstacles]
+    n_static = 0
+    n_buoyant = 0
+    """
+)
+
+
+def armpa(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "armpa_opt.cli.main", *args],
+        capture_output=True, text=True, cwd=cwd, timeout=600,
+    )
+
+
+def test_run_writes_table_figure_and_json(tmp_path):
+    cfg = tmp_path / "small.toml"
+    cfg.write_text(SMALL)
+    out = tmp_path / "out"
+    proc = armpa("run", "--config", str(cfg), "--out", str(out), "--json")
+    assert "Traceback" not in proc.stderr
+    data = json.loads(proc.stdout)
+    for key in ("success", "route_time", "budget", "remaining", "nodes", "tasks", "weight",
+                "mission_replans", "motion_replans", "collisions", "cpu_mission",
+                "cpu_motion", "total_cost", "events"):
+        assert key in data
+    assert proc.returncode == (0 if data["success"] else 1)
+    assert data["route_time"] <= data["budget"] or not data["success"]
+    assert (out / "mission.png").stat().st_size > 10_000
+    assert "Resultant route" in (out / "table_7_1.md").read_text()
+    saved = json.loads((out / "mission.json").read_text())
+    assert saved["route"] == data["route"]
+    assert data["events"][0]["kind"] == "mission_plan"
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["run", "--mission-solver", "cplex"], "unknown mission solver 'cplex'"),
+        (["run", "--motion-solver", "rrt"], "unknown motion solver 'rrt'"),
+        (["run", "--config", "missing.toml"], "not found"),
+    ],
+)
+def test_run_bad_input_gives_one_clear_error(args, needle, tmp_path):
+    proc = armpa(*args, "--out", str(tmp_path / "o"), cwd=tmp_path)
+    assert proc.returncode == 2
+    assert needle in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_run_config_with_budget_too_small(tmp_path):
+    cfg = tmp_path / "tight.toml"
+    cfg.write_text(SMALL.replace("budget = 9000.0", "budget = 5.0"))
+    proc = armpa("run", "--config", str(cfg), "--out", str(tmp_path / "o"))
+    assert proc.returncode == 2
+    assert "budget" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_run_config_with_misspelt_key(tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(SMALL.replace("nodes_min", "node_min"))
+    proc = armpa("run", "--config", str(cfg), "--out", str(tmp_path / "o"))
+    assert proc.returncode == 2
+    assert "node_min" in proc.stderr and "Traceback" not in proc.stderr

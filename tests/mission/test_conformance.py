@@ -1,0 +1,174 @@
+"""Every registered mission solver against brute-force optima on tiny networks."""
+
+import dataclasses
+import math
+
+import pytest
+
+from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.registry import UnknownNameError
+from armpa_opt.core.result import SolveResult, Status
+from armpa_opt.mission import MissionProblem, check_structure
+from armpa_opt.mission.solvers import REGISTRY, get_solver
+
+from .conftest import small_network, toy_network
+
+ALL = list(REGISTRY)
+EXACT = REGISTRY.names(lambda c: c.exact)
+HEURISTIC = REGISTRY.names(lambda c: not c.exact)
+STOCHASTIC = REGISTRY.names(lambda c: c.stochastic)
+FAST = {"iterations": 30}  # fewer generations keep the conformance runs short
+
+INSTANCES = [toy_network(40.0)] + [small_network(s, k) for s, k in ((1, 8), (2, 10), (3, 11), (4, 12))]
+_OPT: dict = {}
+
+
+def solver(name: str):
+    cls = REGISTRY.get(name)
+    fields = {f.name for f in dataclasses.fields(cls.Config)}
+    if cls.stochastic and "iterations" in fields:
+        return cls(**FAST)
+    if cls.stochastic:  # engine-backed configs take engine fields directly
+        return cls(**FAST)
+    return cls()
+
+
+def optimum(i: int, objective: str) -> SolveResult:
+    key = (i, objective)
+    if key not in _OPT:
+        _OPT[key] = get_solver("brute-force").solve(MissionProblem(INSTANCES[i], objective))
+    return _OPT[key]
+
+
+def test_registry_lists_every_solver():
+    assert set(ALL) >= {"de", "pso", "bbo", "nsga2", "nsga3", "milp-cpsat", "milp-mip",
+                        "milp-cvxpy", "knapsack-bound", "brute-force"}
+    assert set(EXACT) == {"milp-cpsat", "milp-mip", "milp-cvxpy", "brute-force"}
+    for name in ALL:
+        cls = REGISTRY.get(name)
+        assert cls.name == name and cls.layer == "mission"
+        assert dataclasses.is_dataclass(cls.Config) and cls.Config.__dataclass_params__.frozen
+        assert set(cls.objectives) <= {"orienteering", "book"} and cls.objectives
+
+
+def test_unknown_solver_lists_names():
+    with pytest.raises(UnknownNameError, match="registered: bbo, brute-force"):
+        REGISTRY.get("simplex")
+
+
+@pytest.mark.parametrize("i", range(len(INSTANCES)))
+@pytest.mark.parametrize("name", EXACT)
+def test_exact_solvers_hit_the_optimum(name, i):
+    best = optimum(i, "orienteering")
+    res = solver(name).solve(MissionProblem(INSTANCES[i]), seed=0)
+    assert res.status is Status.OPTIMAL
+    assert res.objective == pytest.approx(best.objective, rel=1e-9)
+    assert check_structure(INSTANCES[i], res.solution) == []
+    assert res.metrics["feasible"]
+    if math.isfinite(res.bound):
+        assert res.bound >= res.objective - 1e-6
+        assert res.gap <= 1e-4
+
+
+@pytest.mark.parametrize("i", range(len(INSTANCES)))
+@pytest.mark.parametrize("name", HEURISTIC)
+def test_heuristics_return_valid_routes(name, i):
+    best = optimum(i, "orienteering")
+    res = solver(name).solve(MissionProblem(INSTANCES[i]), seed=0)
+    assert res.status in (Status.FEASIBLE, Status.OPTIMAL)
+    assert check_structure(INSTANCES[i], res.solution) == []
+    assert res.metrics["feasible"]
+    assert res.objective <= best.objective + 1e-9  # nobody beats the proven optimum
+    assert res.stats.wall_time > 0 and res.stats.cpu_time >= 0
+    if name == "knapsack-bound":
+        assert res.bound >= best.objective - 1e-9
+
+
+@pytest.mark.parametrize("i", [0, 2, 4])
+@pytest.mark.parametrize("name", REGISTRY.names(lambda c: "book" in c.objectives))
+def test_book_objective(name, i):
+    best = optimum(i, "book")
+    res = solver(name).solve(MissionProblem(INSTANCES[i], "book"), seed=0)
+    assert res.sense == "min"
+    assert check_structure(INSTANCES[i], res.solution) == []
+    assert res.objective == pytest.approx(res.metrics["cost"])
+    if res.metrics["feasible"]:
+        assert res.objective >= best.objective - 1e-9
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_budget_too_small_is_infeasible_not_an_error(name):
+    net = INSTANCES[2]
+    tight = net.replace(budget=0.5 * net.shortest_time())
+    res = solver(name).solve(MissionProblem(tight), seed=0)
+    assert res.status is Status.INFEASIBLE
+    assert not res.status.has_solution
+
+
+@pytest.mark.parametrize("name", STOCHASTIC)
+def test_same_seed_same_result_other_seed_other_run(name):
+    net = small_network(7, 30, frac=0.2)
+    s = solver(name)
+    a, b, c = (s.solve(MissionProblem(net), seed=x) for x in (5, 5, 6))
+    assert a.solution == b.solution and a.objective == b.objective
+    assert a.stats.history == b.stats.history
+    assert (a.stats.history, a.solution) != (c.stats.history, c.solution)
+
+
+@pytest.mark.parametrize("name", [n for n in ALL if n != "brute-force"])
+def test_time_limit_is_accepted(name):
+    res = solver(name).solve(MissionProblem(small_network(9, 25)), seed=0, time_limit=5.0)
+    assert res.status in (Status.OPTIMAL, Status.FEASIBLE, Status.TIME_LIMIT)
+    assert check_structure(small_network(9, 25), res.solution) == []
+
+
+def test_bad_solver_setup():
+    with pytest.raises(ConfigError, match="objective"):
+        get_solver("milp-cpsat").solve(MissionProblem(INSTANCES[0], "book"))
+    with pytest.raises(ConfigError, match="time_limit"):
+        get_solver("de").solve(INSTANCES[0], time_limit=-1.0)
+    with pytest.raises(InputError, match="at most 12"):
+        get_solver("brute-force").solve(small_network(1, 20))
+    with pytest.raises(ConfigError, match="pop_size"):
+        get_solver("de", pop_size=1)
+    with pytest.raises(ConfigError, match="objective"):
+        MissionProblem(INSTANCES[0], "fastest")
+
+
+def test_metaheuristic_overrides_reach_the_engine():
+    s = get_solver("pso", pop_size=20, iterations=5, c1=1.0)
+    assert s.config.engine.pop_size == 20 and s.config.engine.c1 == 1.0
+    res = s.solve(INSTANCES[1], seed=1)
+    assert res.stats.iterations == 5
+
+
+def test_moo_returns_a_pareto_set():
+    res = solver("nsga2").solve(MissionProblem(INSTANCES[4]), seed=0)
+    pareto = res.extra["pareto"]
+    assert pareto and any(p["route"] == res.solution for p in pareto)
+    chosen = min((p for p in pareto if p["feasible"]), key=lambda p: p["cost"])
+    assert res.metrics["cost"] == pytest.approx(chosen["cost"])
+
+
+def test_hints_seed_the_search():
+    net = small_network(2, 30)
+    opt = get_solver("milp-cpsat").solve(net)
+    hinted = MissionProblem(net, hints=(opt.solution, (0, 99)))
+    assert hinted.hints == (opt.solution,)  # invalid hint dropped
+    res = get_solver("de", iterations=1).solve(hinted, seed=0)
+    assert res.objective == pytest.approx(opt.objective)
+    assert get_solver("milp-cpsat").solve(hinted).objective == pytest.approx(opt.objective)
+
+
+def test_restricted_network_replans(water):
+    net = small_network(5, 25)
+    plan = get_solver("milp-cpsat").solve(net)
+    route = plan.solution
+    j = route[1]
+    spent = net.time_matrix[route[0], j]
+    sub = net.restrict(start=j, budget=net.budget - spent, removed_edges=[route[:2]],
+                       removed_nodes=[route[0]])
+    res = get_solver("milp-cpsat").solve(sub)
+    assert res.solution[0] == j and route[0] not in res.solution
+    # the rest of the old plan is still feasible, so the re-plan is at least as good
+    assert res.objective >= plan.objective - net.weight_matrix[route[0], j] - 1e-6
