@@ -41,15 +41,19 @@ def main() -> None:
         for seed in range(args.first_seed, args.first_seed + args.seeds):
             if (mission, motion, seed) in done:
                 continue
-            _, _, harness = build_mission(cfg, seed=seed, mission_solver=mission,
-                                          motion_solver=motion)
+            _, _, harness = build_mission(
+                cfg, seed=seed, mission_solver=mission, motion_solver=motion
+            )
             res = harness.run(seed=seed)
             row = res.summary()
             with out.open("a") as fh:
                 fh.write(json.dumps(row) + "\n")
-            print(f"{pair} seed {seed}: success={res.success} T_R={res.route_time:.0f} "
-                  f"replans={res.mission_replans}/{res.motion_replans} "
-                  f"cpu={res.cpu_mission:.1f}+{res.cpu_motion:.1f}", flush=True)
+            print(
+                f"{pair} seed {seed}: success={res.success} T_R={res.route_time:.0f} "
+                f"replans={res.mission_replans}/{res.motion_replans} "
+                f"cpu={res.cpu_mission:.1f}+{res.cpu_motion:.1f}",
+                flush=True,
+            )
     print(table([json.loads(x) for x in out.read_text().splitlines()]))
 
 
@@ -63,7 +67,10 @@ def table(rows: list[dict]) -> str:
     pairs = sorted({(r["mission_solver"], r["motion_solver"]) for r in rows})
     for m, n in pairs:
         rs = [r for r in rows if (r["mission_solver"], r["motion_solver"]) == (m, n)]
-        mean = lambda k: statistics.fmean(r[k] for r in rs)  # noqa: E731
+
+        def mean(k: str, rs: list[dict] = rs) -> float:
+            return statistics.fmean(r[k] for r in rs)
+
         lines.append(
             f"| {m} × {n} | {len(rs)} | {sum(r['success'] for r in rs) / len(rs):.0%} | "
             f"{mean('weight'):.1f} | {mean('tasks'):.1f} | "

@@ -11,8 +11,8 @@ import sys
 import typer
 
 from armpa_opt.cli import mission, motion, world
-from armpa_opt.cli.run import run
 from armpa_opt.cli.common import run_guarded
+from armpa_opt.cli.run import run
 
 app = typer.Typer(
     name="armpa",

@@ -32,9 +32,14 @@ def run(
 
     cfg = read_config(config)
     if concurrent is not None:
-        cfg = cfg.model_copy(update={"loop": cfg.loop.model_copy(update={"concurrent": concurrent})})
+        cfg = cfg.model_copy(
+            update={"loop": cfg.loop.model_copy(update={"concurrent": concurrent})}
+        )
     world, network, harness = build_mission(
-        cfg, seed=seed, mission_solver=mission_solver, motion_solver=motion_solver,
+        cfg,
+        seed=seed,
+        mission_solver=mission_solver,
+        motion_solver=motion_solver,
         base_dir=config.parent if config else None,
     )
     out.mkdir(parents=True, exist_ok=True)
@@ -43,7 +48,8 @@ def run(
     console.print(
         f"[bold]ARMPA[/]: {network.n_nodes} waypoints, {network.n_tasks} tasks, "
         f"T_nabla = {network.budget:.0f} s, mission [cyan]{harness.mission_name}[/] x motion "
-        f"[cyan]{harness.motion_name}[/], seed {run_seed}", highlight=False,
+        f"[cyan]{harness.motion_name}[/], seed {run_seed}",
+        highlight=False,
     )
     with console.status("planning ...") as status:
 
@@ -65,9 +71,13 @@ def run(
         console.print(
             f"weight {result.weight:.1f}, tasks {result.tasks}, remaining "
             f"{result.remaining:.0f} s, collisions {result.collisions}, CPU mission "
-            f"{result.cpu_mission:.1f} s / motion {result.cpu_motion:.1f} s", highlight=False,
+            f"{result.cpu_mission:.1f} s / motion {result.cpu_motion:.1f} s",
+            highlight=False,
         )
-        console.print(f"wrote {out / 'mission.json'}, {out / 'table_7_1.md'}"
-                      + (f", {out / 'mission.png'}" if plot else ""), highlight=False)
+        console.print(
+            f"wrote {out / 'mission.json'}, {out / 'table_7_1.md'}"
+            + (f", {out / 'mission.png'}" if plot else ""),
+            highlight=False,
+        )
     if not result.success:
         raise typer.Exit(1)

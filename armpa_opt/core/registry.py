@@ -42,9 +42,7 @@ class Registry(Generic[T]):
             return self._entries[name]
         except KeyError:
             known = ", ".join(sorted(self._entries))
-            raise UnknownNameError(
-                f"unknown {self.kind} {name!r}; registered: {known}"
-            ) from None
+            raise UnknownNameError(f"unknown {self.kind} {name!r}; registered: {known}") from None
 
     def names(self, where: Callable[[T], bool] | None = None) -> list[str]:
         """Sorted names, optionally only those whose entry satisfies ``where``."""

@@ -17,7 +17,7 @@ class Status(Enum):
     FEASIBLE = "feasible"
     """A solution satisfying every constraint, optimality not proven."""
     INFEASIBLE = "infeasible"
-    """Proven that no feasible solution exists, or none was found that satisfies the constraints."""
+    """Proven that no feasible solution exists, or none satisfying the constraints was found."""
     TIME_LIMIT = "time_limit"
     """The time limit was hit; ``solution`` holds the best feasible point found, if any."""
     ITERATION_LIMIT = "iteration_limit"

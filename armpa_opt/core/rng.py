@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def as_generator(seed: int | np.random.Generator | np.random.SeedSequence | None) -> np.random.Generator:
+def as_generator(
+    seed: int | np.random.Generator | np.random.SeedSequence | None,
+) -> np.random.Generator:
     """Return a generator for ``seed`` (an existing generator is passed through)."""
     if isinstance(seed, np.random.Generator):
         return seed

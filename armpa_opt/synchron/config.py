@@ -34,7 +34,9 @@ class NetworkSection(_Strict):
     @model_validator(mode="after")
     def _range(self) -> NetworkSection:
         if self.nodes_max < self.nodes_min:
-            raise ValueError(f"nodes_max ({self.nodes_max}) must be >= nodes_min ({self.nodes_min})")
+            raise ValueError(
+                f"nodes_max ({self.nodes_max}) must be >= nodes_min ({self.nodes_min})"
+            )
         return self
 
 
@@ -62,10 +64,18 @@ class SolverSection(_Strict):
 
 def chapter7_world() -> WorldConfig:
     """The world of the book's chapter-7 missions (``formulations/armpa_ch7.toml``)."""
-    return WorldConfig.model_validate({
-        "obstacles": {"n_static": 1, "n_buoyant": 1, "radius_min": 40.0, "radius_max": 100.0,
-                      "sonar_range": 600.0, "sonar_noise": 5.0},
-    })
+    return WorldConfig.model_validate(
+        {
+            "obstacles": {
+                "n_static": 1,
+                "n_buoyant": 1,
+                "radius_min": 40.0,
+                "radius_max": 100.0,
+                "sonar_range": 600.0,
+                "sonar_noise": 5.0,
+            },
+        }
+    )
 
 
 class ArmpaConfig(_Strict):
@@ -120,19 +130,29 @@ def build_mission(
     rng = np.random.default_rng(_child(root, 1))
     n = int(rng.integers(cfg.network.nodes_min, cfg.network.nodes_max + 1))
     net = generate_network(
-        world.grid, n_nodes=n, seed=rng, budget=cfg.network.budget,
-        speed=world.vehicle.speed, n_tasks=cfg.network.n_tasks,
-        neighbours_mean=cfg.network.neighbours_mean, neighbours_sd=cfg.network.neighbours_sd,
+        world.grid,
+        n_nodes=n,
+        seed=rng,
+        budget=cfg.network.budget,
+        speed=world.vehicle.speed,
+        n_tasks=cfg.network.n_tasks,
+        neighbours_mean=cfg.network.neighbours_mean,
+        neighbours_sd=cfg.network.neighbours_sd,
     )
     loop = cfg.loop
     sync_cfg = SynchronConfig(
-        objective=loop.objective, late_tolerance=loop.late_tolerance,
-        update_period=loop.update_period, replan_iterations=loop.replan_iterations,
+        objective=loop.objective,
+        late_tolerance=loop.late_tolerance,
+        update_period=loop.update_period,
+        replan_iterations=loop.replan_iterations,
         mission_time_limit=loop.mission_time_limit,
-        kinematics=loop.kinematics, samples=loop.samples, concurrent=loop.concurrent,
+        kinematics=loop.kinematics,
+        samples=loop.samples,
+        concurrent=loop.concurrent,
     )
     harness = Synchron(
-        world, net,
+        world,
+        net,
         mission_solver=mission_solver or cfg.solvers.mission,
         motion_solver=motion_solver or cfg.solvers.motion,
         config=sync_cfg,

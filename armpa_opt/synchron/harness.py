@@ -76,7 +76,9 @@ class SynchronConfig:
 
     def __post_init__(self) -> None:
         if self.objective not in ("book", "orienteering"):
-            raise ConfigError("objective", f"must be 'book' or 'orienteering', got {self.objective!r}")
+            raise ConfigError(
+                "objective", f"must be 'book' or 'orienteering', got {self.objective!r}"
+            )
         for name in ("late_tolerance", "cpu_weight"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -146,7 +148,9 @@ class Synchron:
     # ------------------------------------------------------------------ mission layer
     def _plan(self, net: OperationNetwork, hint: tuple[int, ...], index: int) -> SolveResult:
         problem = MissionProblem(
-            net, objective=self.config.objective, phi=self.config.phi,
+            net,
+            objective=self.config.objective,
+            phi=self.config.phi,
             hints=(hint,) if len(hint) > 1 else (),
         )
         return self.mission.solve(
@@ -162,16 +166,30 @@ class Synchron:
         rng = np.random.default_rng(_seed(self._root, 3, leg))
         sensed = self.world.sonar.sense(truth, a, t0, rng)
         problem = make_leg_problem(
-            a, b, t0=t0, grid=self.world.grid, current=self.world.current, obstacles=sensed,
-            vehicle=self.world.vehicle, kinematics=self.config.kinematics,
+            a,
+            b,
+            t0=t0,
+            grid=self.world.grid,
+            current=self.world.current,
+            obstacles=sensed,
+            vehicle=self.world.vehicle,
+            kinematics=self.config.kinematics,
             samples=self.config.samples,
         )
         return self.motion.solve(problem, seed=_seed(self._root, 4, leg))
 
     def _fly(self, leg: int, a, b, t0: float, truth, initial: SolveResult | None) -> LegExecution:
         return simulate_leg(
-            self.world, a, b, t0, self.motion, self.world.sonar, self.config.update_period,
-            rng=_seed(self._root, 1, leg), truth=truth, initial=initial,
+            self.world,
+            a,
+            b,
+            t0,
+            self.motion,
+            self.world.sonar,
+            self.config.update_period,
+            rng=_seed(self._root, 1, leg),
+            truth=truth,
+            initial=initial,
             budget=self.config.replan_iterations,
             problem_options={"kinematics": self.config.kinematics, "samples": self.config.samples},
         )
@@ -195,6 +213,7 @@ class Synchron:
             events.append(event)
             if on_event is not None:
                 on_event(event)
+
         plans: list[PlanRecord] = []
         legs: list[LegRecord] = []
         pos = net0.positions
@@ -211,43 +230,93 @@ class Synchron:
             nonlocal cpu_mission, fallback
             remaining = net0.budget - t
             try:
-                net = net0.restrict(start=node, budget=max(remaining, 1e-6),
-                                    removed_edges=traversed,
-                                    removed_nodes=[n for n in set(flown) if n != node])
+                net = net0.restrict(
+                    start=node,
+                    budget=max(remaining, 1e-6),
+                    removed_edges=traversed,
+                    removed_nodes=[n for n in set(flown) if n != node],
+                )
             except ArmpaError as exc:
                 emit(Event(t, EventKind.FAILURE, node, {"reason": str(exc)}))
                 return None
             res = self._plan(net, hint, len(plans)) if len(plans) < cfg.max_mission_plans else None
             if res is not None:
                 cpu_mission += res.stats.cpu_time
-            if res is not None and res.status.has_solution and res.metrics.get("remaining", -1) >= 0:
+            if (
+                res is not None
+                and res.status.has_solution
+                and res.metrics.get("remaining", -1) >= 0
+            ):
                 route = tuple(int(n) for n in res.solution)
                 kind = EventKind.MISSION_PLAN if not plans else EventKind.MISSION_REPLAN
-                plans.append(PlanRecord(
-                    index=len(plans), start=node, start_time=t, budget=remaining, route=route,
-                    route_time=float(res.metrics["route_time"]),
-                    weight=float(res.metrics["weight"]), cost=float(res.metrics["cost"]),
-                    status=res.status.value, cpu_time=res.stats.cpu_time, reason=reason,
-                ))
-                emit(Event(t, kind, node, {
-                    "reason": reason, "route": list(route), "budget": remaining,
-                    "route_time": float(res.metrics["route_time"]), "cpu": res.stats.cpu_time,
-                }))
+                plans.append(
+                    PlanRecord(
+                        index=len(plans),
+                        start=node,
+                        start_time=t,
+                        budget=remaining,
+                        route=route,
+                        route_time=float(res.metrics["route_time"]),
+                        weight=float(res.metrics["weight"]),
+                        cost=float(res.metrics["cost"]),
+                        status=res.status.value,
+                        cpu_time=res.stats.cpu_time,
+                        reason=reason,
+                    )
+                )
+                emit(
+                    Event(
+                        t,
+                        kind,
+                        node,
+                        {
+                            "reason": reason,
+                            "route": list(route),
+                            "budget": remaining,
+                            "route_time": float(res.metrics["route_time"]),
+                            "cpu": res.stats.cpu_time,
+                        },
+                    )
+                )
                 return route
             # nothing fits the time left: fastest way to D, tasks skipped
             fallback = True
             g = net.graph
             route = tuple(nx.dijkstra_path(g, node, net0.end, weight="length"))
-            travel = sum(net0.lengths[net0.edge_index[(u, v)]] for u, v in zip(route, route[1:], strict=False)) / net0.speed
-            plans.append(PlanRecord(
-                index=len(plans), start=node, start_time=t, budget=remaining, route=route,
-                route_time=travel, weight=0.0, cost=math.nan,
-                status=res.status.value if res is not None else "not_run",
-                cpu_time=res.stats.cpu_time if res is not None else 0.0, reason="fallback",
-            ))
-            emit(Event(t, EventKind.FALLBACK, node, {
-                "route": list(route), "budget": remaining, "travel_time": travel,
-            }))
+            travel = (
+                sum(
+                    net0.lengths[net0.edge_index[(u, v)]]
+                    for u, v in zip(route, route[1:], strict=False)
+                )
+                / net0.speed
+            )
+            plans.append(
+                PlanRecord(
+                    index=len(plans),
+                    start=node,
+                    start_time=t,
+                    budget=remaining,
+                    route=route,
+                    route_time=travel,
+                    weight=0.0,
+                    cost=math.nan,
+                    status=res.status.value if res is not None else "not_run",
+                    cpu_time=res.stats.cpu_time if res is not None else 0.0,
+                    reason="fallback",
+                )
+            )
+            emit(
+                Event(
+                    t,
+                    EventKind.FALLBACK,
+                    node,
+                    {
+                        "route": list(route),
+                        "budget": remaining,
+                        "travel_time": travel,
+                    },
+                )
+            )
             return route
 
         route = new_plan("initial", ())
@@ -272,9 +341,18 @@ class Synchron:
                     initial = self._plan_leg(leg_i, a, b, t, truth)
                 waiting += time.perf_counter() - w0
                 prefetch = None
-                emit(Event(t, EventKind.LEG_START, node, {
-                    "to": j, "expected": expected, "planned_time": _duration(initial),
-                }))
+                emit(
+                    Event(
+                        t,
+                        EventKind.LEG_START,
+                        node,
+                        {
+                            "to": j,
+                            "expected": expected,
+                            "planned_time": _duration(initial),
+                        },
+                    )
+                )
                 if pool is not None and k + 2 < len(route):
                     # plan the next leg while this one is flown (book: layers run concurrently)
                     j2 = route[k + 2]
@@ -286,26 +364,52 @@ class Synchron:
                 cpu_motion += ex.cpu_time
                 for ev in ex.events:
                     if ev.reason != "initial" and ev.adopted:
-                        emit(Event(ev.time, EventKind.MOTION_REPLAN, j, {
-                            "reason": ev.reason, "previous_cost": ev.previous_cost,
-                            "new_cost": ev.new_cost,
-                        }))
+                        emit(
+                            Event(
+                                ev.time,
+                                EventKind.MOTION_REPLAN,
+                                j,
+                                {
+                                    "reason": ev.reason,
+                                    "previous_cost": ev.previous_cost,
+                                    "new_cost": ev.new_cost,
+                                },
+                            )
+                        )
                 t_arrive = t + ex.path_time
                 if not ex.collision_free:
-                    emit(Event(t_arrive, EventKind.COLLISION, j, {
-                        "min_clearance_coast": ex.min_clearance_coast,
-                        "min_clearance_obstacles": ex.min_clearance_obstacles,
-                    }))
+                    emit(
+                        Event(
+                            t_arrive,
+                            EventKind.COLLISION,
+                            j,
+                            {
+                                "min_clearance_coast": ex.min_clearance_coast,
+                                "min_clearance_obstacles": ex.min_clearance_obstacles,
+                            },
+                        )
+                    )
                 emit(Event(t_arrive, EventKind.ARRIVAL, j, {"path_time": ex.path_time}))
                 if do_task:
-                    emit(Event(t_arrive + task_time, EventKind.TASK_DONE, j, {
-                        "edge": [node, j], "duration": task_time,
-                        "weight": float(net0.weights[e]),
-                    }))
+                    emit(
+                        Event(
+                            t_arrive + task_time,
+                            EventKind.TASK_DONE,
+                            j,
+                            {
+                                "edge": [node, j],
+                                "duration": task_time,
+                                "weight": float(net0.weights[e]),
+                            },
+                        )
+                    )
                 # a skipped task earns nothing; an edge without a task its neutral weight
                 earned = 0.0 if (net0.has_task[e] and not do_task) else float(net0.weights[e])
-                legs.append(_leg_record(len(plans) - 1, node, j, t, ex, task_time, expected,
-                                        earned, do_task))
+                legs.append(
+                    _leg_record(
+                        len(plans) - 1, node, j, t, ex, task_time, expected, earned, do_task
+                    )
+                )
                 t = t_arrive + task_time
                 traversed.append((node, j))
                 node = j
@@ -330,9 +434,17 @@ class Synchron:
         done = [(lg.i, lg.j) for lg in legs if lg.has_task]
         weight = float(sum(lg.weight for lg in legs))  # W_R of what was actually done
         if reached:
-            emit(Event(t, EventKind.SUCCESS if success else EventKind.FAILURE, node, {
-                "route_time": t, "budget": net0.budget,
-            }))
+            emit(
+                Event(
+                    t,
+                    EventKind.SUCCESS if success else EventKind.FAILURE,
+                    node,
+                    {
+                        "route_time": t,
+                        "budget": net0.budget,
+                    },
+                )
+            )
         elif not message:
             message = "the destination was not reached"
         if not success and not message:
@@ -340,14 +452,28 @@ class Synchron:
         result_plans = _with_costs(plans, legs, cfg)
         total = _total_cost(net0, cfg, weight, t, legs, cpu_mission, cpu_motion)
         return MissionResult(
-            success=success, budget=net0.budget, route_time=t, route=route_flown,
-            start=net0.start, end=net0.end, weight=weight, tasks=len(done),
+            success=success,
+            budget=net0.budget,
+            route_time=t,
+            route=route_flown,
+            start=net0.start,
+            end=net0.end,
+            weight=weight,
+            tasks=len(done),
             collisions=sum(lg.collision for lg in legs),
-            mission_solver=self.mission_name, motion_solver=self.motion_name, seed=seed,
-            cpu_mission=cpu_mission, cpu_motion=cpu_motion,
-            wall_time=time.perf_counter() - t_wall, total_cost=total,
-            plans=tuple(result_plans), legs=tuple(legs), events=tuple(events),
-            concurrent=cfg.concurrent, waiting_time=waiting, message=message,
+            mission_solver=self.mission_name,
+            motion_solver=self.motion_name,
+            seed=seed,
+            cpu_mission=cpu_mission,
+            cpu_motion=cpu_motion,
+            wall_time=time.perf_counter() - t_wall,
+            total_cost=total,
+            plans=tuple(result_plans),
+            legs=tuple(legs),
+            events=tuple(events),
+            concurrent=cfg.concurrent,
+            waiting_time=waiting,
+            message=message,
         )
 
 
@@ -367,14 +493,34 @@ def _leg_record(plan, i, j, t0, ex: LegExecution, task_time, expected, weight, h
         for o in ex.truth
     )
     cost = float(ex.initial.metrics.get("cost", ex.path_time)) if ex.initial else ex.path_time
-    viol = {k[len("violation_"):]: float(v) for k, v in ex.initial.metrics.items()
-            if k.startswith("violation_")} if ex.initial else {}
+    viol = (
+        {
+            k[len("violation_") :]: float(v)
+            for k, v in ex.initial.metrics.items()
+            if k.startswith("violation_")
+        }
+        if ex.initial
+        else {}
+    )
     return LegRecord(
-        plan=plan, i=i, j=j, start_time=t0, path_time=ex.path_time, task_time=task_time,
-        expected_time=expected, weight=weight, has_task=has_task,
-        motion_replans=ex.n_replans, motion_cost=cost, collision=not ex.collision_free,
-        violations=viol, cpu_time=ex.cpu_time, path=ex.trajectory, path_times=ex.times,
-        planned_paths=tuple(p.points for p in ex.plans), obstacles=obs,
+        plan=plan,
+        i=i,
+        j=j,
+        start_time=t0,
+        path_time=ex.path_time,
+        task_time=task_time,
+        expected_time=expected,
+        weight=weight,
+        has_task=has_task,
+        motion_replans=ex.n_replans,
+        motion_cost=cost,
+        collision=not ex.collision_free,
+        violations=viol,
+        cpu_time=ex.cpu_time,
+        path=ex.trajectory,
+        path_times=ex.times,
+        planned_paths=tuple(p.points for p in ex.plans),
+        obstacles=obs,
     )
 
 
@@ -400,6 +546,7 @@ def _with_costs(plans, legs, cfg):
     for p in plans:
         mine = [lg for lg in legs if lg.plan == p.index]
         c = p.cost * _motion_factor(mine) + cfg.cpu_weight * (
-            p.cpu_time + sum(lg.cpu_time for lg in mine)) / max(p.budget, 1e-9)
+            p.cpu_time + sum(lg.cpu_time for lg in mine)
+        ) / max(p.budget, 1e-9)
         out.append(replace(p, legs_flown=len(mine), total_cost=float(c)))
     return out

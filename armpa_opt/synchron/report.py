@@ -23,24 +23,28 @@ def table_rows(result: MissionResult) -> list[dict[str, Any]]:
     rows = []
     for p in result.plans:
         motion = sum(lg.cpu_time for lg in result.legs if lg.plan == p.index)
-        rows.append({
-            "mission": _ordinal(p.index),
-            "route_time": p.route_time,
-            "budget": p.budget,
-            "nodes": len(p.route),
-            "total_cost": p.total_cost,
-            "cpu_time": p.cpu_time + motion,
-            "reason": p.reason,
-        })
-    rows.append({
-        "mission": "Resultant route",
-        "route_time": result.route_time,
-        "budget": result.budget,
-        "nodes": result.nodes,
-        "total_cost": result.total_cost,
-        "cpu_time": result.cpu_mission + result.cpu_motion,
-        "reason": "success" if result.success else (result.message or "failure"),
-    })
+        rows.append(
+            {
+                "mission": _ordinal(p.index),
+                "route_time": p.route_time,
+                "budget": p.budget,
+                "nodes": len(p.route),
+                "total_cost": p.total_cost,
+                "cpu_time": p.cpu_time + motion,
+                "reason": p.reason,
+            }
+        )
+    rows.append(
+        {
+            "mission": "Resultant route",
+            "route_time": result.route_time,
+            "budget": result.budget,
+            "nodes": result.nodes,
+            "total_cost": result.total_cost,
+            "cpu_time": result.cpu_mission + result.cpu_motion,
+            "reason": "success" if result.success else (result.message or "failure"),
+        }
+    )
     return rows
 
 
@@ -70,14 +74,26 @@ def rich_table(result: MissionResult) -> Any:
         + ("success" if result.success else f"FAILED - {result.message}")
     )
     table = Table(title=title)
-    for name, justify in (("Mission", "left"), ("T_R (s)", "right"), ("T_nabla (s)", "right"),
-                          ("# Nodes", "right"), ("Total C_nabla", "right"),
-                          ("CPU time (s)", "right"), ("Why", "left")):
+    for name, justify in (
+        ("Mission", "left"),
+        ("T_R (s)", "right"),
+        ("T_nabla (s)", "right"),
+        ("# Nodes", "right"),
+        ("Total C_nabla", "right"),
+        ("CPU time (s)", "right"),
+        ("Why", "left"),
+    ):
         table.add_column(name, justify=justify)
     for r in table_rows(result):
-        table.add_row(r["mission"], f"{r['route_time']:.0f}", f"{r['budget']:.0f}",
-                      str(r["nodes"]), f"{r['total_cost']:.3f}", f"{r['cpu_time']:.1f}",
-                      r["reason"])
+        table.add_row(
+            r["mission"],
+            f"{r['route_time']:.0f}",
+            f"{r['budget']:.0f}",
+            str(r["nodes"]),
+            f"{r['total_cost']:.3f}",
+            f"{r['cpu_time']:.1f}",
+            r["reason"],
+        )
     return table
 
 
@@ -92,8 +108,10 @@ def plot_mission(
     *,
     three_d: bool = False,
 ) -> Any:
-    """Fig 7.8: map and current, obstacles with growing boundaries, every mission plan
-    (discarded ones dashed), the flown route, planned and executed leg paths.
+    """Fig 7.8: map, current, obstacles, mission plans, planned and executed leg paths.
+
+    Obstacles are drawn at the leg's start and end (the growing boundary), every
+    mission plan as a dashed route, replaced local paths thin, the flown path red.
 
     Returns the figure; saves it as PNG when ``path`` is given.
     """
@@ -108,31 +126,62 @@ def plot_mission(
     km = 1e-3
     fig = plt.figure(figsize=(13 if three_d else 8.5, 7.5), constrained_layout=True)
     ax = fig.add_subplot(1, 2 if three_d else 1, 1)
-    plot_world(world, t=0.0, ax=ax, arrows=18, title=(
-        f"ARMPA mission: {len(result.plans)} plan(s), {result.motion_replans} motion re-plans, "
-        f"T_R = {result.route_time:.0f} / {result.budget:.0f} s"))
+    plot_world(
+        world,
+        t=0.0,
+        ax=ax,
+        arrows=18,
+        title=(
+            f"ARMPA mission: {len(result.plans)} plan(s), "
+            f"{result.motion_replans} motion re-plans, "
+            f"T_R = {result.route_time:.0f} / {result.budget:.0f} s"
+        ),
+    )
     P = network.positions
     for u, v in network.edges:
         ax.plot(P[[u, v], 0] * km, P[[u, v], 1] * km, color="0.6", lw=0.5, zorder=2)
     ax.scatter(P[:, 0] * km, P[:, 1] * km, s=10, color="k", zorder=3)
     for n in range(len(P)):
-        ax.annotate(str(n), (P[n, 0] * km, P[n, 1] * km), fontsize=6, xytext=(2, 2),
-                    textcoords="offset points", zorder=3)
+        ax.annotate(
+            str(n),
+            (P[n, 0] * km, P[n, 1] * km),
+            fontsize=6,
+            xytext=(2, 2),
+            textcoords="offset points",
+            zorder=3,
+        )
     for p in result.plans:
         r = np.asarray(p.route)
         c = ROUTE_COLOURS[p.index % len(ROUTE_COLOURS)]
-        ax.plot(P[r, 0] * km, P[r, 1] * km, ls="--", lw=1.2, color=c, zorder=4,
-                label=f"plan {p.index + 1} ({p.reason.split(' (')[0]})")
+        ax.plot(
+            P[r, 0] * km,
+            P[r, 1] * km,
+            ls="--",
+            lw=1.2,
+            color=c,
+            zorder=4,
+            label=f"plan {p.index + 1} ({p.reason.split(' (')[0]})",
+        )
     for lg in result.legs:
         for pp in lg.planned_paths[:-1]:
             ax.plot(pp[:, 0] * km, pp[:, 1] * km, color="0.2", lw=0.6, alpha=0.6, zorder=5)
         ax.plot(lg.path[:, 0] * km, lg.path[:, 1] * km, color="red", lw=1.8, zorder=6)
         for o in lg.obstacles:
-            for centre, radius, alpha in ((o["centre_start"], o["radius_start"], 0.25),
-                                          (o["centre_end"], o["radius_end"], 0.5)):
-                ax.add_patch(Circle((centre[0] * km, centre[1] * km), radius * km, fill=False,
-                                    color="k" if o["kind"] == "static" else "m", lw=0.8,
-                                    alpha=alpha, zorder=5))
+            for centre, radius, alpha in (
+                (o["centre_start"], o["radius_start"], 0.25),
+                (o["centre_end"], o["radius_end"], 0.5),
+            ):
+                ax.add_patch(
+                    Circle(
+                        (centre[0] * km, centre[1] * km),
+                        radius * km,
+                        fill=False,
+                        color="k" if o["kind"] == "static" else "m",
+                        lw=0.8,
+                        alpha=alpha,
+                        zorder=5,
+                    )
+                )
     ax.plot([], [], color="red", lw=1.8, label="executed path")
     ax.plot([], [], color="0.2", lw=0.6, label="replaced local paths")
     s, d = P[result.start], P[result.end]
@@ -143,8 +192,13 @@ def plot_mission(
         ax3 = fig.add_subplot(1, 2, 2, projection="3d")
         for lg in result.legs:
             ax3.plot(lg.path[:, 0] * km, lg.path[:, 1] * km, lg.path[:, 2], color="red")
-        ax3.scatter(P[list(result.route), 0] * km, P[list(result.route), 1] * km,
-                    P[list(result.route), 2], color="k", s=12)
+        ax3.scatter(
+            P[list(result.route), 0] * km,
+            P[list(result.route), 1] * km,
+            P[list(result.route), 2],
+            color="k",
+            s=12,
+        )
         ax3.set_xlabel("x (km)")
         ax3.set_ylabel("y (km)")
         ax3.set_zlabel("depth (m)")

@@ -46,7 +46,10 @@ SMALL = textwrap.dedent(
 def armpa(*args, cwd=None):
     return subprocess.run(
         [sys.executable, "-m", "armpa_opt.cli.main", *args],
-        capture_output=True, text=True, cwd=cwd, timeout=600,
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=600,
     )
 
 
@@ -57,9 +60,22 @@ def test_run_writes_table_figure_and_json(tmp_path):
     proc = armpa("run", "--config", str(cfg), "--out", str(out), "--json")
     assert "Traceback" not in proc.stderr
     data = json.loads(proc.stdout)
-    for key in ("success", "route_time", "budget", "remaining", "nodes", "tasks", "weight",
-                "mission_replans", "motion_replans", "collisions", "cpu_mission",
-                "cpu_motion", "total_cost", "events"):
+    for key in (
+        "success",
+        "route_time",
+        "budget",
+        "remaining",
+        "nodes",
+        "tasks",
+        "weight",
+        "mission_replans",
+        "motion_replans",
+        "collisions",
+        "cpu_mission",
+        "cpu_motion",
+        "total_cost",
+        "events",
+    ):
         assert key in data
     assert proc.returncode == (0 if data["success"] else 1)
     assert data["route_time"] <= data["budget"] or not data["success"]

@@ -56,7 +56,9 @@ def test_deterministic_by_seed(name):
 @pytest.mark.parametrize("name", CONFIGS)
 def test_warm_start_rows_enter_first_population(name):
     init = np.tile(TARGET, (3, 1))
-    res = minimize(CONFIGS[name], sphere, LO, HI, np.random.default_rng(0), init=init, iterations=0)
+    res = minimize(
+        CONFIGS[name], sphere, LO, HI, np.random.default_rng(0), init=init, iterations=0
+    )
     assert res.f == 0.0
     assert res.evaluations == CONFIGS[name].pop_size
 

@@ -42,7 +42,10 @@ def square_network(budget=2800.0):
 def harness(world, net, mission="milp-cpsat", motion="de", **cfg):
     opts = {"objective": "orienteering", "late_tolerance": 1.0, "samples": 40, **cfg}
     return Synchron(
-        world, net, mission_solver=mission, motion_solver=motion,
+        world,
+        net,
+        mission_solver=mission,
+        motion_solver=motion,
         config=SynchronConfig(**opts),
         mission_options=SMALL_MISSION if mission in ("de", "pso", "bbo") else None,
         motion_options=SMALL_MOTION if motion in ("de", "pso", "bbo") else None,
@@ -106,11 +109,13 @@ def check_successful_run(res, net):
 
 
 def test_determinism_by_seed_sequential_and_concurrent():
-    world = build_world({
-        "map": {"source": "none", "width_km": 4.0, "height_km": 4.0},
-        "current": {"kind": "vortices", "count": 5, "speed_max": 0.4},
-        "obstacles": {"n_static": 1, "n_buoyant": 1},
-    })
+    world = build_world(
+        {
+            "map": {"source": "none", "width_km": 4.0, "height_km": 4.0},
+            "current": {"kind": "vortices", "count": 5, "speed_max": 0.4},
+            "obstacles": {"n_static": 1, "n_buoyant": 1},
+        }
+    )
     net = square_network(budget=3400.0)
     for concurrent in (False, True):
         a = harness(world, net, mission="de", concurrent=concurrent).run(seed=11)
@@ -119,7 +124,9 @@ def test_determinism_by_seed_sequential_and_concurrent():
         assert [p.route for p in a.plans] == [p.route for p in b.plans]
         assert all(np.array_equal(x.path, y.path) for x, y in zip(a.legs, b.legs, strict=True))
         c = harness(world, net, mission="de", concurrent=concurrent).run(seed=12)
-        assert any(not np.array_equal(x.path, y.path) for x, y in zip(a.legs, c.legs, strict=False))
+        assert any(
+            not np.array_equal(x.path, y.path) for x, y in zip(a.legs, c.legs, strict=False)
+        )
 
 
 def test_concurrent_mode_reports_its_waiting_time():
@@ -164,9 +171,15 @@ def test_start_on_land_is_rejected():
     world = build_world({"obstacles": {"n_static": 0, "n_buoyant": 0}})  # Whitsunday map
     land = np.argwhere(world.grid.values == 0)[0]
     x0, y0 = world.grid.origin
-    xy = (x0 + (land[1] + 0.5) * world.grid.resolution, y0 + (land[0] + 0.5) * world.grid.resolution)
+    xy = (
+        x0 + (land[1] + 0.5) * world.grid.resolution,
+        y0 + (land[0] + 0.5) * world.grid.resolution,
+    )
     water = np.argwhere(world.grid.values == 1)[0]
-    wxy = (x0 + (water[1] + 0.5) * world.grid.resolution, y0 + (water[0] + 0.5) * world.grid.resolution)
+    wxy = (
+        x0 + (water[1] + 0.5) * world.grid.resolution,
+        y0 + (water[0] + 0.5) * world.grid.resolution,
+    )
     net = OperationNetwork([(*xy, 10), (*wxy, 10)], [(0, 1)], start=0, end=1, budget=1e5)
     with pytest.raises(ConfigError, match="start"):
         Synchron(world, net)

@@ -1,0 +1,90 @@
+"""Exact solvers reproduce the published optima of the Tsiligirides (1984) sets.
+
+The instance files and optimal scores are copied in ``data/`` (see its README).
+"""
+
+import json
+
+import pytest
+
+from armpa_opt.core.result import Status
+from armpa_opt.mission import load_orienteering
+from armpa_opt.mission.solvers import get_solver
+
+from .conftest import DATA
+
+OPTIMA = json.loads((DATA / "optima.json").read_text())
+CASES = [(f, float(b), v) for f, d in OPTIMA.items() for b, v in d.items()]
+SET2 = [c for c in CASES if c[0] == "tsiligirides_2.txt"]
+OTHERS = [c for c in CASES if c[0] != "tsiligirides_2.txt"]
+# budgets the MTZ MIP proved within ~20 s on two loaded cores
+MIP_FAST = [("tsiligirides_1.txt", b) for b in (5, 10, 15, 60, 65, 73, 75)] + [
+    ("tsiligirides_3.txt", b) for b in (15, 20, 25, 100, 105, 110)
+]
+
+
+def _ids(cases):
+    return [f"{f[-5]}-{b:g}" for f, b, *_ in cases]
+
+
+def _check(name, fname, budget, best, time_limit=None):
+    net = load_orienteering(DATA / fname, budget=budget)
+    res = get_solver(name).solve(net, time_limit=time_limit)
+    assert res.metrics["feasible"]
+    assert res.metrics["route_time"] <= budget
+    if res.status is Status.OPTIMAL:
+        assert res.objective == pytest.approx(best)
+        assert res.bound == pytest.approx(best)
+    else:  # stopped early: the incumbent and the bound must bracket the optimum
+        assert res.status is Status.TIME_LIMIT
+        assert res.objective <= best + 1e-9 <= res.bound + 1e-6
+    return res
+
+
+def test_start_and_end_follow_the_set_convention():
+    net = load_orienteering(DATA / "tsiligirides_1.txt")
+    assert (net.start, net.end) == (0, 31)
+
+
+@pytest.mark.parametrize(("fname", "budget", "best"), SET2, ids=_ids(SET2))
+def test_cpsat_set2(fname, budget, best):
+    assert _check("milp-cpsat", fname, budget, best).status is Status.OPTIMAL
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("fname", "budget", "best"), OTHERS, ids=_ids(OTHERS))
+def test_cpsat_sets_1_and_3(fname, budget, best):
+    assert _check("milp-cpsat", fname, budget, best).status is Status.OPTIMAL
+
+
+@pytest.mark.parametrize("budget", [15.0, 20.0, 23.0, 45.0])
+def test_mip_set2_quick(budget):
+    best = OPTIMA["tsiligirides_2.txt"][f"{budget:g}"]
+    res = _check("milp-mip", "tsiligirides_2.txt", budget, best, time_limit=60)
+    assert res.status is Status.OPTIMAL
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("fname", "budget", "best"), SET2, ids=_ids(SET2))
+def test_mip_set2_all(fname, budget, best):
+    _check("milp-mip", fname, budget, best, time_limit=120)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("fname", "budget"), MIP_FAST, ids=[f"{f[-5]}-{b}" for f, b in MIP_FAST])
+def test_mip_where_it_finishes(fname, budget):
+    _check("milp-mip", fname, budget, OPTIMA[fname][f"{budget:g}"], time_limit=60)
+
+
+@pytest.mark.parametrize("budget", [15.0, 30.0, 45.0])
+def test_cvxpy_cross_check(budget):
+    best = OPTIMA["tsiligirides_2.txt"][f"{budget:g}"]
+    _check("milp-cvxpy", "tsiligirides_2.txt", budget, best, time_limit=60)
+
+
+@pytest.mark.parametrize("name", ["de", "bbo"])
+def test_metaheuristics_on_a_benchmark(name):
+    net = load_orienteering(DATA / "tsiligirides_2.txt", budget=30)
+    res = get_solver(name).solve(net, seed=0)
+    assert res.metrics["feasible"] and res.objective <= 265
+    assert res.objective >= 0.8 * 265
