@@ -9,8 +9,9 @@ import typer
 
 from armpa_opt.core.errors import ConfigError, InputError
 
-app = typer.Typer(help="Mission planning on operation networks (book ch. 5).",
-                  no_args_is_help=True)
+app = typer.Typer(
+    help="Mission planning on operation networks (book ch. 5).", no_args_is_help=True
+)
 
 NodesOpt = Annotated[
     int | None, typer.Option("--nodes", "-k", help="Generate a network of K waypoints.")
@@ -72,7 +73,9 @@ def solve(
         float | None, typer.Option("--time-limit", help="Wall-clock limit, s.")
     ] = None,
     json: Annotated[bool, typer.Option("--json", help="One JSON object on stdout.")] = False,
-    plot: Annotated[Path | None, typer.Option("--plot", help="Draw the route to this image.")] = None,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Draw the route to this image.")
+    ] = None,
 ) -> None:
     """Plan a route with one solver; print its metrics."""
     from armpa_opt.cli.common import print_json
@@ -109,8 +112,9 @@ def solve(
     if plot is not None:
         from armpa_opt.mission.plot import save_route_plot
 
-        save_route_plot(plot, net, result.solution, map_=map_,
-                        title=f"{result.solver}: {result.status.value}")
+        save_route_plot(
+            plot, net, result.solution, map_=map_, title=f"{result.solver}: {result.status.value}"
+        )
     if json:
         print_json(row)
         return

@@ -189,9 +189,7 @@ def mission_cost(
     return base * (1.0 + phi.phi5 * penalty(t, budget))
 
 
-def orienteering_fitness(
-    route_time: np.ndarray, weight: np.ndarray, budget: float
-) -> np.ndarray:
+def orienteering_fitness(route_time: np.ndarray, weight: np.ndarray, budget: float) -> np.ndarray:
     """Penalised minimisation form of "maximise W_R s.t. T_R <= T_nabla" (SPEC 2.4).
 
     Feasible routes score ``-(W_R + TIE_BREAK * T_R/T_nabla) <= 0``; routes over

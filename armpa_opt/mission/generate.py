@@ -10,6 +10,7 @@ A pool of tasks (5-1) is placed on distinct random edges.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Protocol
@@ -19,7 +20,13 @@ from scipy.spatial import cKDTree
 
 from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.core.rng import as_generator
-from armpa_opt.mission.network import DEFAULT_BUDGET, DEFAULT_SPEED, RISK_FLOOR, OperationNetwork, Task
+from armpa_opt.mission.network import (
+    DEFAULT_BUDGET,
+    DEFAULT_SPEED,
+    RISK_FLOOR,
+    OperationNetwork,
+    Task,
+)
 
 
 class MapLike(Protocol):
@@ -173,8 +180,9 @@ def generate_network(
     )
 
 
+@functools.cache
 def default_mission_map() -> MapLike:
-    """The real Whitsunday map the book's mission planner uses (10 x 10 km)."""
+    """The real Whitsunday map the book's mission planner uses (10 x 10 km, cached)."""
     from armpa_opt.world import default_world
 
     return default_world().grid

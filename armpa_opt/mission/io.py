@@ -159,7 +159,9 @@ def parse_orienteering(
         try:
             x, y, s = (float(v) for v in parts[:3])
         except ValueError:
-            raise InputError(f"{name}: line {i} has a non-numeric value: {' '.join(parts)!r}") from None
+            raise InputError(
+                f"{name}: line {i} has a non-numeric value: {' '.join(parts)!r}"
+            ) from None
         if not all(math.isfinite(v) for v in (x, y, s)):
             raise InputError(f"{name}: line {i} has a NaN or infinite value")
         if s < 0:

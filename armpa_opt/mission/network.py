@@ -108,7 +108,9 @@ class OperationNetwork:
             tasks = [None] * len(edge_list)
         tasks = list(tasks)
         if len(tasks) != len(edge_list):
-            raise InputError(f"tasks: expected one entry per edge ({len(edge_list)}), got {len(tasks)}")
+            raise InputError(
+                f"tasks: expected one entry per edge ({len(edge_list)}), got {len(tasks)}"
+            )
         arr, task_list = _normalise_edges(edge_list, tasks, k)
         self._positions = _readonly(pos)
         self._edges = _readonly(arr)
@@ -307,7 +309,7 @@ class OperationNetwork:
 
         Node ids are kept: removed nodes stay as isolated waypoints, so routes of
         the restricted network use the same ids as the original one. Node scores
-        of removed nodes are cleared.
+        of removed nodes and of a new start (collected on arrival) are cleared.
 
         Args:
             start: New start node (e.g. the waypoint just reached).
@@ -337,6 +339,8 @@ class OperationNetwork:
         ]
         scores = self._scores.copy()
         scores[list(drop_nodes)] = 0.0
+        if new_start != self.start:
+            scores[new_start] = 0.0  # collected on arrival at the new start
         return self.replace(
             edges=self._edges[keep].tolist(),
             tasks=[self._tasks[i] for i in keep],

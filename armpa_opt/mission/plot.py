@@ -41,21 +41,43 @@ def plot_route(
         cmap = ListedColormap(["#8c6d46", "#9ecae1", "#2b6ca3"])
         v = np.asarray(map_.values)
         classes = np.where(v <= 0, 0, np.where(v < 0.9, 1, 2))
-        ax.imshow(classes, origin="lower", extent=map_.extent, cmap=cmap, vmin=0, vmax=2,
-                  interpolation="nearest")
+        ax.imshow(
+            classes,
+            origin="lower",
+            extent=map_.extent,
+            cmap=cmap,
+            vmin=0,
+            vmax=2,
+            interpolation="nearest",
+        )
     xy = network.positions[:, :2]
     segs = xy[network.edges]
     plain = ~network.has_task
-    ax.add_collection(LineCollection(segs[plain], colors="0.75", linewidths=0.8, zorder=2,
-                                     label="edge"))
+    ax.add_collection(
+        LineCollection(segs[plain], colors="0.75", linewidths=0.8, zorder=2, label="edge")
+    )
     if network.has_task.any():
-        ax.add_collection(LineCollection(segs[network.has_task], colors="#f0a500", linewidths=2.0,
-                                         zorder=3, label="task edge"))
+        ax.add_collection(
+            LineCollection(
+                segs[network.has_task],
+                colors="#f0a500",
+                linewidths=2.0,
+                zorder=3,
+                label="task edge",
+            )
+        )
     scored = network.scores > 0
     ax.scatter(xy[~scored, 0], xy[~scored, 1], s=12, c="k", zorder=4)
     if scored.any():
-        ax.scatter(xy[scored, 0], xy[scored, 1], s=10 + 4 * network.scores[scored], c="#f0a500",
-                   edgecolors="k", zorder=4, label="scored node")
+        ax.scatter(
+            xy[scored, 0],
+            xy[scored, 1],
+            s=10 + 4 * network.scores[scored],
+            c="#f0a500",
+            edgecolors="k",
+            zorder=4,
+            label="scored node",
+        )
     if route is not None and len(route) > 1:
         r = np.asarray(route)
         ax.plot(xy[r, 0], xy[r, 1], "-", color="#d62728", lw=2.5, zorder=5, label="route")
@@ -66,7 +88,7 @@ def plot_route(
     ax.autoscale_view()
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="best", fontsize=8, framealpha=0.9)
     if title:
         ax.set_title(title)
     return ax

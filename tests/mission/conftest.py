@@ -17,11 +17,16 @@ def water() -> GridMap:
     return GridMap.all_water()
 
 
-def small_network(seed: int, k: int, *, frac: float = 0.3, tasks: int | None = None,
-                  map_: GridMap | None = None) -> OperationNetwork:
+def small_network(
+    seed: int, k: int, *, frac: float = 0.3, tasks: int | None = None, map_: GridMap | None = None
+) -> OperationNetwork:
     """A seeded k-node network whose budget binds: max(1.1 x fastest, frac x total time)."""
-    net = generate_network(map_ or GridMap.all_water(), n_nodes=k, seed=seed,
-                           n_tasks=max(3, k) if tasks is None else tasks)
+    net = generate_network(
+        map_ or GridMap.all_water(),
+        n_nodes=k,
+        seed=seed,
+        n_tasks=max(3, k) if tasks is None else tasks,
+    )
     return net.replace(budget=max(1.1 * net.shortest_time(), frac * float(net.times.sum())))
 
 

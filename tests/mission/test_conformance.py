@@ -19,18 +19,16 @@ HEURISTIC = REGISTRY.names(lambda c: not c.exact)
 STOCHASTIC = REGISTRY.names(lambda c: c.stochastic)
 FAST = {"iterations": 30}  # fewer generations keep the conformance runs short
 
-INSTANCES = [toy_network(40.0)] + [small_network(s, k) for s, k in ((1, 8), (2, 10), (3, 11), (4, 12))]
+INSTANCES = [toy_network(40.0)] + [
+    small_network(s, k) for s, k in ((1, 8), (2, 10), (3, 11), (4, 12))
+]
 _OPT: dict = {}
 
 
 def solver(name: str):
     cls = REGISTRY.get(name)
-    fields = {f.name for f in dataclasses.fields(cls.Config)}
-    if cls.stochastic and "iterations" in fields:
-        return cls(**FAST)
-    if cls.stochastic:  # engine-backed configs take engine fields directly
-        return cls(**FAST)
-    return cls()
+    # every stochastic solver accepts ``iterations`` (engine field or its own)
+    return cls(**FAST) if cls.stochastic else cls()
 
 
 def optimum(i: int, objective: str) -> SolveResult:
@@ -41,8 +39,18 @@ def optimum(i: int, objective: str) -> SolveResult:
 
 
 def test_registry_lists_every_solver():
-    assert set(ALL) >= {"de", "pso", "bbo", "nsga2", "nsga3", "milp-cpsat", "milp-mip",
-                        "milp-cvxpy", "knapsack-bound", "brute-force"}
+    assert set(ALL) >= {
+        "de",
+        "pso",
+        "bbo",
+        "nsga2",
+        "nsga3",
+        "milp-cpsat",
+        "milp-mip",
+        "milp-cvxpy",
+        "knapsack-bound",
+        "brute-force",
+    }
     assert set(EXACT) == {"milp-cpsat", "milp-mip", "milp-cvxpy", "brute-force"}
     for name in ALL:
         cls = REGISTRY.get(name)
@@ -166,8 +174,9 @@ def test_restricted_network_replans(water):
     route = plan.solution
     j = route[1]
     spent = net.time_matrix[route[0], j]
-    sub = net.restrict(start=j, budget=net.budget - spent, removed_edges=[route[:2]],
-                       removed_nodes=[route[0]])
+    sub = net.restrict(
+        start=j, budget=net.budget - spent, removed_edges=[route[:2]], removed_nodes=[route[0]]
+    )
     res = get_solver("milp-cpsat").solve(sub)
     assert res.solution[0] == j and route[0] not in res.solution
     # the rest of the old plan is still feasible, so the re-plan is at least as good

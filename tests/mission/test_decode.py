@@ -26,8 +26,9 @@ NETS = [generate_network(GridMap.all_water(), n_nodes=k, seed=s) for k, s in ((1
 
 def test_highest_key_first():
     # path 0-1-2-3 with a branch 1-4 (dead end): keys prefer the branch
-    net = OperationNetwork([[i, 0, 0] for i in range(5)], [(0, 1), (1, 2), (2, 3), (1, 4)],
-                           start=0, end=3, speed=1.0)
+    net = OperationNetwork(
+        [[i, 0, 0] for i in range(5)], [(0, 1), (1, 2), (2, 3), (1, 4)], start=0, end=3, speed=1.0
+    )
     keys = np.array([0.0, 50.0, 10.0, 0.0, 90.0])
     # the walk enters 4, finds a dead end, backtracks to 1 and continues
     assert decode(net, keys) == [0, 1, 2, 3]
@@ -36,8 +37,12 @@ def test_highest_key_first():
 
 
 def test_priority_order_at_a_junction():
-    net = OperationNetwork([[0, 0, 0], [1, 1, 0], [1, -1, 0], [2, 0, 0]],
-                           [(0, 1), (0, 2), (1, 3), (2, 3)], start=0, end=3)
+    net = OperationNetwork(
+        [[0, 0, 0], [1, 1, 0], [1, -1, 0], [2, 0, 0]],
+        [(0, 1), (0, 2), (1, 3), (2, 3)],
+        start=0,
+        end=3,
+    )
     assert decode(net, [0, 5, 7, 0]) == [0, 2, 3]
     assert decode(net, [0, 8, 7, 0]) == [0, 1, 3]
 
@@ -46,8 +51,9 @@ def test_priority_order_at_a_junction():
 @given(data=st.data())
 def test_any_keys_decode_to_a_valid_route(data):
     net = data.draw(st.sampled_from(NETS))
-    keys = data.draw(arrays(np.float64, (3, net.n_nodes),
-                            elements=st.floats(-100, 100, allow_nan=False)))
+    keys = data.draw(
+        arrays(np.float64, (3, net.n_nodes), elements=st.floats(-100, 100, allow_nan=False))
+    )
     routes, lengths = decode_batch(net, keys)
     m = batch_metrics(net, routes, lengths)
     for i, route in enumerate(routes_from_batch(routes, lengths)):

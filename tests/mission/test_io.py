@@ -38,11 +38,19 @@ def test_json_round_trip(tmp_path, water):
         ("{not json", "not valid JSON"),
         ("[1, 2]", "JSON object"),
         ('{"nodes": [[0,0,0],[1,0,0]], "edges": [], "start": 0}', "missing field 'end'"),
-        ('{"nodes": [[0,0,0],[1,0,0]], "edges": [{"u": 0}], "start": 0, "end": 1}', "edges\\[0\\]"),
-        ('{"nodes": [[0,0,0],[1,0,0]], "edges": [{"u": 0, "v": 1, "task": {"priority": 1, '
-         '"risk": 5, "duration": -3}}], "start": 0, "end": 1}', "duration"),
-        ('{"nodes": [[0,0,0],[1,0,0]], "edges": [{"u": 0, "v": 1}], "start": 0, "end": 5}',
-         "not in the network"),
+        (
+            '{"nodes": [[0,0,0],[1,0,0]], "edges": [{"u": 0}], "start": 0, "end": 1}',
+            "edges\\[0\\]",
+        ),
+        (
+            '{"nodes": [[0,0,0],[1,0,0]], "edges": [{"u": 0, "v": 1, "task": {"priority": 1, '
+            '"risk": 5, "duration": -3}}], "start": 0, "end": 1}',
+            "duration",
+        ),
+        (
+            '{"nodes": [[0,0,0],[1,0,0]], "edges": [{"u": 0, "v": 1}], "start": 0, "end": 5}',
+            "not in the network",
+        ),
         ('{"nodes": [[0,0,0],[1,"a",0]], "edges": [], "start": 0, "end": 1}', "nodes"),
     ],
 )

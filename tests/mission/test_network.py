@@ -67,8 +67,9 @@ def test_land_edges_dropped_unless_kept():
     assert m.is_water(p[:, :2]).all()
     assert segment_in_water(m, p[net.edges[:, 0]], p[net.edges[:, 1]], 5.0).all()
     assert nx.is_connected(net.graph)
-    kept = generate_network(m, n_nodes=40, seed=1, n_tasks=10, neighbours_mean=6,
-                            keep_land_edges=True)
+    kept = generate_network(
+        m, n_nodes=40, seed=1, n_tasks=10, neighbours_mean=6, keep_land_edges=True
+    )
     pk = kept.positions
     assert not segment_in_water(m, pk[kept.edges[:, 0]], pk[kept.edges[:, 1]], 5.0).all()
 
@@ -147,7 +148,8 @@ def test_bad_coordinates_and_tasks():
     with pytest.raises(InputError, match="risk"):
         Task(5.0, 120.0, 10.0)
     with pytest.raises(InputError, match="not connected"):
-        OperationNetwork([[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]], [(0, 1), (2, 3)],
-                         start=0, end=3)
+        OperationNetwork(
+            [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]], [(0, 1), (2, 3)], start=0, end=3
+        )
     with pytest.raises(InputError, match="duplicate"):
         OperationNetwork([[0, 0, 0], [1, 0, 0]], [(0, 1), (1, 0)], start=0, end=1)

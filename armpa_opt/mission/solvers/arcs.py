@@ -61,9 +61,7 @@ def arc_data(network: OperationNetwork) -> ArcData:
     limit = budget * (1 + _TOL)
     reachable = ds.get(d, np.inf) <= limit
     keep = {
-        i
-        for i in range(network.n_nodes)
-        if i in ds and i in dd and ds[i] + dd[i] <= limit
+        i for i in range(network.n_nodes) if i in ds and i in dd and ds[i] + dd[i] <= limit
     } | {s, d}
     arcs, arc_edge = [], []
     for e, (u, v) in enumerate(network.edges.tolist()):

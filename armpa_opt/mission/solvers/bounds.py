@@ -71,8 +71,11 @@ def knapsack_bound(problem: MissionProblem, time_limit: float | None = None) -> 
         options=opts,
     )
     if res.x is None:  # time limit without an incumbent: fall back to the LP bound
-        lp = milp(-value, constraints=LinearConstraint(cost[None, :], -np.inf, net.budget),
-                  bounds=Bounds(0, 1))
+        lp = milp(
+            -value,
+            constraints=LinearConstraint(cost[None, :], -np.inf, net.budget),
+            bounds=Bounds(0, 1),
+        )
         return float(-lp.fun) + const, "LP relaxation"
     # a MILP stopped early still reports a valid dual bound
     dual = getattr(res, "mip_dual_bound", None)
@@ -102,8 +105,13 @@ class KnapsackBoundSolver(MissionSolver):
         cfg: KnapsackConfig = self.config  # type: ignore[assignment]
         bound, msg = knapsack_bound(problem, time_limit)
         if not math.isfinite(bound):
-            return route_result(self.name, problem, None, status=Status.INFEASIBLE,
-                                message="the fastest S-D route exceeds the budget")
+            return route_result(
+                self.name,
+                problem,
+                None,
+                status=Status.INFEASIBLE,
+                message="the fastest S-D route exceeds the budget",
+            )
         import networkx as nx
 
         net = problem.network
@@ -130,5 +138,12 @@ class KnapsackBoundSolver(MissionSolver):
         status = best.status
         if status is Status.FEASIBLE and best.objective >= bound - 1e-9 * max(1.0, abs(bound)):
             status = Status.OPTIMAL
-        return route_result(self.name, problem, best.solution, status=status, bound=bound,
-                            evaluations=evaluations, message=f"knapsack: {msg}")
+        return route_result(
+            self.name,
+            problem,
+            best.solution,
+            status=status,
+            bound=bound,
+            evaluations=evaluations,
+            message=f"knapsack: {msg}",
+        )

@@ -33,7 +33,9 @@ class BruteForceConfig(SolverConfig):
 
     def __post_init__(self) -> None:
         if not isinstance(self.max_nodes, int) or not 2 <= self.max_nodes <= 20:
-            raise ConfigError("max_nodes", f"must be an integer in [2, 20], got {self.max_nodes!r}")
+            raise ConfigError(
+                "max_nodes", f"must be an integer in [2, 20], got {self.max_nodes!r}"
+            )
 
 
 def all_routes(problem: MissionProblem) -> list[list[int]]:
@@ -78,8 +80,14 @@ class BruteForceSolver(MissionSolver):
         m = batch_metrics(net, arr, lengths, problem.phi)
         ok = m["route_time"] <= net.budget * (1 + 1e-12)
         if not ok.any():
-            return route_result(self.name, problem, None, status=Status.INFEASIBLE,
-                                evaluations=len(routes), message="no route fits the budget")
+            return route_result(
+                self.name,
+                problem,
+                None,
+                status=Status.INFEASIBLE,
+                evaluations=len(routes),
+                message="no route fits the budget",
+            )
         idx = np.flatnonzero(ok)
         if problem.objective == "orienteering":
             # lexicographic: largest W_R, then largest T_R
@@ -87,7 +95,15 @@ class BruteForceSolver(MissionSolver):
             best = int(idx[order[0]])
         else:
             best = int(idx[np.argmin(m["cost"][idx])])
-        value = float(m["weight"][best] if problem.objective == "orienteering" else m["cost"][best])
+        key = "weight" if problem.objective == "orienteering" else "cost"
+        value = float(m[key][best])
         bound = value if math.isfinite(value) else math.nan
-        return route_result(self.name, problem, routes[best], status=Status.OPTIMAL, bound=bound,
-                            evaluations=len(routes), message=f"{len(routes)} routes enumerated")
+        return route_result(
+            self.name,
+            problem,
+            routes[best],
+            status=Status.OPTIMAL,
+            bound=bound,
+            evaluations=len(routes),
+            message=f"{len(routes)} routes enumerated",
+        )

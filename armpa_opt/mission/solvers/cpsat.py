@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
@@ -94,7 +93,10 @@ class CPSATSolver(MissionSolver):
         data = arc_data(problem.network)
         if not data.reachable:
             return route_result(
-                self.name, problem, None, status=Status.INFEASIBLE,
+                self.name,
+                problem,
+                None,
+                status=Status.INFEASIBLE,
                 message="the fastest S-D route exceeds the budget",
             )
         values = np.concatenate([data.arc_weight, data.node_score])
@@ -126,7 +128,9 @@ class CPSATSolver(MissionSolver):
             status = Status.TIME_LIMIT if wall_limit_hit else Status.ERROR
         if status is Status.INFEASIBLE:
             bound = math.nan
-        result = route_result(self.name, problem, route, status=status, bound=bound, message=message)
+        result = route_result(
+            self.name, problem, route, status=status, bound=bound, message=message
+        )
         if status is Status.OPTIMAL and route is not None:
             # the bound equals the optimum up to the weight rounding; report it as proven
             bound = min(bound, result.objective) if w_scale == 1.0 else bound
@@ -203,7 +207,5 @@ def _run(
     chosen = None
     if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         chosen = [arc for arc, lit in zip(data.arcs, x, strict=True) if solver.Value(lit)]
-    bound = solver.BestObjectiveBound() if code in (cp_model.OPTIMAL, cp_model.FEASIBLE) else math.nan
-    if code == cp_model.UNKNOWN:
-        bound = solver.BestObjectiveBound()
+    bound = solver.BestObjectiveBound()
     return status, chosen, float(bound), hit_limit

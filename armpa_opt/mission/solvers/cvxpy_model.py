@@ -100,7 +100,10 @@ class CvxpySolver(MissionSolver):
         data = arc_data(problem.network)
         if not data.reachable:
             return route_result(
-                self.name, problem, None, status=Status.INFEASIBLE,
+                self.name,
+                problem,
+                None,
+                status=Status.INFEASIBLE,
                 message="the fastest S-D route exceeds the budget",
             )
         backend = cfg.backend
@@ -155,5 +158,11 @@ class CvxpySolver(MissionSolver):
             status = Status.TIME_LIMIT if status is Status.TIME_LIMIT else Status.ERROR
         # cvxpy exposes no MIP dual bound: report one only when optimality is proven
         bound = float(prob.value) if status is Status.OPTIMAL else math.nan
-        return route_result(self.name, problem, route, status=status, bound=bound,
-                            message=f"{backend}: {prob.status}")
+        return route_result(
+            self.name,
+            problem,
+            route,
+            status=status,
+            bound=bound,
+            message=f"{backend}: {prob.status}",
+        )

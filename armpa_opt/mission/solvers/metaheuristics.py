@@ -57,9 +57,7 @@ class _Metaheuristic(MissionSolver):
         eng = {k: overrides.pop(k) for k in list(overrides) if k in engine_fields}
         base = config or MetaheuristicConfig(engine=self.engine_config())
         if not isinstance(base.engine, self.engine_config):
-            raise ConfigError(
-                "engine", f"{self.name!r} needs a {self.engine_config.__name__}"
-            )
+            raise ConfigError("engine", f"{self.name!r} needs a {self.engine_config.__name__}")
         try:
             base = dataclasses.replace(base, engine=dataclasses.replace(base.engine, **eng))
         except TypeError as exc:

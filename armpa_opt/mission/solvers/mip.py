@@ -38,9 +38,13 @@ class MIPConfig(SolverConfig):
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
-            raise ConfigError("backend", f"must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
+            raise ConfigError(
+                "backend", f"must be one of {', '.join(BACKENDS)}, got {self.backend!r}"
+            )
         if self.formulation not in ("time", "order"):
-            raise ConfigError("formulation", f"must be 'time' or 'order', got {self.formulation!r}")
+            raise ConfigError(
+                "formulation", f"must be 'time' or 'order', got {self.formulation!r}"
+            )
         if not isinstance(self.threads, int) or self.threads < 1:
             raise ConfigError("threads", f"must be an integer >= 1, got {self.threads!r}")
 
@@ -85,7 +89,10 @@ class MIPSolver(MissionSolver):
         data = arc_data(problem.network)
         if not data.reachable:
             return route_result(
-                self.name, problem, None, status=Status.INFEASIBLE,
+                self.name,
+                problem,
+                None,
+                status=Status.INFEASIBLE,
                 message="the fastest S-D route exceeds the budget",
             )
         solver = pywraplp.Solver.CreateSolver(cfg.backend)
@@ -128,9 +135,7 @@ class MIPSolver(MissionSolver):
             for (a, b), var in lit.items():
                 solver.Add(u[b] >= u[a] + 1 - n * (1 - var))
         # (5-4)/(5-5) budget
-        solver.Add(
-            sum(float(t) * v for t, v in zip(data.arc_time, x, strict=True)) <= data.budget
-        )
+        solver.Add(sum(float(t) * v for t, v in zip(data.arc_time, x, strict=True)) <= data.budget)
         # W_R: edge weights and node scores
         solver.Maximize(
             sum(float(w) * v for w, v in zip(data.arc_weight, x, strict=True))
@@ -155,10 +160,22 @@ class MIPSolver(MissionSolver):
             status = Status.ERROR
         if route is None and status.has_solution:
             status = Status.TIME_LIMIT if limited else Status.ERROR
-        result = route_result(self.name, problem, route, status=status, bound=bound,
-                              message=f"{cfg.backend} status {code}")
+        result = route_result(
+            self.name,
+            problem,
+            route,
+            status=status,
+            bound=bound,
+            message=f"{cfg.backend} status {code}",
+        )
         if route is not None and not result.metrics["feasible"]:
             # the backend's feasibility tolerance let the route overrun T_nabla
-            result = route_result(self.name, problem, route, status=Status.NUMERICAL_ERROR,
-                                  bound=bound, message="route overruns the budget (tolerance)")
+            result = route_result(
+                self.name,
+                problem,
+                route,
+                status=Status.NUMERICAL_ERROR,
+                bound=bound,
+                message="route overruns the budget (tolerance)",
+            )
         return result

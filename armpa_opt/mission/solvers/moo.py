@@ -65,8 +65,12 @@ def _pymoo_problem(problem: MissionProblem):
     class _KeyProblem(Problem):
         def __init__(self) -> None:
             super().__init__(
-                n_var=problem.n_var, n_obj=2, n_ieq_constr=1,
-                xl=problem.lower, xu=problem.upper, elementwise=False,
+                n_var=problem.n_var,
+                n_obj=2,
+                n_ieq_constr=1,
+                xl=problem.lower,
+                xu=problem.upper,
+                elementwise=False,
             )
 
         def _evaluate(self, X, out, *args, **kwargs):  # noqa: ANN001
@@ -124,15 +128,18 @@ class _PymooSolver(MissionSolver):
         pareto = []
         for r in routes:
             m = route_metrics(problem.network, r, problem.phi)
-            pareto.append({"route": r, **{k: m[k] for k in ("weight", "route_time", "cost",
-                                                              "feasible")}})
+            pareto.append(
+                {"route": r, **{k: m[k] for k in ("weight", "route_time", "cost", "feasible")}}
+            )
         feasible = [p for p in pareto if p["feasible"]] or pareto
         if cfg.select == "cost":
             chosen = min(feasible, key=lambda p: (p["cost"], -p["weight"]))
         else:
             chosen = max(feasible, key=lambda p: (p["weight"], p["route_time"]))
         result = route_result(
-            self.name, problem, chosen["route"],
+            self.name,
+            problem,
+            chosen["route"],
             iterations=max(algorithm.n_gen - 1, 0),
             evaluations=int(algorithm.evaluator.n_eval),
             history=history,
@@ -173,5 +180,6 @@ class NSGA3Solver(_PymooSolver):
         cfg: MOOConfig = self.config  # type: ignore[assignment]
         ref = get_reference_directions("das-dennis", 2, n_partitions=cfg.partitions)
         kwargs = {} if sampling is None else {"sampling": sampling}
-        return NSGA3(ref_dirs=ref, pop_size=max(cfg.pop_size, len(ref)),
-                     eliminate_duplicates=True, **kwargs)
+        return NSGA3(
+            ref_dirs=ref, pop_size=max(cfg.pop_size, len(ref)), eliminate_duplicates=True, **kwargs
+        )

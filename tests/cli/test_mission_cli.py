@@ -1,0 +1,138 @@
+"""`armpa mission` run as a user would: a subprocess per command."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+DATA = Path(__file__).parents[1] / "mission" / "data"
+
+
+def run(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "armpa_opt.cli.main", "mission", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def check_clean_error(p: subprocess.CompletedProcess, match: str) -> None:
+    assert p.returncode == 2, p.stderr
+    assert "error:" in p.stderr and match in p.stderr
+    assert "Traceback" not in p.stderr + p.stdout
+
+
+def test_generate_then_solve_json_and_plot(tmp_path):
+    out = tmp_path / "net.json"
+    p = run("generate", "--nodes", "30", "--seed", "3", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert json.loads(out.read_text())["budget"] == 3.42e4
+    png = tmp_path / "route.png"
+    p = run("solve", "--solver", "milp-cpsat", "--network", str(out), "--json", "--plot", str(png))
+    assert p.returncode == 0, p.stderr
+    row = json.loads(p.stdout)
+    for key in (
+        "solver",
+        "status",
+        "route",
+        "weight",
+        "tasks",
+        "route_time",
+        "budget",
+        "cost",
+        "bound",
+        "gap",
+        "wall_time",
+        "cpu_time",
+    ):
+        assert key in row
+    assert row["status"] == "optimal" and row["route"][0] != row["route"][-1]
+    assert png.stat().st_size > 10_000
+
+
+def test_solve_generated_with_table():
+    p = run("solve", "--solver", "de", "--nodes", "30", "--seed", "1", "--objective", "book")
+    assert p.returncode == 0, p.stderr
+    assert "route_time" in p.stdout and "feasible" in p.stdout
+
+
+def test_solve_orienteering_json():
+    p = run(
+        "solve",
+        "--solver",
+        "milp-cvxpy",
+        "--orienteering",
+        str(DATA / "tsiligirides_2.txt"),
+        "--budget",
+        "20",
+        "--json",
+    )
+    assert p.returncode == 0, p.stderr
+    row = json.loads(p.stdout)  # one clean JSON line (no backend banner)
+    assert row["weight"] == 200 and row["status"] == "optimal" and row["budget"] == 20
+
+
+def test_infeasible_budget_is_a_status():
+    p = run(
+        "solve",
+        "--solver",
+        "milp-cpsat",
+        "--orienteering",
+        str(DATA / "tsiligirides_2.txt"),
+        "--budget",
+        "0.5",
+        "--json",
+    )
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["status"] == "infeasible"
+
+
+def test_list_solvers():
+    p = run("solvers", "--json")
+    assert p.returncode == 0 and "milp-cpsat" in json.loads(p.stdout)
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (("solve", "--solver", "simplex", "--nodes", "30"), "registered: bbo"),
+        (("solve", "--solver", "brute-force", "--nodes", "30"), "at most 12"),
+        (("solve", "--solver", "milp-cpsat", "--nodes", "30", "--objective", "book"), "objective"),
+        (("solve", "--solver", "de", "--nodes", "2"), "n_nodes"),
+        (("solve", "--solver", "de", "--nodes", "30", "--budget", "nan"), "budget"),
+        (("solve", "--solver", "de", "--nodes", "30", "--time-limit", "-1"), "time_limit"),
+        (("solve", "--orienteering", str(DATA / "README.md")), "line 1"),
+        (("solve", "--network", str(DATA / "missing.json")), "missing.json"),
+    ],
+)
+def test_bad_input_gives_a_clean_error(args, match):
+    check_clean_error(run(*args), match)
+
+
+@pytest.mark.parametrize(
+    ("content", "match"),
+    [
+        ("{broken", "not valid JSON"),
+        (
+            '{"nodes": [[0,0,0],[1,0,0],[2,0,0]], "edges": [{"u":0,"v":1}], "start": 0, "end": 2}',
+            "not connected",
+        ),
+        (
+            '{"nodes": [[0,0,0],[1,0,0]], "edges": [{"u":0,"v":1}], "start": 0, "end": 9}',
+            "not in the network",
+        ),
+        (
+            '{"nodes": [[0,0,0],[1,0,0]], "edges": [{"u":0,"v":1,"task":{"priority":2,'
+            '"risk":5,"duration":-4}}], "start": 0, "end": 1}',
+            "duration",
+        ),
+        ('{"nodes": [[0,0,0],[NaN,0,0]], "edges": [{"u":0,"v":1}], "start": 0, "end": 1}', "NaN"),
+    ],
+)
+def test_bad_network_files(tmp_path, content, match):
+    f = tmp_path / "bad.json"
+    f.write_text(content)
+    check_clean_error(run("solve", "--solver", "de", "--network", str(f)), match)
