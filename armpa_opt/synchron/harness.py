@@ -50,6 +50,10 @@ class SynchronConfig:
     Attributes:
         objective: Mission objective handed to the mission planner ("book" or "orienteering").
         late_tolerance: Seconds a leg may exceed T_eps before it counts as late.
+        time_reserve: Fraction of the remaining time withheld from the mission planner: the
+            mission model's t_ij ignores currents and detours, so a route planned to the
+            last second of T_nabla overruns it.
+        obstacle_margin: Clearance (m) the motion planner keeps from sensed obstacle boundaries.
         update_period: Seconds between environment updates inside a leg.
         replan_iterations: Iteration budget of an in-leg motion re-plan (warm-started).
         mission_time_limit: Wall-clock limit of one mission plan (exact solvers).
@@ -64,6 +68,8 @@ class SynchronConfig:
 
     objective: str = "book"
     late_tolerance: float = 0.0
+    time_reserve: float = 0.05
+    obstacle_margin: float = 20.0
     update_period: float = 120.0
     replan_iterations: int | None = 40
     mission_time_limit: float | None = 20.0
@@ -79,7 +85,9 @@ class SynchronConfig:
             raise ConfigError(
                 "objective", f"must be 'book' or 'orienteering', got {self.objective!r}"
             )
-        for name in ("late_tolerance", "cpu_weight"):
+        if not 0.0 <= self.time_reserve < 1.0:
+            raise ConfigError("time_reserve", f"must lie in [0, 1), got {self.time_reserve!r}")
+        for name in ("late_tolerance", "cpu_weight", "obstacle_margin"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(name, f"must be a finite number >= 0, got {v!r}")
@@ -173,10 +181,17 @@ class Synchron:
             current=self.world.current,
             obstacles=sensed,
             vehicle=self.world.vehicle,
-            kinematics=self.config.kinematics,
-            samples=self.config.samples,
+            **self._leg_options(),
         )
         return self.motion.solve(problem, seed=_seed(self._root, 4, leg))
+
+    def _leg_options(self) -> dict[str, Any]:
+        cfg = self.config
+        return {
+            "kinematics": cfg.kinematics,
+            "samples": cfg.samples,
+            "obstacle_margin": cfg.obstacle_margin,
+        }
 
     def _fly(self, leg: int, a, b, t0: float, truth, initial: SolveResult | None) -> LegExecution:
         return simulate_leg(
@@ -191,7 +206,7 @@ class Synchron:
             truth=truth,
             initial=initial,
             budget=self.config.replan_iterations,
-            problem_options={"kinematics": self.config.kinematics, "samples": self.config.samples},
+            problem_options=self._leg_options(),
         )
 
     # ------------------------------------------------------------------ the loop
@@ -229,10 +244,11 @@ class Synchron:
         def new_plan(reason: str, hint: tuple[int, ...]) -> tuple[int, ...] | None:
             nonlocal cpu_mission, fallback
             remaining = net0.budget - t
+            usable = remaining * (1.0 - cfg.time_reserve)
             try:
                 net = net0.restrict(
                     start=node,
-                    budget=max(remaining, 1e-6),
+                    budget=max(usable, 1e-6),
                     removed_edges=traversed,
                     removed_nodes=[n for n in set(flown) if n != node],
                 )

@@ -209,11 +209,15 @@ class Sonar:
         range_m: Detection range in metres (to the obstacle's boundary).
         noise_std: Standard deviation of position and radius errors, metres.
         velocity_noise_std: Standard deviation of velocity errors, m/s.
+        drift_uncertainty: Rate (m/s) at which a buoyant estimate's boundary grows on top
+            of the true growth and the velocity error, for the unmodelled change of the
+            current carrying it.
     """
 
     range_m: float = 300.0
     noise_std: float = 5.0
     velocity_noise_std: float = 0.05
+    drift_uncertainty: float = 0.05
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.range_m) and self.range_m > 0):
@@ -222,6 +226,8 @@ class Sonar:
             raise ConfigError("noise_std", f"must be >= 0 m, got {self.noise_std}")
         if not (math.isfinite(self.velocity_noise_std) and self.velocity_noise_std >= 0):
             raise ConfigError("velocity_noise_std", "must be >= 0 m/s")
+        if not (math.isfinite(self.drift_uncertainty) and self.drift_uncertainty >= 0):
+            raise ConfigError("drift_uncertainty", "must be >= 0 m/s")
 
     def sense(self, truth: ObstacleSet, position: object, t: float,
               rng: int | np.random.Generator | None = None) -> ObstacleSet:
@@ -229,8 +235,9 @@ class Sonar:
 
         Each estimate has a perturbed centre, a perturbed velocity (buoyant only,
         extrapolated at constant velocity), and a boundary inflated by ``Z98·noise_std``
-        so it still covers the truth with high confidence; it grows at the true rate
-        from ``t``.
+        so it still covers the truth with high confidence; it grows from ``t`` at the
+        true rate, plus, for buoyant objects, ``Z98·velocity_noise_std +
+        drift_uncertainty`` for the growing error of the prediction.
 
         Args:
             truth: The true obstacles.
@@ -251,13 +258,18 @@ class Sonar:
             c_est = c + gen.normal(0.0, self.noise_std, 3) if self.noise_std else c
             r_est = max(r + (gen.normal(0.0, self.noise_std) if self.noise_std else 0.0), 0.0)
             r_est += Z98 * self.noise_std
+            growth = o.growth
             if o.kind == "buoyant":
                 v_est = o.velocity_at(t) + gen.normal(0.0, self.velocity_noise_std, 3)
                 times = np.array([t, t + 1.0])
                 centres = np.stack([c_est, c_est + v_est])
+                # uncertainty propagation: a constant-velocity prediction drifts from the
+                # truth by the velocity error and by the change of the carrying current,
+                # so the predicted boundary grows with the time since the measurement
+                growth += Z98 * self.velocity_noise_std + self.drift_uncertainty
             else:
                 times, centres = np.array([t]), c_est[None, :]
-            found.append(Obstacle(o.kind, times, centres, r_est, o.growth, t))
+            found.append(Obstacle(o.kind, times, centres, r_est, growth, t))
         return ObstacleSet(found)
 
 

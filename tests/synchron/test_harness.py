@@ -40,7 +40,13 @@ def square_network(budget=2800.0):
 
 
 def harness(world, net, mission="milp-cpsat", motion="de", **cfg):
-    opts = {"objective": "orienteering", "late_tolerance": 1.0, "samples": 40, **cfg}
+    opts = {
+        "objective": "orienteering",
+        "late_tolerance": 1.0,
+        "time_reserve": 0.0,
+        "samples": 40,
+        **cfg,
+    }
     return Synchron(
         world,
         net,
@@ -183,3 +189,12 @@ def test_start_on_land_is_rejected():
     net = OperationNetwork([(*xy, 10), (*wxy, 10)], [(0, 1)], start=0, end=1, budget=1e5)
     with pytest.raises(ConfigError, match="start"):
         Synchron(world, net)
+
+
+def test_time_reserve_is_withheld_from_the_mission_planner():
+    # S-A-B-D takes 2700 s of the 2800 s model budget; a 5 % reserve leaves 2660 s
+    world = open_water()
+    res = harness(world, square_network(), time_reserve=0.05).run(seed=1)
+    assert res.plans[0].route != (0, 1, 2, 3)
+    assert res.plans[0].route_time <= 0.95 * 2800
+    assert res.success
