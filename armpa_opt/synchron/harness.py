@@ -136,6 +136,12 @@ class Synchron:
         self.mission.check_available()
         self.motion.check_available()
         self._validate()
+        # the objective comes from the solver's capabilities: the exact MILPs certify the
+        # orienteering objective only, so they plan with it whatever the loop asks for
+        supported = type(self.mission).objectives
+        self.objective = (
+            self.config.objective if self.config.objective in supported else supported[0]
+        )
 
     def _validate(self) -> None:
         net, grid = self.network, self.world.grid
@@ -157,7 +163,7 @@ class Synchron:
     def _plan(self, net: OperationNetwork, hint: tuple[int, ...], index: int) -> SolveResult:
         problem = MissionProblem(
             net,
-            objective=self.config.objective,
+            objective=self.objective,
             phi=self.config.phi,
             hints=(hint,) if len(hint) > 1 else (),
         )
@@ -488,6 +494,7 @@ class Synchron:
             legs=tuple(legs),
             events=tuple(events),
             concurrent=cfg.concurrent,
+            objective=self.objective,
             waiting_time=waiting,
             message=message,
         )

@@ -125,6 +125,7 @@ class MissionResult:
     legs: tuple[LegRecord, ...]
     events: tuple[Event, ...]
     concurrent: bool = False
+    objective: str = "book"
     waiting_time: float = 0.0
     message: str = ""
 
@@ -171,6 +172,7 @@ class MissionResult:
             "motion_solver": self.motion_solver,
             "seed": self.seed,
             "concurrent": self.concurrent,
+            "objective": self.objective,
             "message": self.message,
         }
 

@@ -198,3 +198,12 @@ def test_time_reserve_is_withheld_from_the_mission_planner():
     assert res.plans[0].route != (0, 1, 2, 3)
     assert res.plans[0].route_time <= 0.95 * 2800
     assert res.success
+
+
+def test_objective_follows_the_mission_solver_capabilities():
+    # the loop asks for the book's C_R; CP-SAT certifies the orienteering objective only
+    h = harness(open_water(), square_network(), objective="book")
+    assert h.objective == "orienteering"
+    assert (
+        harness(open_water(), square_network(), mission="de", objective="book").objective == "book"
+    )
