@@ -28,7 +28,7 @@ from armpa_opt.core.result import SolveResult
 from armpa_opt.core.rng import as_generator
 from armpa_opt.motion.cost import evaluate_points
 from armpa_opt.motion.kinematics import march
-from armpa_opt.motion.metrics import Path
+from armpa_opt.motion.metrics import KINEMATIC_TOL, Path
 from armpa_opt.motion.problem import LegProblem, make_leg_problem
 from armpa_opt.motion.solvers.base import MotionSolver
 from armpa_opt.world.obstacles import ObstacleSet, Sonar
@@ -108,8 +108,11 @@ def replan(
     )
     ok = result.solution is not None and bool(result.metrics.get("feasible", False))
     new_cost = float(result.metrics["cost"]) if result.solution is not None else math.inf
-    # (Fig 6.5) follow the new path only if it satisfies (6-14) and improves on the old one
-    adopted = ok and new_cost < previous_cost
+    previous_ok = all(float(v[0]) <= KINEMATIC_TOL for v in prev_eval.violations.values())
+    # (Fig 6.5) follow the new path only if it satisfies (6-14) and improves on the old one;
+    # when the new measurements make the old path itself violate (6-14) (an obstacle now
+    # sensed across it), any path of lower penalised cost is the better one to follow
+    adopted = new_cost < previous_cost and (ok or not previous_ok)
     return ReplanOutcome(
         adopted=adopted,
         path=result.solution if adopted else previous_path,

@@ -45,7 +45,8 @@ class LoopSection(_Strict):
 
     objective: str = Field("book", pattern="^(book|orienteering)$")
     late_tolerance: float = Field(0.0, ge=0)
-    time_reserve: float = Field(0.05, ge=0, lt=1)
+    time_reserve: float = Field(0.03, ge=0, lt=1)
+    adapt_speed: bool = True
     obstacle_margin: float = Field(20.0, ge=0, le=1000)
     update_period: float = Field(120.0, gt=0)
     replan_iterations: int = Field(40, ge=1, le=10_000)
@@ -146,6 +147,7 @@ def build_mission(
         objective=loop.objective,
         late_tolerance=loop.late_tolerance,
         time_reserve=loop.time_reserve,
+        adapt_speed=loop.adapt_speed,
         obstacle_margin=loop.obstacle_margin,
         update_period=loop.update_period,
         replan_iterations=loop.replan_iterations,

@@ -53,6 +53,9 @@ class SynchronConfig:
         time_reserve: Fraction of the remaining time withheld from the mission planner: the
             mission model's t_ij ignores currents and detours, so a route planned to the
             last second of T_nabla overruns it.
+        adapt_speed: Re-plan with the effective speed observed on the legs flown so far
+            (travel time over straight-line time at |v|), so the new plan's t_ij anticipate
+            what the first plan's could not.
         obstacle_margin: Clearance (m) the motion planner keeps from sensed obstacle boundaries.
         update_period: Seconds between environment updates inside a leg.
         replan_iterations: Iteration budget of an in-leg motion re-plan (warm-started).
@@ -68,7 +71,8 @@ class SynchronConfig:
 
     objective: str = "book"
     late_tolerance: float = 0.0
-    time_reserve: float = 0.05
+    time_reserve: float = 0.03
+    adapt_speed: bool = True
     obstacle_margin: float = 20.0
     update_period: float = 120.0
     replan_iterations: int | None = 40
@@ -247,6 +251,16 @@ class Synchron:
         pool = ThreadPoolExecutor(max_workers=1) if cfg.concurrent else None
         prefetch: tuple[int, int, float, Any, Future] | None = None
 
+        plan_speed = [net0.speed]  # speed the current plan's leg times t_ij assume
+
+        def slowdown() -> float:
+            """Observed travel time over straight-line time at |v| on the legs flown so far."""
+            if not cfg.adapt_speed or not legs:
+                return 1.0
+            straight = sum(float(net0.lengths[net0.edge_index[(lg.i, lg.j)]]) for lg in legs)
+            ratio = sum(lg.path_time for lg in legs) / (straight / net0.speed)
+            return min(max(ratio, 0.5), 3.0)
+
         def new_plan(reason: str, hint: tuple[int, ...]) -> tuple[int, ...] | None:
             nonlocal cpu_mission, fallback
             remaining = net0.budget - t
@@ -258,6 +272,12 @@ class Synchron:
                     removed_edges=traversed,
                     removed_nodes=[n for n in set(flown) if n != node],
                 )
+                # the mission model's t_ij = d/|v| + delta ignores currents and detours: plan
+                # with the effective speed the vehicle has shown on the legs flown so far
+                kappa = slowdown()
+                if kappa != 1.0:
+                    net = net.replace(speed=net0.speed / kappa)
+                plan_speed[0] = net.speed
             except ArmpaError as exc:
                 emit(Event(t, EventKind.FAILURE, node, {"reason": str(exc)}))
                 return None
@@ -349,7 +369,8 @@ class Synchron:
                 e = net0.edge_index[(node, j)]
                 do_task = bool(net0.has_task[e]) and not fallback
                 task_time = float(net0.durations[e]) if do_task else 0.0
-                expected = float(net0.lengths[e] / net0.speed + task_time)
+                # T_eps: the time the current plan expects for this leg
+                expected = float(net0.lengths[e] / plan_speed[0] + task_time)
                 a, b = pos[node], pos[j]
                 leg_i = len(legs)
                 # initial path: prefetched in the worker, or planned now
