@@ -27,6 +27,13 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--pairs", nargs="+", default=["de:de", "milp-cpsat:nlp-ipopt", "pso:bbo"])
     ap.add_argument("--out", default="armpa-out/bench_armpa.jsonl")
+    ap.add_argument(
+        "--motion-option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="motion solver setting for every pair, e.g. n_starts=1 (numbers parsed)",
+    )
     args = ap.parse_args()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -36,6 +43,14 @@ def main() -> None:
             r = json.loads(line)
             done.add((r["mission_solver"], r["motion_solver"], r["seed"]))
     cfg = read_config(args.config)
+    if args.motion_option:
+        opts = dict(cfg.solvers.motion_options)
+        for item in args.motion_option:
+            key, _, value = item.partition("=")
+            opts[key] = json.loads(value) if value[:1].isdigit() or value[:1] == "-" else value
+        cfg = cfg.model_copy(
+            update={"solvers": cfg.solvers.model_copy(update={"motion_options": opts})}
+        )
     for pair in args.pairs:
         mission, motion = pair.split(":")
         for seed in range(args.first_seed, args.first_seed + args.seeds):
