@@ -117,11 +117,23 @@ def test_sonar_estimates_buoyant_motion():
     cur = UniformCurrent(0.5, 0.0)
     times, track = drift_trajectory([200.0, 0.0, 0.0], cur, 0.0, 600.0)
     truth = ObstacleSet([Obstacle("buoyant", times, track, radius=10.0, growth=0.01)])
-    est = Sonar(1000.0, 0.0, velocity_noise_std=0.0).sense(truth, [0, 0, 0], 100.0)
-    o = est[0]
+    exact = Sonar(1000.0, 0.0, velocity_noise_std=0.0, drift_uncertainty=0.0)
+    o = exact.sense(truth, [0, 0, 0], 100.0)[0]
     assert o.kind == "buoyant" and o.t0 == 100.0
     assert np.allclose(o.centre_at(300.0), truth[0].centre_at(300.0))
+    # a noise-free sensor in a uniform current predicts the truth exactly
     assert o.radius_at(300.0) == pytest.approx(truth[0].radius_at(100.0) + 0.01 * 200.0)
+    # with velocity noise and drift uncertainty the predicted boundary grows faster
+    noisy = Sonar(1000.0, 0.0, velocity_noise_std=0.05, drift_uncertainty=0.02)
+    est = noisy.sense(truth, [0, 0, 0], 100.0, rng=0)[0]
+    extra = 2.054 * 0.05 + 0.02
+    assert est.radius_at(300.0) == pytest.approx(
+        truth[0].radius_at(100.0) + (0.01 + extra) * 200.0, rel=1e-3
+    )
+    # a static obstacle's estimate grows only at the true rate
+    static = ObstacleSet([Obstacle.static([300.0, 0.0, 0.0], 10.0, growth=0.01)])
+    s = noisy.sense(static, [0, 0, 0], 100.0, rng=0)[0]
+    assert s.radius_at(300.0) == pytest.approx(static[0].radius_at(100.0) + 0.01 * 200.0)
 
 
 def test_bad_inputs():
