@@ -93,6 +93,17 @@ def as_problem(problem: MissionProblem | OperationNetwork) -> MissionProblem:
     return problem
 
 
+def over_budget(solver: str, problem: MissionProblem) -> SolveResult:
+    """The INFEASIBLE result of a network whose fastest S-D route exceeds T_nabla."""
+    return route_result(
+        solver,
+        problem,
+        None,
+        status=Status.INFEASIBLE,
+        message="the fastest S-D route exceeds the budget",
+    )
+
+
 def route_result(
     solver: str,
     problem: MissionProblem,

@@ -26,7 +26,7 @@ from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.decode import KEY_HIGH, KEY_LOW
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import arc_data
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, route_result
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -105,13 +105,7 @@ class KnapsackBoundSolver(MissionSolver):
         cfg: KnapsackConfig = self.config  # type: ignore[assignment]
         bound, msg = knapsack_bound(problem, time_limit)
         if not math.isfinite(bound):
-            return route_result(
-                self.name,
-                problem,
-                None,
-                status=Status.INFEASIBLE,
-                message="the fastest S-D route exceeds the budget",
-            )
+            return over_budget(self.name, problem)
         import networkx as nx
 
         net = problem.network

@@ -31,7 +31,7 @@ from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.evaluate import route_time
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import ArcData, arc_data, integer_scale, route_from_arcs
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, route_result
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -92,13 +92,7 @@ class CPSATSolver(MissionSolver):
         cfg: CPSATConfig = self.config  # type: ignore[assignment]
         data = arc_data(problem.network)
         if not data.reachable:
-            return route_result(
-                self.name,
-                problem,
-                None,
-                status=Status.INFEASIBLE,
-                message="the fastest S-D route exceeds the budget",
-            )
+            return over_budget(self.name, problem)
         values = np.concatenate([data.arc_weight, data.node_score])
         w_scale = integer_scale(values, cfg.weight_resolution)
         t_scale = cfg.time_resolution / data.budget

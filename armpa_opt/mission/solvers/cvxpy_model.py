@@ -22,7 +22,7 @@ from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import arc_data, route_from_arcs
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, route_result
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
 
 STATUS_MAP = {
     "optimal": Status.OPTIMAL,
@@ -99,13 +99,7 @@ class CvxpySolver(MissionSolver):
         cfg: CvxpyConfig = self.config  # type: ignore[assignment]
         data = arc_data(problem.network)
         if not data.reachable:
-            return route_result(
-                self.name,
-                problem,
-                None,
-                status=Status.INFEASIBLE,
-                message="the fastest S-D route exceeds the budget",
-            )
+            return over_budget(self.name, problem)
         backend = cfg.backend
         if backend == "auto":
             backend = "HIGHS" if "HIGHS" in cp.installed_solvers() else "SCIPY"

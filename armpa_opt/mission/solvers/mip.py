@@ -16,7 +16,7 @@ from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import arc_data, route_from_arcs
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, route_result
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
 
 BACKENDS = ("SCIP", "HIGHS", "CBC")
 
@@ -88,13 +88,7 @@ class MIPSolver(MissionSolver):
         cfg: MIPConfig = self.config  # type: ignore[assignment]
         data = arc_data(problem.network)
         if not data.reachable:
-            return route_result(
-                self.name,
-                problem,
-                None,
-                status=Status.INFEASIBLE,
-                message="the fastest S-D route exceeds the budget",
-            )
+            return over_budget(self.name, problem)
         solver = pywraplp.Solver.CreateSolver(cfg.backend)
         if solver is None:
             raise SolverUnavailableError(f"OR-Tools was built without the {cfg.backend} backend")
