@@ -6,7 +6,7 @@ import time
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from armpa_opt.core.errors import SolverUnavailableError
+from armpa_opt.core.errors import ConfigError, SolverUnavailableError
 
 
 class Timer:
@@ -47,12 +47,16 @@ class Solver:
     Config: ClassVar[type[SolverConfig]] = SolverConfig
 
     def __init__(self, config: SolverConfig | None = None, **overrides: Any):
-        if config is None:
-            config = self.Config(**overrides)
-        elif overrides:
-            from dataclasses import replace
+        from dataclasses import fields, replace
 
-            config = replace(config, **overrides)
+        known = {f.name for f in fields(self.Config)}
+        unknown = sorted(set(overrides) - known)
+        if unknown:
+            raise ConfigError(
+                unknown[0],
+                f"not a setting of solver {self.name!r}; known: {', '.join(sorted(known))}",
+            )
+        config = self.Config(**overrides) if config is None else replace(config, **overrides)
         self.config = config
 
     @classmethod

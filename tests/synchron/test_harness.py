@@ -207,3 +207,8 @@ def test_objective_follows_the_mission_solver_capabilities():
     assert (
         harness(open_water(), square_network(), mission="de", objective="book").objective == "book"
     )
+
+
+def test_unknown_solver_setting_names_the_field():
+    with pytest.raises(ConfigError, match="popsize"):
+        Synchron(open_water(), square_network(), mission_options={"popsize": 3})
