@@ -20,6 +20,7 @@ from the route.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -32,6 +33,8 @@ from armpa_opt.mission.evaluate import route_time
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import ArcData, arc_data, integer_scale, route_from_arcs
 from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -191,6 +194,11 @@ def _run(
     solver.parameters.num_workers = cfg.num_workers
     solver.parameters.random_seed = 0 if seed is None else int(seed) % (2**31)
     solver.parameters.log_search_progress = cfg.log
+    if not cfg.log and logger.isEnabledFor(logging.DEBUG):
+        # the search log goes to logging, never to the terminal
+        solver.parameters.log_search_progress = True
+        solver.parameters.log_to_stdout = False
+        solver.log_callback = logger.debug
     if time_limit is not None:
         solver.parameters.max_time_in_seconds = float(time_limit)
     code = solver.Solve(model)

@@ -9,9 +9,11 @@ or, failing that, SciPy's ``milp`` (``cp.SCIPY``).
 from __future__ import annotations
 
 import contextlib
+import logging
 import math
 import os
 import sys
+import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -23,6 +25,8 @@ from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import arc_data, route_from_arcs
 from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
+
+logger = logging.getLogger(__name__)
 
 STATUS_MAP = {
     "optimal": Status.OPTIMAL,
@@ -54,24 +58,32 @@ class CvxpyConfig(SolverConfig):
 
 @contextlib.contextmanager
 def _quiet_stdout() -> Iterator[None]:
-    """Silence native output on file descriptor 1 (HiGHS prints a banner on first use).
+    """Send native output on file descriptor 1 to ``logging.debug``.
 
-    Keeps ``--json`` output of the CLI a single clean line.
+    HiGHS prints a banner on first use whatever its options say; this keeps it out
+    of the terminal (and ``--json`` output of the CLI a single clean line).
     """
+    # native libraries write to descriptor 1 whatever Python's sys.stdout is
+    fd = 1
     sys.stdout.flush()
     try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # captured stdout without a descriptor
+        saved = os.dup(fd)
+    except OSError:  # no descriptor 1 at all: nothing can reach a terminal
         yield
         return
-    saved = os.dup(fd)
     try:
-        with open(os.devnull, "w") as devnull:
-            os.dup2(devnull.fileno(), fd)
-            yield
+        with tempfile.TemporaryFile(mode="w+b") as sink:
+            os.dup2(sink.fileno(), fd)
+            try:
+                yield
+            finally:
+                sys.stdout.flush()
+                os.dup2(saved, fd)
+                sink.seek(0)
+                text = sink.read().decode("utf-8", errors="replace").strip()
+                if text:
+                    logger.debug("cvxpy backend output:\n%s", text)
     finally:
-        sys.stdout.flush()
-        os.dup2(saved, fd)
         os.close(saved)
 
 

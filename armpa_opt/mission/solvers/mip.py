@@ -8,6 +8,7 @@ The model is solved through ``pywraplp`` with SCIP (default), HiGHS or CBC.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -17,6 +18,8 @@ from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import arc_data, route_from_arcs
 from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
+
+logger = logging.getLogger(__name__)
 
 BACKENDS = ("SCIP", "HIGHS", "CBC")
 
@@ -92,6 +95,9 @@ class MIPSolver(MissionSolver):
         solver = pywraplp.Solver.CreateSolver(cfg.backend)
         if solver is None:
             raise SolverUnavailableError(f"OR-Tools was built without the {cfg.backend} backend")
+        if cfg.backend == "HIGHS":
+            # HiGHS prints its banner on stdout even with output suppressed
+            solver.SetSolverSpecificParametersAsString("output_flag=false")
         s, d = data.start, data.end
         n = len(data.nodes)
         x = [solver.BoolVar(f"x_{a}_{b}") for a, b in data.arcs]
@@ -139,6 +145,7 @@ class MIPSolver(MissionSolver):
         if time_limit is not None:
             solver.SetTimeLimit(max(int(1000 * (time_limit - timer.elapsed())), 1))
         code = solver.Solve()
+        logger.debug("%s: status %s after %.2f s", cfg.backend, code, timer.elapsed())
         status = _status_map().get(code, Status.ERROR)
         route = None
         if code in (pywraplp.Solver.OPTIMAL, pywraplp.Solver.FEASIBLE):

@@ -25,8 +25,12 @@ re-evaluated with the numpy metrics, which decide feasibility.
 
 from __future__ import annotations
 
+import logging
 import math
+import os
+import tempfile
 import time
+import weakref
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -37,6 +41,8 @@ from armpa_opt.motion.cost import evaluate
 from armpa_opt.motion.metrics import path_metrics
 from armpa_opt.motion.problem import LegProblem
 from armpa_opt.motion.solvers.base import MotionSolver, MotionSolverConfig, RunOutcome
+
+logger = logging.getLogger(__name__)
 
 STATUS_MAP: dict[str, Status] = {
     "Solve_Succeeded": Status.FEASIBLE,
@@ -162,9 +168,10 @@ class _Model:
         T = ca.sum1(dt)  # (6-13) T = sum ds / v_g
         # sway: horizontal cross-track current |v| <= v_max
         h2 = dx**2 + dy**2 + 1e-8
-        add((cy * dx - cx * dy) ** 2 / h2, -math.inf, veh.sway_max**2)
+        if math.isfinite(veh.sway_max):
+            add((cy * dx - cx * dy) ** 2 / h2, -math.inf, veh.sway_max**2)
         # yaw rate: heading change between consecutive segments over the node time
-        if m > 2:
+        if m > 2 and math.isfinite(veh.yaw_rate_max):
             crs = dx[:-1] * dy[1:] - dy[:-1] * dx[1:]
             dot = dx[:-1] * dx[1:] + dy[:-1] * dy[1:]
             dpsi = ca.atan2(crs, dot + 1e-12)
@@ -188,8 +195,11 @@ class _Model:
                 add(dist2 - (rad + problem.obstacle_margin) ** 2, 0.0, math.inf)
         obj = T if problem.objective == "time" else ca.sum1(ds)
         nlp = {"x": X, "f": obj / problem.reference, "g": ca.vertcat(*g)}
+        # nothing reaches the terminal: no banner, no iteration log, and no CasADi
+        # warning per NaN evaluation (IPOPT backtracks from those points by design)
         self.opts = {
             "print_time": False,
+            "show_eval_warnings": False,
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.max_iter": int(cfg.max_iter),
@@ -200,6 +210,7 @@ class _Model:
         self.nlp = nlp
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self._solvers: dict[float | None, object] = {}
+        self._logs: dict[float | None, list] = {}
 
     def solver(self, wall: float | None):
         """The IPOPT solver (one per wall-time limit, built lazily)."""
@@ -210,19 +221,53 @@ class _Model:
             opts = dict(self.opts)
             if wall is not None:
                 opts["ipopt.max_wall_time"] = max(float(wall), 0.1)
+            if logger.isEnabledFor(logging.DEBUG):
+                # IPOPT's iteration log goes to a file that run() hands on to logging
+                fd, log_file = tempfile.mkstemp(prefix="ipopt-", suffix=".log")
+                os.close(fd)
+                weakref.finalize(self, _remove_quietly, log_file)
+                opts["ipopt.output_file"] = log_file
+                opts["ipopt.file_print_level"] = 5
+                self._logs[key] = [log_file, 0]
             self._solvers[key] = ca.nlpsol("leg", "ipopt", self.nlp, opts)
         return self._solvers[key]
+
+    def _emit_log(self, wall: float | None) -> None:
+        """Send what IPOPT logged since the last call to ``logging.debug``."""
+        entry = self._logs.get(None if wall is None else round(wall, 1))
+        if entry is None:
+            return
+        try:
+            # IPOPT keeps the file open and appends: read from where we stopped
+            with open(entry[0], encoding="utf-8", errors="replace") as fh:
+                fh.seek(entry[1])
+                text = fh.read()
+                entry[1] = fh.tell()
+        except OSError:
+            return
+        if text.strip():
+            logger.debug("IPOPT log (%s):\n%s", self.problem.name, text.rstrip())
 
     def run(self, x0: np.ndarray, wall: float | None) -> tuple[np.ndarray, str, int, int]:
         """Solve from ``x0``; returns ``(x, return_status, iterations, f_evals)``."""
         p = self.problem
         s = self.solver(wall)
         sol = s(x0=x0, lbx=p.lower, ubx=p.upper, lbg=self.lbg, ubg=self.ubg)
+        self._emit_log(wall)
         st = s.stats()
+        logger.debug("IPOPT %s: %s after %s iterations", p.name, st.get("return_status"),
+                     st.get("iter_count"))
         x = np.clip(np.asarray(sol["x"]).reshape(-1), p.lower, p.upper)
         return x, str(st.get("return_status", "unknown")), int(st.get("iter_count", 0)), int(
             st.get("n_call_nlp_f", 0)
         )
+
+
+def _remove_quietly(path: str) -> None:
+    try:
+        os.remove(path)
+    except OSError:
+        pass
 
 
 def multistart(
