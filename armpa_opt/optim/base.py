@@ -80,7 +80,11 @@ class Engine:
     """State of one optimisation run; subclasses implement the operators.
 
     The first ``ask`` returns the initial population: the rows of ``init``
-    (clipped to the box) followed by uniform random individuals.
+    (clipped to the box) followed by uniform random individuals. ``iteration``
+    counts the generations told after the initial one; ``horizon`` is the number
+    of generations the run is planned for (``config.iterations`` unless
+    :func:`minimize` is given another count), which schedules such as PSO's
+    inertia run over.
     """
 
     def __init__(
@@ -103,6 +107,7 @@ class Engine:
         self.rng = rng
         self.n_var = self.lower.size
         self.iteration = 0
+        self.horizon = config.iterations
         self.evaluations = 0
         self.population: np.ndarray | None = None
         self.fitness: np.ndarray | None = None
@@ -162,6 +167,34 @@ class Engine:
         self.mean_history.append(float(finite.mean()) if finite.size else math.inf)
         self._pending = None
 
+    def inject(self, X: np.ndarray, f: np.ndarray) -> int:
+        """Put externally improved individuals into the population (memetic search).
+
+        Each row of ``X`` (with cost ``f``) replaces the current worst member if it
+        is better than that member. Costs computed outside :meth:`tell` are not
+        counted in :attr:`evaluations`.
+
+        Returns:
+            The number of rows that entered the population.
+        """
+        if self.population is None:
+            raise InputError("inject() needs a population: tell() the first generation first")
+        X = self._as_population(X)
+        f = np.where(np.isnan(np.asarray(f, dtype=float).ravel()), np.inf, f)
+        entered = 0
+        for x, fx in zip(X, f, strict=True):
+            worst = int(np.argmax(self.fitness))
+            if fx < self.fitness[worst]:
+                self.population[worst], self.fitness[worst] = x, fx
+                self._on_inject(worst)
+                entered += 1
+                if fx < self.best_f:
+                    self.best_f, self.best_x = float(fx), x.copy()
+        return entered
+
+    def _on_inject(self, i: int) -> None:
+        """Hook run when row ``i`` of the population was replaced by :meth:`inject`."""
+
     # -- operators (subclasses) --------------------------------------------------------------
     def _after_init(self) -> None:
         """Hook run once the initial population has costs."""
@@ -200,6 +233,7 @@ def minimize(
     """
     engine = config.build(lower, upper, rng, init=init)
     n_iter = config.iterations if iterations is None else iterations
+    engine.horizon = n_iter  # schedules over the run (PSO inertia) end at this generation
     t0 = time.perf_counter()
     stopped = "iterations"
     X = engine.ask()

@@ -1,14 +1,18 @@
 """Biogeography-based optimisation (5-11 ... 5-14).
 
 Habitats are ranked by cost; the best holds ``S_max`` species, the worst none.
-Emigration ``mu_S = E_r S / S_max`` and immigration ``lambda_S = 1 - mu_S``
-(5-12, the book's ``lambda = 1 - mu``). Each coordinate (SIV) of a habitat
+The rates follow (5-12): immigration ``lambda_S = I_r (1 - S / S_max)`` and
+emigration ``mu_S = E_r S / S_max``, so the best habitat receives nothing and
+the worst gives nothing. The book's "lambda = 1 - mu" is read on the
+normalised curves: ``lambda_S / I_r = 1 - mu_S / E_r`` (exactly ``1 - mu`` when
+``I_r = E_r = 1``, the motion setting). Each coordinate (SIV) of a habitat
 immigrates with probability ``lambda_i`` from a source chosen by roulette on
 ``mu``. The species-count probabilities ``P_S`` are the steady state of the
-birth-death chain (5-11); the mutation rate (5-14)
-``m_S = m_max (1 - P_S / P_max)`` is highest for improbable species counts.
-A mutated coordinate takes a Gaussian step of ``mutation_scale`` times the box
-width. The ``elites`` best habitats survive unchanged (elitism).
+birth-death chain (5-11), which exists because ``lambda_{S_max} = mu_0 = 0``;
+the mutation rate (5-14) ``m_S = m_max (1 - P_S / P_max)``, ``P_max`` the
+largest ``P_S``, spans ``[0, m_max]`` and is highest for improbable species
+counts. A mutated coordinate takes a Gaussian step of ``mutation_scale`` times
+the box width. The ``elites`` best habitats survive unchanged (elitism).
 """
 
 from __future__ import annotations
@@ -16,7 +20,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import null_space
 
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.optim.base import Engine, EngineConfig, check_range
@@ -24,17 +27,19 @@ from armpa_opt.optim.base import Engine, EngineConfig, check_range
 
 @dataclass(frozen=True, kw_only=True)
 class BBOConfig(EngineConfig):
-    """Book BBO settings (mission defaults: m_max = 0.5, E_r = mu = 0.2, lambda = 1 - mu).
+    """Book BBO settings (mission defaults: m_max = 0.5, E_r = mu = 0.2, I_r = 1).
 
     Attributes:
         m_max: Maximum mutation rate of (5-14).
         mu: Maximum emigration rate ``E_r`` of (5-12).
+        immigration: Maximum immigration rate ``I_r`` of (5-12).
         elites: Number of best habitats kept unchanged each generation.
         mutation_scale: Standard deviation of a mutation step, as a fraction of the range.
     """
 
     m_max: float = 0.5
     mu: float = 0.2
+    immigration: float = 1.0
     elites: int = 2
     mutation_scale: float = 0.02
 
@@ -42,7 +47,12 @@ class BBOConfig(EngineConfig):
         super().__post_init__()
         check_range(self, "m_max", 0.0, 1.0)
         check_range(self, "mu", 0.0, 1.0)
+        check_range(self, "immigration", 0.0, 1.0)
         check_range(self, "mutation_scale", 0.0, 1.0)
+        if self.mu == 0.0:
+            raise ConfigError("mu", "must be > 0 (no habitat would ever emigrate)")
+        if self.immigration == 0.0:
+            raise ConfigError("immigration", "must be > 0 (no habitat would ever immigrate)")
         if not isinstance(self.elites, int) or not 0 <= self.elites < self.pop_size:
             raise ConfigError("elites", f"must be an integer in [0, {self.pop_size - 1}]")
 
@@ -50,21 +60,38 @@ class BBOConfig(EngineConfig):
         return BBO(self, lower, upper, rng, init)
 
 
+def migration_rates(s_max: int, immigration: float, emigration: float):
+    """(5-12) rates ``(lambda_S, mu_S)`` for species counts ``S = 0 .. s_max``."""
+    s = np.arange(s_max + 1) / s_max
+    return immigration * (1.0 - s), emigration * s
+
+
 def species_probabilities(lam: np.ndarray, mu: np.ndarray) -> np.ndarray:
-    """Steady state of the species-count chain (5-11) for rates indexed by S = 0..S_max."""
-    s_max = len(lam) - 1
-    A = np.zeros((s_max + 1, s_max + 1))
-    for s in range(s_max + 1):
-        A[s, s] = -(lam[s] + mu[s])
-        if s > 0:
-            A[s, s - 1] = lam[s - 1]
-        if s < s_max:
-            A[s, s + 1] = mu[s + 1]
-    p = null_space(A)
-    if p.shape[1] == 0:  # degenerate rates: fall back to a uniform distribution
-        return np.full(s_max + 1, 1.0 / (s_max + 1))
-    p = np.abs(p[:, 0])
+    """Steady state of the species-count chain (5-11) for rates indexed by S = 0..S_max.
+
+    The chain is a birth-death process, so its steady state satisfies detailed
+    balance ``P_{S+1} mu_{S+1} = P_S lambda_S``. It exists only if no
+    probability leaks out of the ends (``lambda_{S_max} = mu_0 = 0``) and every
+    inner rate is positive.
+
+    Raises:
+        ValueError: If the rates admit no steady state.
+    """
+    lam, mu = np.asarray(lam, dtype=float), np.asarray(mu, dtype=float)
+    if lam[-1] != 0.0 or mu[0] != 0.0 or np.any(lam[:-1] <= 0) or np.any(mu[1:] <= 0):
+        raise ValueError(
+            "the chain (5-11) has a steady state only with lambda(S_max) = mu(0) = 0 "
+            "and positive rates in between"
+        )
+    # log P_{S+1} - log P_S = log lambda_S - log mu_{S+1}
+    log_p = np.concatenate([[0.0], np.cumsum(np.log(lam[:-1]) - np.log(mu[1:]))])
+    p = np.exp(log_p - log_p.max())
     return p / p.sum()
+
+
+def mutation_rates(p: np.ndarray, m_max: float) -> np.ndarray:
+    """(5-14) ``m_S = m_max (1 - P_S / P_max)`` with ``P_max = max_S P_S``."""
+    return m_max * (1.0 - p / p.max())
 
 
 class BBO(Engine):
@@ -74,14 +101,12 @@ class BBO(Engine):
 
     def _after_init(self) -> None:
         n, cfg = self.config.pop_size, self.config
-        # species count by rank: rank 0 (best) has S_max = n - 1 species
+        # species count by rank: rank 0 (best) has S_max = n - 1 species, the worst none
         species = np.arange(n - 1, -1, -1)
-        self.mu_rank = cfg.mu * species / (n - 1)  # (5-12)
-        self.lam_rank = 1.0 - self.mu_rank
-        by_s_lam = 1.0 - cfg.mu * np.arange(n) / (n - 1)
-        by_s_mu = cfg.mu * np.arange(n) / (n - 1)
-        p = species_probabilities(by_s_lam, by_s_mu)[species]
-        self.mutation_rank = cfg.m_max * (1.0 - p / p.max())  # (5-14)
+        lam_s, mu_s = migration_rates(n - 1, cfg.immigration, cfg.mu)  # (5-12)
+        self.lam_rank, self.mu_rank = lam_s[species], mu_s[species]
+        p = species_probabilities(lam_s, mu_s)  # (5-11) steady state
+        self.mutation_rank = mutation_rates(p, cfg.m_max)[species]  # (5-14)
 
     def _propose(self) -> np.ndarray:
         cfg, rng = self.config, self.rng
@@ -90,11 +115,8 @@ class BBO(Engine):
         n, d = P.shape
         # migration: SIV j of habitat i immigrates with prob lambda_i from a mu-roulette source
         immigrate = rng.random((n, d)) < self.lam_rank[:, None]
-        if self.mu_rank.sum() > 0:
-            cdf = np.cumsum(self.mu_rank) / self.mu_rank.sum()
-            src = np.minimum(np.searchsorted(cdf, rng.random((n, d))), n - 1)
-        else:
-            src = np.broadcast_to(np.arange(n)[:, None], (n, d))
+        cdf = np.cumsum(self.mu_rank) / self.mu_rank.sum()
+        src = np.minimum(np.searchsorted(cdf, rng.random((n, d))), n - 1)
         new = np.where(immigrate, P[src, np.arange(d)[None, :]], P)
         # mutation (5-14)
         mutate = rng.random((n, d)) < self.mutation_rank[:, None]

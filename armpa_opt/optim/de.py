@@ -5,8 +5,11 @@ a random convex combination of the three picked members (5-7); the scale
 factor is drawn per individual from ``[f_min, f_max]``. Binomial crossover
 (5-8) takes the mutant's coordinate where ``rand <= cr`` and always at one
 index ``k`` drawn once per generation. Selection (5-9) compares the parent
-with the crossed offspring and, when ``mutant_selection`` is on, also with the
-mutant itself, keeping the best of them.
+with the crossed offspring and, when ``mutant_selection`` is on (the book's
+default: (5-9) selects over both the mutant and the trial), also with the
+mutant itself, keeping the best of them. That costs two evaluations per
+individual and generation; ``mutant_selection=False`` evaluates only the trial,
+so DE spends the same number of evaluations as PSO and BBO.
 """
 
 from __future__ import annotations
@@ -27,7 +30,9 @@ class DEConfig(EngineConfig):
         f_min: Lower end of the scale factor ``F``.
         f_max: Upper end of the scale factor ``F``.
         cr: Crossover rate ``r_C`` of (5-8).
-        mutant_selection: Also evaluate the mutant and let it compete in (5-9).
+        mutant_selection: Also evaluate the mutant and let it compete in (5-9) (the
+            book; ``2 * pop_size`` evaluations per generation). ``False`` evaluates
+            only the trial (``pop_size`` per generation).
     """
 
     f_min: float = 0.2
@@ -42,6 +47,11 @@ class DEConfig(EngineConfig):
         check_range(self, "cr", 0.0, 1.0)
         if self.f_min > self.f_max:
             raise ConfigError("f_min", f"must be <= f_max ({self.f_max}), got {self.f_min}")
+
+    @property
+    def evaluations_per_generation(self) -> int:
+        """Cost evaluations of one generation after the initial one."""
+        return (2 if self.mutant_selection else 1) * self.pop_size
 
     def build(self, lower, upper, rng, init=None) -> DE:
         return DE(self, lower, upper, rng, init)

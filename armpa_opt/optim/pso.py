@@ -1,11 +1,16 @@
 """Particle swarm optimisation (5-10) with the book's decreasing inertia.
 
 Velocity: ``v = w v + c1 r1 (pbest - x) + c2 r2 (gbest - x)``, position
-``x += v``; the inertia falls linearly from ``w_max`` at the first iteration
-to ``w_min`` at the last (the book's ``w = (t_max - t) / t_max`` is
-``w_max = 1, w_min = 0``). Velocities are clamped to ``v_max_frac`` of the box
-width, and a particle leaving the box is put back on its face with the
-offending velocity component reset.
+``x += v``. Inertia: the book's ``w = (t_max - t) / t_max``, generalised to
+``w = w_min + (w_max - w_min) (t_max - t) / t_max``. As in the book's loop
+("for t = 1 to t_max"), ``t`` counts the velocity updates: the initial swarm is
+evaluated before the loop, the first update uses ``t = 1`` and the last
+``t = t_max``, where the inertia reaches ``w_min`` (0 in the book). ``t_max``
+is the number of generations the run is given (``iterations``, or the horizon
+:func:`~armpa_opt.optim.base.minimize` was called with). Velocities are
+clamped to ``v_max_frac`` of the box width, and a particle leaving the box is
+put back on its face with the offending velocity component reset (the book
+states neither).
 """
 
 from __future__ import annotations
@@ -58,23 +63,27 @@ class PSO(Engine):
         self.v_max = self.config.v_max_frac * span
         self.velocity = self.rng.uniform(-self.v_max, self.v_max, size=self.population.shape)
         self.positions = self.population.copy()
+        self.inertia_history: list[float] = []
         # self.population / self.fitness hold the personal bests
 
     def inertia(self) -> float:
-        """Inertia weight of the coming iteration."""
+        """Inertia weight of the coming velocity update ``t = iteration + 1``."""
         cfg = self.config
-        t_max = max(cfg.iterations, 1)
-        frac = max(t_max - self.iteration, 0) / t_max
+        t_max = max(self.horizon, 1)
+        t = self.iteration + 1
+        frac = max(t_max - t, 0) / t_max
         return cfg.w_min + (cfg.w_max - cfg.w_min) * frac
 
     def _propose(self) -> np.ndarray:
         cfg, rng, x = self.config, self.rng, self.positions
         gbest = self.population[np.argmin(self.fitness)]
+        w = self.inertia()
+        self.inertia_history.append(w)
         r1 = rng.random(x.shape)
         r2 = rng.random(x.shape)
         # (5-10) velocity and position update
         v = (
-            self.inertia() * self.velocity
+            w * self.velocity
             + cfg.c1 * r1 * (self.population - x)
             + cfg.c2 * r2 * (gbest - x)
         )
@@ -85,6 +94,11 @@ class PSO(Engine):
         self.velocity = v
         self.positions = self.clip(x_new)
         return self.positions
+
+    def _on_inject(self, i: int) -> None:
+        # an injected personal best also moves its particle there, at rest
+        self.positions[i] = self.population[i]
+        self.velocity[i] = 0.0
 
     def _select(self, X: np.ndarray, f: np.ndarray) -> None:
         better = f <= self.fitness

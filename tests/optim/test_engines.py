@@ -67,6 +67,7 @@ def test_warm_start_rows_enter_first_population(name):
 def test_ask_tell_matches_minimize(name):
     cfg = CONFIGS[name]
     eng = cfg.build(LO, HI, np.random.default_rng(3))
+    eng.horizon = 10  # what minimize(iterations=10) plans the run for
     for _ in range(11):
         X = eng.ask()
         eng.tell(X, sphere(X))
@@ -98,6 +99,8 @@ def test_nan_cost_never_selected():
         (lambda: PSOConfig(w_min=1.0, w_max=0.5), "w_min"),
         (lambda: BBOConfig(m_max=-0.1), "m_max"),
         (lambda: BBOConfig(pop_size=10, elites=10), "elites"),
+        (lambda: BBOConfig(mu=0.0), "mu"),
+        (lambda: BBOConfig(immigration=1.5), "immigration"),
     ],
 )
 def test_bad_config_names_the_field(make, field):
@@ -127,3 +130,98 @@ def test_species_probabilities_is_stationary():
     from scipy.stats import binom
 
     assert np.allclose(p, binom.pmf(np.arange(n), n - 1, 0.5), atol=1e-10)
+
+
+def _started(cfg, seed=0):
+    eng = cfg.build(LO, HI, np.random.default_rng(seed))
+    X = eng.ask()
+    eng.tell(X, sphere(X))
+    return eng
+
+
+def test_bbo_rates_with_the_book_mission_settings():
+    # population 70, E_r = mu = 0.2, m_max = 0.5 (book 5.5)
+    eng = _started(BBOConfig(pop_size=70, mu=0.2, m_max=0.5))
+    # (5-12): the best habitat (S = S_max) receives nothing, the worst gives nothing
+    assert eng.lam_rank[0] == 0.0 and eng.lam_rank[-1] == 1.0
+    assert eng.mu_rank[-1] == 0.0 and eng.mu_rank[0] == pytest.approx(0.2)
+    # (5-14) spans [0, m_max]: zero at the most probable species count only
+    m = eng.mutation_rank
+    assert m.min() == 0.0 and m.max() == pytest.approx(0.5, abs=1e-6)
+    assert np.count_nonzero(m == 0.0) == 1 and np.all(m >= 0) and np.all(m <= 0.5)
+
+
+def test_bbo_steady_state_is_binomial_for_the_book_rates():
+    # detailed balance of (5-12) gives P_S ~ Binomial(S_max, I / (I + E))
+    from scipy.stats import binom
+
+    from armpa_opt.optim.bbo import migration_rates
+
+    lam, mu = migration_rates(69, 1.0, 0.2)
+    p = species_probabilities(lam, mu)
+    assert np.allclose(p, binom.pmf(np.arange(70), 69, 1 / 1.2), atol=1e-12)
+    with pytest.raises(ValueError, match="steady state"):
+        species_probabilities(1 - 0.2 * np.arange(70) / 69, mu)  # lambda(S_max) = 0.8
+
+
+def test_bbo_motion_setting_is_lambda_one_minus_mu():
+    eng = _started(BBOConfig(pop_size=30, mu=1.0, m_max=0.1))
+    assert np.allclose(eng.lam_rank, 1.0 - eng.mu_rank)
+    assert eng.mutation_rank.min() == 0.0 and eng.mutation_rank.max() > 0.09
+
+
+def _inertia_run(cfg, generations):
+    eng = _started(cfg)
+    w = []
+    for _ in range(generations):
+        w.append(eng.inertia())  # the inertia the coming velocity update uses
+        X = eng.ask()
+        eng.tell(X, sphere(X))
+    return w, eng
+
+
+@pytest.mark.parametrize("t_max", [1, 5, 100])
+def test_pso_inertia_runs_from_the_first_to_the_last_generation(t_max):
+    # omega = (t_max - t) / t_max with t = 1 .. t_max (the book's "for t = 1 to t_max")
+    w, eng = _inertia_run(PSOConfig(pop_size=8, iterations=t_max), t_max)
+    assert w[0] == pytest.approx((t_max - 1) / t_max)
+    assert w[-1] == 0.0
+    assert np.allclose(np.diff(w), -1.0 / t_max)
+    assert eng.inertia_history == w  # the values the updates actually used
+
+
+def test_pso_inertia_range_and_horizon_of_minimize():
+    w, _ = _inertia_run(PSOConfig(pop_size=8, iterations=4, w_max=1.5, w_min=0.5), 4)
+    assert w == pytest.approx([1.25, 1.0, 0.75, 0.5])
+    seen = []
+    minimize(
+        PSOConfig(pop_size=8, iterations=100),
+        sphere,
+        LO,
+        HI,
+        np.random.default_rng(0),
+        iterations=10,
+        callback=lambda eng: seen.append(eng.inertia_history[-1]),  # after each generation
+    )
+    assert seen[0] == pytest.approx(0.9) and seen[-1] == 0.0
+
+
+@pytest.mark.parametrize(("mutant", "per_gen"), [(True, 2), (False, 1)])
+def test_de_evaluation_count(mutant, per_gen):
+    cfg = DEConfig(pop_size=10, iterations=7, mutant_selection=mutant)
+    res = minimize(cfg, sphere, LO, HI, np.random.default_rng(0))
+    assert cfg.evaluations_per_generation == per_gen * 10
+    assert res.evaluations == 10 + 7 * per_gen * 10
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_inject_replaces_the_worst(name):
+    eng = _started(CONFIGS[name])
+    worst = float(eng.fitness.max())
+    assert eng.inject(TARGET[None, :], np.array([0.0])) == 1
+    assert eng.best_f == 0.0 and np.array_equal(eng.best_x, TARGET)
+    assert float(eng.fitness.max()) <= worst
+    assert eng.inject(np.full((1, 4), 5.0), np.array([np.inf])) == 0
+    X = eng.ask()
+    eng.tell(X, sphere(X))
+    assert eng.best_f == 0.0
