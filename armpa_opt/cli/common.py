@@ -1,18 +1,33 @@
-"""Helpers shared by the CLI sub-commands."""
+"""Helpers shared by the CLI sub-commands: error policy, settings, JSON, enumerations."""
 
 from __future__ import annotations
 
-import json
+import enum
+import logging
+import math
 import sys
+import tomllib
+from collections.abc import Iterable
+from pathlib import Path
 from typing import Any
 
 import typer
 from pydantic import ValidationError
 from rich.console import Console
 
-from armpa_opt.core.errors import ArmpaError
+from armpa_opt.core.errors import ArmpaError, ConfigError, InputError
 
 err_console = Console(stderr=True)
+
+
+class CLIState:
+    """Options of the root command that every sub-command sees."""
+
+    debug: bool = False
+    verbose: int = 0
+
+
+STATE = CLIState()
 
 
 def format_validation_error(exc: ValidationError) -> str:
@@ -24,60 +39,245 @@ def format_validation_error(exc: ValidationError) -> str:
     return "; ".join(parts)
 
 
-def run_guarded(app: typer.Typer) -> int:
-    """Invoke ``app``; known errors print ``error: ...`` and return 2."""
+def _os_error_text(exc: OSError) -> str:
+    name = exc.filename if exc.filename is not None else ""
+    if isinstance(exc, FileNotFoundError):
+        return f"{name}: file does not exist" if name else "file does not exist"
+    if isinstance(exc, IsADirectoryError):
+        return f"{name}: is a folder; give a file name"
+    if isinstance(exc, PermissionError):
+        return f"{name}: permission denied"
+    reason = exc.strerror or str(exc)
+    return f"{name}: {reason}" if name else reason
+
+
+def error(message: str) -> None:
+    """Print ``error: message`` on stderr as one line."""
+    err_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True,
+                      markup=True)
+
+
+def _usage_text(exc: typer.TyperException) -> str:
+    """One line for a usage error: the command, typer's message and where help is."""
+    message = " ".join(exc.format_message().split()).replace("Value error, ", "")
+    ctx = getattr(exc, "ctx", None)
+    if ctx is None:
+        return message
+    return f"{ctx.command_path}: {message} (see '{ctx.command_path} --help')"
+
+
+def run_guarded(app: typer.Typer, args: list[str] | None = None) -> int:
+    """Invoke ``app`` and return the exit status.
+
+    Usage errors (unknown option or command, wrong type, missing value) and
+    errors a user causes through values, files or settings print one
+    ``error: ...`` line on stderr and give 2; with ``--debug`` the latter show
+    their traceback. Anything else is a bug and keeps its traceback.
+    """
     try:
-        code = app(standalone_mode=False)
-    except (ArmpaError, FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
-        return 2
-    except ValidationError as exc:
-        err_console.print(
-            f"[bold red]error:[/] {format_validation_error(exc)}", highlight=False, soft_wrap=True
-        )
-        return 2
+        code = app(args=args, standalone_mode=False)
+    except typer.TyperException as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":
+            # a group called without a command: its help text, as typer would show it
+            typer.echo(exc.format_message(), err=True)
+            return 2
+        error(_usage_text(exc))
+        return exc.exit_code if exc.exit_code else 2
     except typer.Exit as exc:
         return exc.exit_code
     except typer.Abort:
-        err_console.print("aborted")
+        error("aborted")
         return 1
-    except Exception as exc:  # click usage errors arrive as ClickException
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
-            return exc.exit_code
-        raise
-    # with standalone_mode off, click returns the code of a typer.Exit instead of raising
+    except (ArmpaError, ValidationError, OSError) as exc:
+        if STATE.debug:
+            raise
+        if isinstance(exc, ValidationError):
+            error(format_validation_error(exc))
+        elif isinstance(exc, OSError) and not isinstance(exc, ArmpaError):
+            error(_os_error_text(exc))
+        else:
+            error(str(exc))
+        return 2
+    except KeyboardInterrupt:
+        error("interrupted")
+        return 130
+    # with standalone mode off, the code of a typer.Exit is returned instead of raised
     return code if isinstance(code, int) else 0
+
+
+def configure_logging(verbose: int) -> None:
+    """Route library and backend log records to stderr (``-v``: debug level)."""
+    level = logging.DEBUG if verbose > 0 else logging.WARNING
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+    root = logging.getLogger("armpa_opt")
+    root.handlers[:] = [handler]
+    root.setLevel(level)
+    root.propagate = False
+
+
+def choice_enum(name: str, values: Iterable[str]) -> type[enum.Enum]:
+    """A string enumeration whose members are ``values`` (typer shows them in --help)."""
+    return enum.Enum(name, {v: v for v in values}, type=str)  # type: ignore[return-value]
+
+
+def value_of(choice: Any) -> Any:
+    """The plain value of an enumeration member (or the argument itself)."""
+    return choice.value if isinstance(choice, enum.Enum) else choice
+
+
+# ---------------------------------------------------------------- settings
+
+
+def parse_set(items: Iterable[str], option: str = "--set") -> dict[str, Any]:
+    """``["a=1", "b.c=true"]`` → ``{"a": 1, "b": {"c": True}}``; values are TOML.
+
+    A value that is not a TOML literal is taken as a bare string, so
+    ``--set backend=HIGHS`` works as well as ``--set backend='"HIGHS"'``.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(option, f"expected KEY=VALUE, got {item!r}")
+        parts = key.split(".")
+        if any(not p.strip() for p in parts):
+            raise ConfigError(option, f"malformed key {key!r} in {item!r}")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text.strip()
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(key, f"must be a finite number, got {text.strip()!r}")
+        node = out
+        for p in parts[:-1]:
+            node = node.setdefault(p.strip(), {})
+            if not isinstance(node, dict):
+                raise ConfigError(option, f"{key!r} conflicts with an earlier --set")
+        node[parts[-1].strip()] = value
+    return out
+
+
+def read_settings_file(path: Path, option: str = "--config") -> dict[str, Any]:
+    """A TOML file of settings, read with clear errors."""
+    if not path.exists():
+        raise InputError(f"{option} {path}: file does not exist")
+    if path.is_dir():
+        raise InputError(f"{option} {path}: is a folder; give a TOML file")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise InputError(f"{option} {path}: not a text file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{option} {path}: not valid TOML ({exc})") from None
+
+
+def merge_settings(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:
+    """Recursive merge; ``extra`` wins."""
+    out = dict(base)
+    for k, v in extra.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = merge_settings(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def solver_settings(config: Path | None, sets: list[str] | None) -> dict[str, Any]:
+    """Settings from ``--config FILE`` then ``--set KEY=VALUE`` (later wins)."""
+    data = read_settings_file(config) if config is not None else {}
+    return merge_settings(data, parse_set(sets or []))
+
+
+def make_solver(cls: type, settings: dict[str, Any]) -> Any:
+    """Instantiate a solver with flat settings; errors name the setting."""
+    nested = sorted(k for k, v in settings.items() if isinstance(v, dict))
+    if nested:
+        raise ConfigError(
+            nested[0], f"is not a setting of solver {cls.name!r} (a table is not allowed here)"
+        )
+    try:
+        return cls(**settings)
+    except TypeError as exc:
+        raise ConfigError("--set", f"solver {cls.name!r}: {exc}") from None
+
+
+def check_out_path(out: Path, option: str = "--out") -> Path:
+    """Create ``out``'s folder; refuse a folder or an unwritable place with one message."""
+    if out.exists() and out.is_dir():
+        raise InputError(f"{option} {out}: is a folder; give a file name")
+    parent = out.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise InputError(f"{option} {out}: {parent} is not a folder") from None
+    except PermissionError:
+        raise InputError(f"{option} {out}: cannot create folder {parent} (permission denied)") \
+            from None
+    import os
+
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"{option} {out}: folder {parent} is not writable")
+    return out
+
+
+def check_out_dir(out: Path, option: str = "--out") -> Path:
+    """Create the output folder ``out``; refuse a file or an unwritable place."""
+    import os
+
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{option} {out}: is a file; give a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise InputError(f"{option} {out}: a parent of it is not a folder") from None
+    except PermissionError:
+        raise InputError(f"{option} {out}: cannot create the folder (permission denied)") \
+            from None
+    if not os.access(out, os.W_OK):
+        raise InputError(f"{option} {out}: folder is not writable")
+    return out
+
+
+# ---------------------------------------------------------------- output
 
 
 def print_json(obj: Any) -> None:
     """Print one JSON object on stdout (NaN/inf become null)."""
-    sys.stdout.write(json.dumps(_clean(obj), indent=None, default=_default) + "\n")
+    from armpa_opt.core.jsonio import dumps
+
+    sys.stdout.write(dumps(obj) + "\n")
 
 
-def _clean(obj: Any) -> Any:
-    import math
-
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    return obj
+def is_terminal() -> bool:
+    """Whether stdout is an interactive terminal (for live progress displays)."""
+    return sys.stdout.isatty()
 
 
-def _default(obj: Any) -> Any:
-    import numpy as np
+def solver_table(registry: Any, as_json: bool) -> None:
+    """Print a registry's solvers with their capabilities (or one JSON object)."""
+    rows = {}
+    for name in registry:
+        cls = registry.get(name)
+        rows[name] = {
+            "layer": cls.layer,
+            "exact": cls.exact,
+            "stochastic": cls.stochastic,
+            "objectives": list(cls.objectives),
+            "requires": list(cls.requires),
+            "doc": (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else "",
+        }
+    if as_json:
+        print_json(rows)
+        return
+    from rich.console import Console
+    from rich.table import Table
 
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.floating):
-        return _clean(float(obj))
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if hasattr(obj, "value"):
-        return obj.value
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+    table = Table(title=f"{registry.kind}s")
+    for col in ("name", "kind", "objectives", "description"):
+        table.add_column(col)
+    for name, r in rows.items():
+        kind = "exact" if r["exact"] else ("stochastic" if r["stochastic"] else "deterministic")
+        table.add_row(name, kind, ", ".join(r["objectives"]), r["doc"])
+    Console().print(table)

@@ -1,17 +1,19 @@
 """Entry point of the ``armpa`` command.
 
-Sub-command groups live in sibling modules and are added here; every error a
-user can cause is reported as one line on stderr with exit code 2.
+Sub-command groups live in sibling modules and are added here. Usage errors
+are typer's (exit 2); every error a user causes through values, files or
+settings is one ``error: ...`` line on stderr with exit code 2.
 """
 
 from __future__ import annotations
 
 import sys
+from typing import Annotated
 
 import typer
 
 from armpa_opt.cli import mission, motion, world
-from armpa_opt.cli.common import run_guarded
+from armpa_opt.cli.common import STATE, configure_logging, run_guarded
 from armpa_opt.cli.run import run
 
 app = typer.Typer(
@@ -25,6 +27,40 @@ app.add_typer(world.app, name="world")
 app.add_typer(mission.app, name="mission")
 app.add_typer(motion.app, name="motion")
 app.command("run")(run)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from armpa_opt import __version__
+
+        typer.echo(f"armpa_opt {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True,
+                     help="Print the package version and exit."),
+    ] = False,
+    verbose: Annotated[
+        int,
+        typer.Option("--verbose", "-v", count=True,
+                     help="Show log messages, the solver backends' included (debug level)."),
+    ] = 0,
+    debug: Annotated[
+        bool, typer.Option("--debug", help="Show the traceback of an error.")
+    ] = False,
+) -> None:
+    """ARMPA mission-motion planning for autonomous underwater vehicles."""
+    import matplotlib
+
+    # the command line only ever writes image files
+    matplotlib.use("Agg")
+    STATE.debug = debug
+    STATE.verbose = verbose
+    configure_logging(verbose)
 
 
 def main() -> None:

@@ -1,32 +1,68 @@
-"""`armpa mission` commands: generate operation networks and plan routes on them."""
+"""``armpa mission``: generate operation networks and plan routes on them (book ch. 5)."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
+from armpa_opt.cli.common import (
+    choice_enum,
+    make_solver,
+    print_json,
+    solver_settings,
+    value_of,
+)
 from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.mission.solvers import REGISTRY
 
 app = typer.Typer(
     help="Mission planning on operation networks (book ch. 5).", no_args_is_help=True
 )
 
+MissionSolverName = choice_enum("MissionSolverName", list(REGISTRY))
+Objective = choice_enum("Objective", ["orienteering", "book"])
+Endpoints = choice_enum("Endpoints", ["first-last", "first-second"])
+
 NodesOpt = Annotated[
     int | None, typer.Option("--nodes", "-k", help="Generate a network of K waypoints.")
 ]
-SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the network and the solver.")]
-BudgetOpt = Annotated[
-    float | None, typer.Option("--budget", help="Available time T_nabla, s (overrides).")
+NetworkSeedOpt = Annotated[
+    int, typer.Option("--network-seed", help="Seed of a generated network (its instance).")
 ]
+BudgetOpt = Annotated[
+    float | None, typer.Option("--budget", help="Available time T_nabla in s (overrides).")
+]
+
+
+def _check_seed(seed: int, option: str) -> None:
+    if not 0 <= seed < 2**32:
+        raise ConfigError(option, f"must be an integer in [0, 2^32), got {seed}")
+
+
+def _orienteering_file(spec: str) -> Path:
+    p = Path(spec)
+    if p.is_file():
+        return p
+    if p.is_dir():
+        raise InputError(f"--orienteering {spec}: is a folder; give an instance file")
+    if "/" in spec or "\\" in spec or p.suffix not in ("", ".txt"):
+        raise InputError(f"--orienteering {spec}: file does not exist")
+    from armpa_opt.mission.io import builtin_orienteering
+
+    try:
+        return builtin_orienteering(p.stem)
+    except InputError as exc:
+        raise InputError(f"--orienteering {spec}: file does not exist and {exc}") from None
 
 
 def _network(
     network: Path | None,
-    orienteering: Path | None,
+    orienteering: str | None,
     nodes: int | None,
-    seed: int,
+    network_seed: int,
     budget: float | None,
     endpoints: str | None,
 ):
@@ -37,78 +73,98 @@ def _network(
     given = [o for o in (network, orienteering, nodes) if o is not None]
     if len(given) > 1:
         raise InputError("give only one of --network, --orienteering and --nodes")
-    if budget is not None and not (budget == budget and 0 < budget < float("inf")):
-        raise ConfigError("--budget", f"must be a finite number > 0, got {budget}")
+    if budget is not None and not (math.isfinite(budget) and budget > 0):
+        raise ConfigError("--budget", f"must be a finite number of seconds > 0, got {budget}")
     if network is not None:
         return load_network(network, budget=budget), default_mission_map()
     if orienteering is not None:
-        return load_orienteering(orienteering, budget=budget, endpoints=endpoints), None
-    if seed < 0:
-        raise ConfigError("--seed", f"must be >= 0, got {seed}")
+        path = _orienteering_file(orienteering)
+        return load_orienteering(path, budget=budget, endpoints=endpoints), None
+    _check_seed(network_seed, "--network-seed")
     map_ = default_mission_map()
     extra = {} if budget is None else {"budget": budget}
-    return generate_network(map_, n_nodes=40 if nodes is None else nodes, seed=seed, **extra), map_
+    n = 40 if nodes is None else nodes
+    return generate_network(map_, n_nodes=n, seed=network_seed, **extra), map_
+
+
+def _instance_id(network: Path | None, orienteering: str | None, nodes: int | None,
+                 network_seed: int) -> str:
+    if network is not None:
+        return f"file:{network.name}"
+    if orienteering is not None:
+        return f"orienteering:{Path(orienteering).stem}"
+    return f"generated:k={40 if nodes is None else nodes},seed={network_seed}"
 
 
 @app.command()
 def solve(
-    solver: Annotated[str, typer.Option("--solver", "-s", help="Registered solver name.")] = "de",
+    solver: Annotated[
+        MissionSolverName, typer.Option("--solver", "-s", help="Mission solver.")
+    ] = "de",  # type: ignore[assignment]
     network: Annotated[
         Path | None, typer.Option("--network", help="Network JSON (from 'mission generate').")
     ] = None,
     orienteering: Annotated[
-        Path | None, typer.Option("--orienteering", help="Orienteering instance (Tmax P / x y s).")
+        str | None,
+        typer.Option("--orienteering",
+                     help="Orienteering instance: a built-in name (tsiligirides_1, "
+                          "chao_diamond_64, ...) or a file (Tmax P / x y score)."),
     ] = None,
     budget: BudgetOpt = None,
     nodes: NodesOpt = None,
-    seed: SeedOpt = 0,
+    network_seed: NetworkSeedOpt = 0,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the solver's random choices.")] = 0,
     objective: Annotated[
-        str, typer.Option("--objective", help="'orienteering' (max W_R) or 'book' (min C_R).")
-    ] = "orienteering",
+        Objective,
+        typer.Option("--objective", help="orienteering: max W_R; book: min C_R (5-5)."),
+    ] = "orienteering",  # type: ignore[assignment]
     endpoints: Annotated[
-        str | None,
-        typer.Option("--endpoints", help="first-last (Tsiligirides) or first-second (Chao)."),
+        Endpoints | None,
+        typer.Option("--endpoints", help="Start/end points of an orienteering instance "
+                     "(Tsiligirides: first-last, Chao: first-second)."),
     ] = None,
     time_limit: Annotated[
-        float | None, typer.Option("--time-limit", help="Wall-clock limit, s.")
+        float | None, typer.Option("--time-limit", help="Wall-clock limit in s.")
     ] = None,
-    json: Annotated[bool, typer.Option("--json", help="One JSON object on stdout.")] = False,
+    config: Annotated[
+        Path | None, typer.Option("--config", help="TOML file of solver settings.")
+    ] = None,
+    sets: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Solver setting KEY=VALUE (TOML value); repeatable."),
+    ] = None,
+    json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
     plot: Annotated[
-        Path | None, typer.Option("--plot", help="Draw the route to this image.")
+        Path | None, typer.Option("--plot", help="Draw the route to this image file.")
     ] = None,
 ) -> None:
-    """Plan a route with one solver; print its metrics."""
-    from armpa_opt.cli.common import print_json
+    """Plan a route with one solver and report its metrics."""
+    from armpa_opt.cli.common import check_out_path
+    from armpa_opt.core.result import solve_row
     from armpa_opt.mission import MissionProblem
-    from armpa_opt.mission.solvers import REGISTRY
 
-    cls = REGISTRY.get(solver)
-    net, map_ = _network(network, orienteering, nodes, seed, budget, endpoints)
-    problem = MissionProblem(net, objective=objective)
-    result = cls().solve(problem, seed=seed, time_limit=time_limit)
-    m = dict(result.metrics)
-    row = {
-        "solver": result.solver,
-        "status": result.status.value,
-        "objective": result.objective,
-        "sense": result.sense,
-        "route": list(result.solution) if result.solution is not None else None,
-        "weight": m.get("weight"),
-        "tasks": m.get("tasks"),
-        "route_time": m.get("route_time"),
-        "budget": net.budget,
-        "remaining": m.get("remaining"),
-        "penalty": m.get("penalty"),
-        "cost": m.get("cost"),
-        "nodes": m.get("nodes"),
-        "bound": result.bound,
-        "gap": result.gap,
-        "wall_time": result.stats.wall_time,
-        "cpu_time": result.stats.cpu_time,
-        "iterations": result.stats.iterations,
-        "evaluations": result.stats.evaluations,
-        "message": result.message,
-    }
+    cls = REGISTRY.get(value_of(solver))
+    settings = solver_settings(config, sets)
+    instance = make_solver(cls, settings)
+    _check_seed(seed, "--seed")
+    if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
+        raise ConfigError("--time-limit", f"must be a finite number of seconds > 0, "
+                          f"got {time_limit}")
+    if plot is not None:
+        check_out_path(plot, "--plot")
+    net, map_ = _network(network, orienteering, nodes, network_seed, budget,
+                         value_of(endpoints))
+    problem = MissionProblem(net, objective=value_of(objective))
+    result = instance.solve(problem, seed=seed, time_limit=time_limit)
+    row = solve_row(
+        result,
+        layer="mission",
+        instance=_instance_id(network, orienteering, nodes, network_seed),
+        seed=seed,
+        settings=instance.config,
+        problem={"objective": problem.objective, "budget": net.budget},
+    )
+    row["route"] = list(result.solution) if result.solution is not None else None
     if plot is not None:
         from armpa_opt.mission.plot import save_route_plot
 
@@ -128,8 +184,9 @@ def _print_table(row: dict) -> None:
     table = Table(title=f"mission solver {row['solver']}", show_header=False)
     table.add_column("metric", style="bold")
     table.add_column("value")
+    skip = {"solver", "settings", "settings_hash", "version", "layer"}
     for key, value in row.items():
-        if key == "solver":
+        if key in skip:
             continue
         if isinstance(value, float):
             text = "-" if value != value else f"{value:.6g}"
@@ -145,49 +202,39 @@ def _print_table(row: dict) -> None:
 def generate(
     out: Annotated[Path, typer.Option("--out", "-o", help="JSON file to write.")],
     nodes: Annotated[int, typer.Option("--nodes", "-k", help="Number of waypoints.")] = 40,
-    seed: SeedOpt = 0,
+    network_seed: NetworkSeedOpt = 0,
     budget: BudgetOpt = None,
     keep_land_edges: Annotated[
         bool, typer.Option("--keep-land-edges", help="Keep edges that cross land.")
     ] = False,
+    json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
 ) -> None:
     """Draw a seeded operation network on the Whitsunday map and save it as JSON."""
+    from armpa_opt.cli.common import check_out_path
     from armpa_opt.mission import generate_network, save_network
 
-    if seed < 0:
-        raise ConfigError("--seed", f"must be >= 0, got {seed}")
-    if out.is_dir():
-        raise InputError(f"--out {out} is a folder; give a file name")
+    _check_seed(network_seed, "--network-seed")
+    if budget is not None and not (math.isfinite(budget) and budget > 0):
+        raise ConfigError("--budget", f"must be a finite number of seconds > 0, got {budget}")
+    check_out_path(out)
     extra: dict = {"keep_land_edges": keep_land_edges}
     if budget is not None:
         extra["budget"] = budget
-    net = generate_network(n_nodes=nodes, seed=seed, **extra)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    net = generate_network(n_nodes=nodes, seed=network_seed, **extra)
     save_network(net, out)
+    facts = {"out": str(out), "nodes": net.n_nodes, "edges": net.n_edges, "tasks": net.n_tasks,
+             "start": net.start, "end": net.end, "budget": net.budget}
+    if json:
+        print_json(facts)
+        return
     typer.echo(f"wrote {out}: {net.n_nodes} nodes, {net.n_edges} edges, {net.n_tasks} tasks")
 
 
 @app.command("solvers")
 def list_solvers(
-    json: Annotated[bool, typer.Option("--json", help="One JSON object on stdout.")] = False,
+    json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
 ) -> None:
     """List the registered mission solvers and their capabilities."""
-    from armpa_opt.cli.common import print_json
-    from armpa_opt.mission.solvers import REGISTRY
+    from armpa_opt.cli.common import solver_table
 
-    rows = {
-        name: {
-            "exact": cls.exact,
-            "stochastic": cls.stochastic,
-            "objectives": list(cls.objectives),
-            "doc": (cls.__doc__ or "").strip().splitlines()[0],
-        }
-        for name in REGISTRY
-        for cls in [REGISTRY.get(name)]
-    }
-    if json:
-        print_json(rows)
-        return
-    for name, r in rows.items():
-        kind = "exact" if r["exact"] else "heuristic"
-        typer.echo(f"{name:15s} {kind:9s} {','.join(r['objectives']):20s} {r['doc']}")
+    solver_table(REGISTRY, json)

@@ -1,16 +1,35 @@
-"""`armpa motion` commands: plan one leg with any registered motion solver."""
+"""``armpa motion``: plan one leg with any registered motion solver (book ch. 6)."""
 
 from __future__ import annotations
 
+import math
 import re
+from pathlib import Path
+from typing import Annotated, Any
 
 import numpy as np
 import typer
 
-from armpa_opt.cli.common import print_json
+from armpa_opt.cli.common import (
+    choice_enum,
+    make_solver,
+    print_json,
+    solver_settings,
+    value_of,
+)
 from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.motion.scenarios import SCENARIOS
+from armpa_opt.motion.solvers import REGISTRY
 
-app = typer.Typer(help="motion commands.", no_args_is_help=True)
+app = typer.Typer(help="Motion planning of one leg (book ch. 6).", no_args_is_help=True)
+
+MotionSolverName = choice_enum("MotionSolverName", list(REGISTRY))
+ScenarioName = choice_enum("ScenarioName", list(SCENARIOS))
+Kinematics = choice_enum("Kinematics", ["crab", "book"])
+VehicleKind = choice_enum("VehicleKind", ["remus-100", "none"])
+
+CURRENT_KINDS = {"none": set(), "uniform": {"u", "v", "w"}, "shear": {"k"},
+                 "vortices": {"seed", "speed", "count"}}
 
 
 def parse_point(text: str, name: str) -> np.ndarray:
@@ -32,21 +51,24 @@ def parse_current(text: str, extent=(0.0, 10_000.0, 0.0, 10_000.0)):
     params: dict[str, float] = {}
     if rest:
         for item in rest.split(","):
-            m = re.fullmatch(r"\s*([a-z_]+)\s*=\s*([-+0-9.eE]+)\s*", item)
+            m = re.fullmatch(r"\s*([a-z_]+)\s*=\s*(\S+)\s*", item)
             if not m:
                 raise ConfigError("--current", f"malformed parameter {item!r} in {text!r}")
             try:
-                params[m.group(1)] = float(m.group(2))
+                value = float(m.group(2))
             except ValueError:
                 raise ConfigError("--current", f"not a number in {item!r}") from None
-    allowed = {"none": set(), "uniform": {"u", "v", "w"}, "shear": {"k"},
-               "vortices": {"seed", "speed", "count"}}
-    if kind not in allowed:
-        raise ConfigError("--current", f"kind must be one of {', '.join(allowed)}, got {kind!r}")
-    extra = set(params) - allowed[kind]
+            if not math.isfinite(value):
+                raise ConfigError("--current", f"{m.group(1)} must be finite, got {value}")
+            params[m.group(1)] = value
+    if kind not in CURRENT_KINDS:
+        raise ConfigError(
+            "--current", f"kind must be one of {', '.join(CURRENT_KINDS)}, got {kind!r}"
+        )
+    extra = set(params) - CURRENT_KINDS[kind]
     if extra:
-        raise ConfigError("--current", f"{kind} takes {sorted(allowed[kind]) or 'no parameters'}"
-                          f", got {sorted(extra)}")
+        raise ConfigError("--current", f"{kind} takes {sorted(CURRENT_KINDS[kind]) or 'no '}"
+                          f"parameters, got {sorted(extra)}")
     if kind == "none":
         return NoCurrent()
     if kind == "uniform":
@@ -55,96 +77,169 @@ def parse_current(text: str, extent=(0.0, 10_000.0, 0.0, 10_000.0)):
         if "k" not in params:
             raise ConfigError("--current", "shear needs k, e.g. shear:k=0.002")
         return ShearCurrent(params["k"])
-    return VortexCurrent.random(
-        extent, n_vortices=int(params.get("count", 6)), speed_max=params.get("speed", 1.0),
-        seed=int(params.get("seed", 0)),
-    )
+    count, seed = params.get("count", 6), params.get("seed", 0)
+    if count != int(count) or not 1 <= count <= 50:
+        raise ConfigError("--current", f"count must be an integer in [1, 50], got {count:g}")
+    if seed != int(seed) or seed < 0:
+        raise ConfigError("--current", f"seed must be an integer >= 0, got {seed:g}")
+    speed = params.get("speed", 1.0)
+    if speed <= 0:
+        raise ConfigError("--current", f"speed must be > 0 m/s, got {speed:g}")
+    return VortexCurrent.random(extent, n_vortices=int(count), speed_max=speed, seed=int(seed))
+
+
+def build_vehicle(base: Any, kind: str, speed: float | None, settings: dict[str, Any]):
+    """The vehicle of a leg: a base model, ``--speed`` and ``vehicle.*`` settings."""
+    from pydantic import ValidationError
+
+    from armpa_opt.world import Vehicle
+    from armpa_opt.world.config import validation_to_config_error
+
+    if speed is not None and not (math.isfinite(speed) and speed > 0):
+        raise ConfigError("--speed", f"must be a finite speed > 0 m/s, got {speed}")
+    values = base.model_dump()
+    if kind == "none":
+        values = Vehicle.point(values["speed"], values["depth_min"],
+                               values["depth_max"]).model_dump()
+    if speed is not None:
+        values["speed"] = speed
+        if "u_max" not in settings and math.isfinite(values["u_max"]):
+            values["u_max"] = max(values["u_max"], speed)
+    values.update(settings)
+    try:
+        return Vehicle.model_validate(values)
+    except ValidationError as exc:
+        raise validation_to_config_error(exc, Vehicle, "vehicle") from None
 
 
 @app.command("solvers")
-def list_solvers() -> None:
-    """List the registered motion solvers."""
-    from armpa_opt.motion.solvers import REGISTRY
+def list_solvers(
+    json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
+) -> None:
+    """List the registered motion solvers and their capabilities."""
+    from armpa_opt.cli.common import solver_table
 
-    for name in REGISTRY:
-        cls = REGISTRY.get(name)
-        typer.echo(f"{name:12s} {cls.__doc__.splitlines()[0] if cls.__doc__ else ''}")
+    solver_table(REGISTRY, json)
 
 
 @app.command("solve")
 def solve(
-    solver: str = typer.Option("de", "--solver", help="registered motion solver"),
-    scenario: str = typer.Option(None, "--scenario", help="ch6-s1 | ch6-s2"),
-    seed: int = typer.Option(0, "--seed", help="seed of the scenario and the solver"),
-    start: str = typer.Option(None, "--start", help="x,y,z in metres"),
-    goal: str = typer.Option(None, "--goal", help="x,y,z in metres"),
-    speed: float = typer.Option(2.5, "--speed", help="water-referenced speed, m/s"),
-    current: str = typer.Option("none", "--current", help="none | uniform:u=..,v=.. | "
-                                "shear:k=.. | vortices:seed=.."),
-    map_: str = typer.Option("default", "--map", help="default | none | FILE (.npz or image)"),
-    kinematics: str = typer.Option("crab", "--kinematics", help="crab | book"),
-    time_limit: float = typer.Option(None, "--time-limit", help="seconds"),
-    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
-    plot: str = typer.Option(None, "--plot", help="save a figure of the path (PNG)"),
-    three_d: bool = typer.Option(False, "--3d", help="add a 3-D view to the figure"),
+    solver: Annotated[
+        MotionSolverName, typer.Option("--solver", "-s", help="Motion solver.")
+    ] = "de",  # type: ignore[assignment]
+    scenario: Annotated[
+        ScenarioName | None, typer.Option("--scenario", help="A book scenario (6.4).")
+    ] = None,
+    scenario_seed: Annotated[
+        int | None,
+        typer.Option("--scenario-seed", help="Seed of the scenario's instance (default: --seed)."),
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the solver's random choices.")] = 0,
+    start: Annotated[str | None, typer.Option("--start", help="Leg start x,y,z in m.")] = None,
+    goal: Annotated[str | None, typer.Option("--goal", help="Leg goal x,y,z in m.")] = None,
+    speed: Annotated[
+        float | None, typer.Option("--speed", help="Water-referenced speed in m/s.")
+    ] = None,
+    vehicle: Annotated[
+        VehicleKind,
+        typer.Option("--vehicle", help="remus-100 (book limits) or none (a point vehicle "
+                     "without surge, sway and yaw-rate limits)."),
+    ] = "remus-100",  # type: ignore[assignment]
+    current: Annotated[
+        str,
+        typer.Option("--current", help="none | uniform:u=..,v=..[,w=..] | shear:k=.. | "
+                     "vortices:seed=..,count=..,speed=.."),
+    ] = "none",
+    map_: Annotated[
+        str, typer.Option("--map", help="default (Whitsunday) | none | FILE (.npz or image).")
+    ] = "default",
+    kinematics: Annotated[
+        Kinematics, typer.Option("--kinematics", help="Ground-speed model (SPEC 3.2).")
+    ] = "crab",  # type: ignore[assignment]
+    time_limit: Annotated[
+        float | None, typer.Option("--time-limit", help="Wall-clock limit in s.")
+    ] = None,
+    config: Annotated[
+        Path | None,
+        typer.Option("--config", help="TOML file of solver settings (and a [vehicle] table)."),
+    ] = None,
+    sets: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Setting KEY=VALUE (TOML value), e.g. pop_size=40 or "
+                     "vehicle.sway_max=0.8; repeatable."),
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print one JSON object on stdout.")
+    ] = False,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Save a figure of the path (PNG).")
+    ] = None,
+    three_d: Annotated[bool, typer.Option("--3d", help="Add a 3-D view to the figure.")] = False,
 ) -> None:
     """Plan one leg and report its time, length, violations and effort."""
+    from armpa_opt.cli.common import check_out_path
+    from armpa_opt.core.result import solve_row
     from armpa_opt.motion.metrics import violations_of
     from armpa_opt.motion.problem import make_leg_problem
-    from armpa_opt.motion.solvers import REGISTRY
-    from armpa_opt.world import Vehicle
+    from armpa_opt.world import REMUS_100
 
-    cls = REGISTRY.get(solver)
+    cls = REGISTRY.get(value_of(solver))
     cls.check_available()
+    settings = solver_settings(config, sets)
+    vehicle_settings = settings.pop("vehicle", {})
+    if not isinstance(vehicle_settings, dict):
+        raise ConfigError("vehicle", "must be a table of vehicle settings, e.g. "
+                          "--set vehicle.speed=2.0")
+    instance = make_solver(cls, settings)
+    for value, option in ((seed, "--seed"), (scenario_seed, "--scenario-seed")):
+        if value is not None and not 0 <= value < 2**32:
+            raise ConfigError(option, f"must be an integer in [0, 2^32), got {value}")
+    if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
+        raise ConfigError("--time-limit", f"must be a finite number of seconds > 0, "
+                          f"got {time_limit}")
+    if plot is not None:
+        check_out_path(plot, "--plot")
+    kin = value_of(kinematics)
     if scenario is not None:
         from armpa_opt.motion.scenarios import build_scenario
 
-        sc = build_scenario(scenario, seed)
-        problem = sc.problem(kinematics=kinematics)
+        if start is not None or goal is not None:
+            raise InputError("give either --scenario or --start/--goal, not both")
+        sc_seed = seed if scenario_seed is None else scenario_seed
+        sc = build_scenario(value_of(scenario), sc_seed)
+        veh = build_vehicle(sc.world.vehicle, value_of(vehicle), speed, vehicle_settings)
+        problem = sc.problem(kinematics=kin, vehicle=veh)
         world_grid = sc.world.grid
+        instance_id = f"scenario:{value_of(scenario)},seed={sc_seed}"
     else:
         if start is None or goal is None:
-            raise InputError("give --start and --goal (x,y,z), or --scenario")
+            raise InputError("give --start and --goal (x,y,z in m), or --scenario")
         a, b = parse_point(start, "--start"), parse_point(goal, "--goal")
         grid = _load_map(map_)
         extent = grid.extent if grid is not None else (
             min(a[0], b[0]) - 2000, max(a[0], b[0]) + 2000,
             min(a[1], b[1]) - 2000, max(a[1], b[1]) + 2000)
         field = parse_current(current, extent)
-        try:
-            vehicle = Vehicle(speed=speed, u_max=max(2.7, speed))
-        except ValueError as exc:
-            raise ConfigError("--speed", str(exc).splitlines()[-1]) from None
-        problem = make_leg_problem(a, b, grid=grid, current=field, vehicle=vehicle,
-                                   kinematics=kinematics)
+        veh = build_vehicle(REMUS_100, value_of(vehicle), speed, vehicle_settings)
+        problem = make_leg_problem(a, b, grid=grid, current=field, vehicle=veh, kinematics=kin)
         world_grid = grid
-    result = cls().solve(problem, seed=seed, time_limit=time_limit)
-    if plot:
+        instance_id = f"leg:{start}->{goal},current={current},map={map_}"
+    result = instance.solve(problem, seed=seed, time_limit=time_limit)
+    if plot is not None:
         from armpa_opt.motion.plot import save_leg_figure
 
-        save_leg_figure(problem, {solver: result}, plot, three_d=three_d, grid=world_grid)
+        save_leg_figure(problem, {result.solver: result}, plot, three_d=three_d, grid=world_grid)
     m = dict(result.metrics)
-    row = {
-        "solver": solver,
-        "status": result.status.value,
-        "path_time": m.get("path_time"),
-        "length": m.get("length"),
-        "collision_free": m.get("collision_free"),
-        "feasible": m.get("feasible"),
-        "violations": violations_of(m) if m else {},
-        "cost": m.get("cost"),
-        "min_clearance_coast": m.get("min_clearance_coast"),
-        "min_clearance_obstacles": m.get("min_clearance_obstacles"),
-        "wall_time": result.stats.wall_time,
-        "cpu_time": result.stats.cpu_time,
-        "evaluations": result.stats.evaluations,
-        "iterations": result.stats.iterations,
-        "message": result.message,
-    }
+    row = solve_row(
+        result, layer="motion", instance=instance_id, seed=seed, settings=instance.config,
+        problem={"objective": problem.objective, "kinematics": kin,
+                 "vehicle": veh.model_dump()},
+    )
+    row["violations"] = violations_of(m) if m else {}
     if as_json:
         print_json(row)
         return
-    typer.echo(f"{solver}: {row['status']}  " + (
+    typer.echo(f"{row['solver']}: {row['status']}  " + (
         f"T = {row['path_time']:.1f} s  L = {row['length']:.0f} m  "
         f"collision-free = {row['collision_free']}  cost = {row['cost']:.1f}" if m else
         result.message))
@@ -152,8 +247,6 @@ def solve(
 
 
 def _load_map(spec: str):
-    from pathlib import Path
-
     from armpa_opt.world import GridMap, whitsunday_map
 
     if spec == "none":
@@ -161,8 +254,10 @@ def _load_map(spec: str):
     if spec == "default":
         return whitsunday_map()
     p = Path(spec)
+    if not p.exists():
+        raise InputError(f"--map {spec}: file does not exist (or give 'default' or 'none')")
     if not p.is_file():
-        raise InputError(f"--map: file not found: {spec}")
+        raise InputError(f"--map {spec}: is a folder; give a map file")
     if p.suffix == ".npz":
         return GridMap.load(p)
     from armpa_opt.world import map_from_image

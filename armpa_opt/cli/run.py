@@ -3,60 +3,126 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
-from armpa_opt.cli.common import err_console, print_json
+from armpa_opt.cli.common import choice_enum, err_console, is_terminal, print_json, value_of
+from armpa_opt.mission.solvers import REGISTRY as MISSION_REGISTRY
+from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
+
+MissionSolverName = choice_enum("MissionSolverName", list(MISSION_REGISTRY))
+MotionSolverName = choice_enum("MotionSolverName", list(MOTION_REGISTRY))
+
+
+class _Progress:
+    """Live display of a running mission: leg k of n, simulated time, re-plans so far."""
+
+    def __init__(self, progress, task) -> None:
+        self.progress, self.task = progress, task
+        self.route: list[int] = []
+        self.leg = 0
+        self.mission_replans = self.motion_replans = 0
+
+    def __call__(self, ev) -> None:
+        kind = ev.kind.value
+        if kind in ("mission_plan", "mission_replan", "fallback"):
+            route = ev.detail.get("route")
+            if route:
+                self.route = list(route)
+                self.leg = 0
+            self.mission_replans += kind == "mission_replan"
+        elif kind == "leg_start":
+            self.leg += 1
+        elif kind == "motion_replan":
+            self.motion_replans += 1
+        n = max(len(self.route) - 1, 1)
+        self.progress.update(
+            self.task,
+            total=n,
+            completed=min(self.leg, n),
+            description=(
+                f"leg {self.leg}/{n}  t = {ev.time:7.0f} s  re-plans: mission "
+                f"{self.mission_replans}, motion {self.motion_replans}"
+            ),
+        )
 
 
 def run(
-    config: Path | None = typer.Option(
-        None, "--config", help="ARMPA TOML (e.g. formulations/armpa_ch7.toml); default: built-in"
-    ),
-    mission_solver: str | None = typer.Option(None, help="Mission solver registry name"),
-    motion_solver: str | None = typer.Option(None, help="Motion solver registry name"),
-    seed: int | None = typer.Option(None, help="Root seed (default: the config's)"),
-    out: Path = typer.Option(Path("armpa-out"), help="Output folder for table, figure, JSON"),
-    concurrent: bool | None = typer.Option(
-        None, "--concurrent/--sequential", help="Plan the next leg while flying the current one"
-    ),
-    json_out: bool = typer.Option(False, "--json", help="Print one JSON object on stdout"),
-    plot: bool = typer.Option(True, "--plot/--no-plot", help="Write the Fig 7.8 picture"),
-    three_d: bool = typer.Option(False, "--3d", help="Add a 3-D view to the figure"),
+    config: Annotated[
+        str | None,
+        typer.Option("--config", help="ARMPA formulation: a built-in name (armpa_ch7) or a "
+                     "TOML file; default: the built-in chapter-7 mission."),
+    ] = None,
+    mission_solver: Annotated[
+        MissionSolverName | None,
+        typer.Option("--mission-solver", help="Mission solver (default: the config's)."),
+    ] = None,
+    motion_solver: Annotated[
+        MotionSolverName | None,
+        typer.Option("--motion-solver", help="Motion solver (default: the config's)."),
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option("--seed", help="Root seed (default: the config's).")
+    ] = None,
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="Output folder for table, figure and JSON.")
+    ] = Path("armpa-out"),
+    concurrent: Annotated[
+        bool | None,
+        typer.Option("--concurrent/--sequential",
+                     help="Plan the next leg while flying the current one."),
+    ] = None,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="Print one JSON object on stdout.")
+    ] = False,
+    plot: Annotated[bool, typer.Option("--plot/--no-plot", help="Write the Fig 7.8 picture.")
+                    ] = True,
+    three_d: Annotated[bool, typer.Option("--3d", help="Add a 3-D view to the figure.")] = False,
 ) -> None:
     """Run the book's chapter-7 mission: mission and motion planning in closed loop."""
     from rich.console import Console
 
+    from armpa_opt.cli.common import check_out_dir
+    from armpa_opt.core.errors import ConfigError
+    from armpa_opt.core.resources import formulation_path
     from armpa_opt.synchron.config import build_mission, read_config
     from armpa_opt.synchron.report import markdown_table, plot_mission, rich_table
 
-    cfg = read_config(config)
+    path = formulation_path(config) if config is not None else None
+    cfg = read_config(path)
+    if seed is not None and not 0 <= seed < 2**32:
+        raise ConfigError("--seed", f"must be an integer in [0, 2^32), got {seed}")
     if concurrent is not None:
         cfg = cfg.model_copy(
             update={"loop": cfg.loop.model_copy(update={"concurrent": concurrent})}
         )
+    check_out_dir(out)
     world, network, harness = build_mission(
         cfg,
         seed=seed,
-        mission_solver=mission_solver,
-        motion_solver=motion_solver,
-        base_dir=config.parent if config else None,
+        mission_solver=value_of(mission_solver),
+        motion_solver=value_of(motion_solver),
+        base_dir=path.parent if path else None,
     )
-    out.mkdir(parents=True, exist_ok=True)
     console = err_console if json_out else Console()
     run_seed = cfg.seed if seed is None else seed
-    console.print(
-        f"[bold]ARMPA[/]: {network.n_nodes} waypoints, {network.n_tasks} tasks, "
-        f"T_nabla = {network.budget:.0f} s, mission [cyan]{harness.mission_name}[/] x motion "
-        f"[cyan]{harness.motion_name}[/], seed {run_seed}",
-        highlight=False,
-    )
-    with console.status("planning ...") as status:
+    if not json_out:
+        console.print(
+            f"[bold]ARMPA[/]: {network.n_nodes} waypoints, {network.n_tasks} tasks, "
+            f"T_nabla = {network.budget:.0f} s, mission [cyan]{harness.mission_name}[/] x "
+            f"motion [cyan]{harness.motion_name}[/], seed {run_seed}",
+            highlight=False,
+        )
+    if is_terminal() and not json_out:
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-        def progress(ev) -> None:
-            status.update(f"t = {ev.time:7.0f} s  {ev.kind.value} at waypoint {ev.node}")
-
-        result = harness.run(seed=run_seed, on_event=progress)
+        with Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
+                      console=console, transient=True) as progress:
+            task = progress.add_task("planning the mission ...", total=None)
+            result = harness.run(seed=run_seed, on_event=_Progress(progress, task))
+    else:
+        result = harness.run(seed=run_seed)
     result.save_json(out / "mission.json")
     (out / "table_7_1.md").write_text(markdown_table(result) + "\n")
     if plot:

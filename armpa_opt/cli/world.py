@@ -7,43 +7,48 @@ from typing import Annotated
 
 import typer
 
-from armpa_opt.core.errors import InputError
+from armpa_opt.cli.common import check_out_path, print_json
+from armpa_opt.core.errors import ConfigError, InputError
 
 app = typer.Typer(help="Maps, currents, obstacles and the vehicle.", no_args_is_help=True)
 
 ConfigOpt = Annotated[
-    Path | None,
-    typer.Option("--config", "-c", help="World TOML (default: the built-in Whitsunday world)."),
+    str | None,
+    typer.Option("--config", "-c", help="World formulation: a built-in name (whitsunday) or "
+                 "a TOML file; default: the built-in Whitsunday world."),
 ]
 SeedOpt = Annotated[int | None, typer.Option("--seed", help="Root seed (overrides the file).")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
 
 
-def _world(config: Path | None, seed: int | None):
+def _world(config: str | None, seed: int | None):
+    from armpa_opt.core.resources import formulation_path
     from armpa_opt.world.world import default_world, load_world
 
+    if seed is not None and not 0 <= seed < 2**32:
+        raise ConfigError("--seed", f"must be an integer in [0, 2^32), got {seed}")
     if config is not None:
-        return load_world(config, seed=seed)
+        return load_world(formulation_path(config), seed=seed)
     return default_world(seed=0 if seed is None else seed)
 
 
-def _out_path(out: Path) -> Path:
-    parent = out.parent
-    if parent and not parent.exists():
-        parent.mkdir(parents=True, exist_ok=True)
-    if out.is_dir():
-        raise InputError(f"--out {out} is a folder; give a file name")
-    return out
+def _wrote(path: Path, as_json: bool, text: str = "", **facts) -> None:
+    if as_json:
+        print_json({"out": str(path), **facts})
+    else:
+        typer.echo(f"wrote {path}{': ' + text if text else ''}")
+
+
+_out_path = check_out_path
 
 
 @app.command()
 def info(
     config: ConfigOpt = None,
     seed: SeedOpt = None,
-    json: Annotated[bool, typer.Option("--json", help="One JSON object on stdout.")] = False,
+    json: JsonOpt = False,
 ) -> None:
     """Print facts about a world: map size, land fraction, current, vehicle."""
-    from armpa_opt.cli.common import print_json
-
     summary = _world(config, seed).summary()
     if json:
         print_json(summary)
@@ -62,27 +67,27 @@ def show(
     out: Annotated[Path, typer.Option("--out", "-o", help="Image file to write.")] = Path(
         "armpa-out/world.png"
     ),
+    json: JsonOpt = False,
 ) -> None:
     """Draw the map, the current and a few demo obstacles (book Figs 6.1, 6.7)."""
     import math
 
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from armpa_opt.world.plot import demo_leg, plot_world
 
     if not math.isfinite(time) or time < 0:
-        raise InputError(f"--time must be a finite number >= 0, got {time}")
+        raise InputError(f"--time must be a finite number of seconds >= 0, got {time}")
+    if not (math.isfinite(depth) and 0 <= depth <= 6000):
+        raise InputError(f"--depth must be a depth in [0, 6000] m, got {depth}")
+    path = _out_path(out)
     world = _world(config, seed)
     a, b = demo_leg(world, seed=world.config.seed)
     obstacles = world.leg_obstacles(a, b)
     ax = plot_world(world, time, obstacles=obstacles, leg=(a, b), depth=depth)
-    path = _out_path(out)
     ax.figure.savefig(path, dpi=130)
     plt.close(ax.figure)
-    typer.echo(f"wrote {path}")
+    _wrote(path, json)
 
 
 @app.command()
@@ -96,15 +101,18 @@ def extract(
     out: Annotated[Path, typer.Option("--out", "-o", help="Map file (.npz) to write.")] = Path(
         "armpa-out/map.npz"
     ),
+    json: JsonOpt = False,
 ) -> None:
     """Rasterise the GSHHG coastline of a lon/lat window (needs the maps extra)."""
     from armpa_opt.world.coastline import extract_gshhg
 
-    grid = extract_gshhg(west, south, width_km, height_km, resolution, shallow_band)
     path = _out_path(out)
+    grid = extract_gshhg(west, south, width_km, height_km, resolution, shallow_band)
     grid.save(path)
-    typer.echo(f"wrote {path}: {grid.shape[0]}×{grid.shape[1]} cells, "
-               f"land {grid.land_fraction:.1%}, shallow {grid.uncertain_fraction:.1%}")
+    _wrote(path, json, f"{grid.shape[0]}×{grid.shape[1]} cells, land "
+           f"{grid.land_fraction:.1%}, shallow {grid.uncertain_fraction:.1%}",
+           shape=list(grid.shape), land_fraction=grid.land_fraction,
+           uncertain_fraction=grid.uncertain_fraction)
 
 
 @app.command("render-image")
@@ -115,14 +123,19 @@ def render_image(
     out: Annotated[Path, typer.Option("--out", "-o", help="PNG/JPEG to write.")] = Path(
         "armpa-out/map.png"
     ),
+    json: JsonOpt = False,
 ) -> None:
     """Render a world's map as a colour image (input for the k-means pipeline)."""
+    import math
+
     from armpa_opt.world.imagemap import render_map_image
 
-    world = _world(config, seed)
+    if not (math.isfinite(noise) and noise >= 0):
+        raise InputError(f"--noise must be a finite number >= 0 (RGB units), got {noise}")
     path = _out_path(out)
+    world = _world(config, seed)
     render_map_image(world.grid, path, noise=noise, seed=world.config.seed)
-    typer.echo(f"wrote {path}")
+    _wrote(path, json)
 
 
 @app.command("from-image")
@@ -133,12 +146,15 @@ def from_image(
     out: Annotated[Path, typer.Option("--out", "-o", help="Map file (.npz) to write.")] = Path(
         "armpa-out/map.npz"
     ),
+    json: JsonOpt = False,
 ) -> None:
     """Cluster a map image into coast / uncertain / water with k-means (book 6.1.1)."""
     from armpa_opt.world.imagemap import map_from_image
 
-    grid = map_from_image(image, resolution=resolution, seed=seed)
     path = _out_path(out)
+    grid = map_from_image(image, resolution=resolution, seed=seed)
     grid.save(path)
-    typer.echo(f"wrote {path}: {grid.shape[0]}×{grid.shape[1]} cells, "
-               f"land {grid.land_fraction:.1%}, uncertain {grid.uncertain_fraction:.1%}")
+    _wrote(path, json, f"{grid.shape[0]}×{grid.shape[1]} cells, land "
+           f"{grid.land_fraction:.1%}, uncertain {grid.uncertain_fraction:.1%}",
+           shape=list(grid.shape), land_fraction=grid.land_fraction,
+           uncertain_fraction=grid.uncertain_fraction)

@@ -80,27 +80,84 @@ class SolveResult:
         object.__setattr__(self, "extra", MappingProxyType(dict(self.extra)))
 
     def to_row(self) -> dict[str, Any]:
-        """Flat record (scalars only) for a results store or a JSON line."""
+        """The solver-level part of a result row (see :func:`solve_row`)."""
         row: dict[str, Any] = {
             "solver": self.solver,
             "status": self.status.value,
-            "objective": _finite_or_none(self.objective),
+            "objective_value": self.objective,
             "sense": self.sense,
-            "bound": _finite_or_none(self.bound),
-            "gap": _finite_or_none(self.gap),
-            "wall_time": self.stats.wall_time,
-            "cpu_time": self.stats.cpu_time,
-            "iterations": self.stats.iterations,
-            "evaluations": self.stats.evaluations,
-            "message": self.message,
+            "bound": self.bound,
+            "gap": self.gap,
         }
         for key, value in self.metrics.items():
-            row[key] = _finite_or_none(value) if isinstance(value, float) else value
+            if isinstance(value, int | float | bool | str) or value is None:
+                row[key] = value
+        row.update(
+            wall_time=self.stats.wall_time,
+            cpu_time=self.stats.cpu_time,
+            iterations=self.stats.iterations,
+            evaluations=self.stats.evaluations,
+            message=self.message,
+        )
         return row
 
 
-def _finite_or_none(x: float) -> float | None:
-    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+def settings_dict(config: Any) -> dict[str, Any]:
+    """A solver configuration (frozen dataclass, possibly nested) as a plain dict."""
+    import dataclasses
+
+    if config is None:
+        return {}
+    if dataclasses.is_dataclass(config):
+        return {f.name: settings_dict(getattr(config, f.name)) if dataclasses.is_dataclass(
+            getattr(config, f.name)) else getattr(config, f.name)
+            for f in dataclasses.fields(config)}
+    return dict(config)
+
+
+def settings_hash(config: Any) -> str:
+    """A short, stable hash of a solver configuration (12 hex digits)."""
+    import hashlib
+
+    from armpa_opt.core.jsonio import dumps
+
+    text = dumps({"type": type(config).__name__, "settings": settings_dict(config)})
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def solve_row(
+    result: SolveResult,
+    *,
+    layer: str,
+    instance: str,
+    seed: int | None,
+    settings: Any = None,
+    problem: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The one flat row of a solve: what ``--json`` prints and a store keeps.
+
+    Keys: ``layer``, ``solver``, ``instance``, ``seed``, ``settings_hash``,
+    ``settings`` (the full configuration), the problem's own facts (e.g.
+    ``objective`` name and ``budget``), then :meth:`SolveResult.to_row`
+    (status, ``objective_value``, ``sense``, ``bound``, ``gap``, the layer's
+    metrics, ``wall_time``, ``cpu_time``, ``iterations``, ``evaluations``,
+    ``message``) and the package ``version``. Units are SI (seconds, metres)
+    and are listed once in ``docs/cli.md``.
+    """
+    from armpa_opt import __version__
+
+    row: dict[str, Any] = {
+        "layer": layer,
+        "solver": result.solver,
+        "instance": instance,
+        "seed": seed,
+        "settings_hash": settings_hash(settings) if settings is not None else None,
+        "settings": settings_dict(settings),
+    }
+    row.update(problem or {})
+    row.update(result.to_row())
+    row["version"] = __version__
+    return row
 
 
 def relative_gap(objective: float, bound: float) -> float:

@@ -107,10 +107,11 @@ class Scenario:
         return self.config.expected_time
 
     def problem(self, **options: Any) -> LegProblem:
-        """The leg problem at departure (obstacles as surveyed)."""
+        """The leg problem at departure (obstacles as surveyed; ``vehicle`` may be overridden)."""
+        options.setdefault("vehicle", self.world.vehicle)
         return make_leg_problem(
             self.start, self.goal, t0=self.t0, grid=self.world.grid,
-            current=self.world.current, obstacles=self.survey, vehicle=self.world.vehicle,
+            current=self.world.current, obstacles=self.survey,
             window_size=self.config.window_km * 1e3, name=self.name, **options,
         )
 

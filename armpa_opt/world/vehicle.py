@@ -30,9 +30,11 @@ class Vehicle(BaseModel):
 
     name: str = "REMUS-100"
     speed: float = Field(2.5, gt=0.0, le=10.0, description="cruise speed |υ|, m/s")
-    u_max: float = Field(2.7, gt=0.0, le=10.0, description="surge limit, m/s")
-    sway_max: float = Field(0.5, ge=0.0, le=5.0, description="sway limit, m/s")
-    yaw_rate_max_deg: float = Field(17.0, gt=0.0, le=180.0, description="yaw-rate limit, deg/s")
+    u_max: float = Field(2.7, gt=0.0, description="surge limit, m/s (inf: none)")
+    sway_max: float = Field(0.5, ge=0.0, description="sway limit, m/s (inf: none)")
+    yaw_rate_max_deg: float = Field(
+        17.0, gt=0.0, description="yaw-rate limit, deg/s (inf: none)"
+    )
     depth_min: float = Field(0.0, ge=0.0, le=6000.0, description="shallowest depth, m")
     depth_max: float = Field(100.0, gt=0.0, le=6000.0, description="deepest depth, m")
     range: float = Field(55_000.0, gt=0.0, description="endurance distance, m")
@@ -46,6 +48,18 @@ class Vehicle(BaseModel):
         if self.u_max < self.speed:
             raise ValueError(f"u_max ({self.u_max}) must be at least speed ({self.speed})")
         return self
+
+    @classmethod
+    def point(cls, speed: float = 2.5, depth_min: float = 0.0, depth_max: float = 100.0
+              ) -> Vehicle:
+        """A point vehicle with no surge, sway or yaw-rate limit (Zermelo benchmarks)."""
+        return cls(name="point", speed=speed, u_max=math.inf, sway_max=math.inf,
+                   yaw_rate_max_deg=math.inf, depth_min=depth_min, depth_max=depth_max)
+
+    @property
+    def limited(self) -> bool:
+        """Whether any of surge, sway or yaw rate is limited."""
+        return any(math.isfinite(v) for v in (self.u_max, self.sway_max, self.yaw_rate_max_deg))
 
     @property
     def yaw_rate_max(self) -> float:

@@ -11,12 +11,9 @@ DATA = Path(__file__).parents[1] / "mission" / "data"
 
 
 def run(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "armpa_opt.cli.main", "mission", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
+    from armpa_opt.cli.testing import run_installed as run_armpa
+
+    return run_armpa("mission", *args, timeout=timeout)
 
 
 def check_clean_error(p: subprocess.CompletedProcess, match: str) -> None:
@@ -27,7 +24,7 @@ def check_clean_error(p: subprocess.CompletedProcess, match: str) -> None:
 
 def test_generate_then_solve_json_and_plot(tmp_path):
     out = tmp_path / "net.json"
-    p = run("generate", "--nodes", "30", "--seed", "3", "--out", str(out))
+    p = run("generate", "--nodes", "30", "--network-seed", "3", "--out", str(out))
     assert p.returncode == 0, p.stderr
     assert json.loads(out.read_text())["budget"] == 3.42e4
     png = tmp_path / "route.png"
@@ -98,12 +95,12 @@ def test_list_solvers():
 @pytest.mark.parametrize(
     ("args", "match"),
     [
-        (("solve", "--solver", "simplex", "--nodes", "30"), "registered: bbo"),
+        (("solve", "--solver", "simplex", "--nodes", "30"), "is not one of 'bbo'"),
         (("solve", "--solver", "brute-force", "--nodes", "30"), "at most 12"),
         (("solve", "--solver", "milp-cpsat", "--nodes", "30", "--objective", "book"), "objective"),
         (("solve", "--solver", "de", "--nodes", "2"), "n_nodes"),
         (("solve", "--solver", "de", "--nodes", "30", "--budget", "nan"), "budget"),
-        (("solve", "--solver", "de", "--nodes", "30", "--time-limit", "-1"), "time_limit"),
+        (("solve", "--solver", "de", "--nodes", "30", "--time-limit", "-1"), "--time-limit"),
         (("solve", "--orienteering", str(DATA / "README.md")), "line 1"),
         (("solve", "--network", str(DATA / "missing.json")), "missing.json"),
     ],

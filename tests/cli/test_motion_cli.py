@@ -1,23 +1,13 @@
 import json
 
 import pytest
-from typer.testing import CliRunner
-
-from armpa_opt.cli.common import run_guarded
-from armpa_opt.cli.main import app
 
 
-def run(args, capsys):
-    import sys
+def run(args, capsys=None):
+    from armpa_opt.cli.testing import run_installed as run_armpa
 
-    old = sys.argv
-    sys.argv = ["armpa", *args]
-    try:
-        code = run_guarded(app)
-    finally:
-        sys.argv = old
-    out = capsys.readouterr()
-    return code, out.out, out.err
+    p = run_armpa(*args)
+    return p.returncode, p.stdout, p.stderr
 
 
 def test_zermelo_json(capsys):
@@ -54,8 +44,8 @@ def test_scenario_with_plot(tmp_path, capsys):
         (["--start", "0,0,30", "--goal", "900,0,30", "--map", "none",
           "--current", "tide:k=1"], "--current"),
         (["--start", "0,0", "--goal", "900,0,30", "--map", "none"], "--start"),
-        (["--solver", "nope", "--start", "0,0,30", "--goal", "900,0,30"], "unknown motion"),
-        (["--scenario", "ch9"], "scenario"),
+        (["--solver", "nope", "--start", "0,0,30", "--goal", "900,0,30"], "'nope' is not one of"),
+        (["--scenario", "ch9"], "--scenario"),
     ],
 )
 def test_bad_input_exits_cleanly(args, message, capsys):
@@ -65,5 +55,7 @@ def test_bad_input_exits_cleanly(args, message, capsys):
 
 
 def test_list_solvers():
-    res = CliRunner().invoke(app, ["motion", "solvers"])
-    assert res.exit_code == 0 and "nlp-ipopt" in res.output
+    code, out, err = run(["motion", "solvers", "--json"])
+    assert code == 0, err
+    rows = json.loads(out)
+    assert rows["nlp-ipopt"]["stochastic"] is True and rows["de"]["exact"] is False

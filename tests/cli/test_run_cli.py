@@ -44,13 +44,9 @@ SMALL = textwrap.dedent(
 
 
 def armpa(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "armpa_opt.cli.main", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=600,
-    )
+    from armpa_opt.cli.testing import run_installed as run_armpa
+
+    return run_armpa(*args, cwd=cwd)
 
 
 def test_run_writes_table_figure_and_json(tmp_path):
@@ -89,9 +85,9 @@ def test_run_writes_table_figure_and_json(tmp_path):
 @pytest.mark.parametrize(
     "args, needle",
     [
-        (["run", "--mission-solver", "cplex"], "unknown mission solver 'cplex'"),
-        (["run", "--motion-solver", "rrt"], "unknown motion solver 'rrt'"),
-        (["run", "--config", "missing.toml"], "not found"),
+        (["run", "--mission-solver", "cplex"], "'cplex' is not one of"),
+        (["run", "--motion-solver", "rrt"], "'rrt' is not one of"),
+        (["run", "--config", "missing.toml"], "missing.toml: file does not exist"),
     ],
 )
 def test_run_bad_input_gives_one_clear_error(args, needle, tmp_path):

@@ -9,8 +9,9 @@ from armpa_opt.world import GridMap
 
 
 def armpa(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "armpa_opt.cli.main", "world", *args],
-                          capture_output=True, text=True, cwd=cwd, timeout=120)
+    from armpa_opt.cli.testing import run_installed as run_armpa
+
+    return run_armpa("world", *args, cwd=cwd, timeout=120)
 
 
 def assert_clean_failure(proc, needle):
@@ -65,7 +66,7 @@ def test_extract_window(tmp_path):
         (["show", "--config", "bad.toml", "--out", "x.png"], "vehicle.spede"),
         (["info", "--config", "range.toml"], "vehicle.speed"),
         (["info", "--config", "depth.toml"], "depth_max"),
-        (["info", "--config", "missing.toml"], "not found"),
+        (["info", "--config", "missing.toml"], "missing.toml: file does not exist"),
     ],
 )
 def test_bad_input_fails_cleanly(tmp_path, args, needle):

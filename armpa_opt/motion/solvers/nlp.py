@@ -323,7 +323,7 @@ class NLPIpopt(MotionSolver):
     """Seeded IPOPT multistart over the control points."""
 
     name = "nlp-ipopt"
-    stochastic: ClassVar[bool] = False
+    stochastic: ClassVar[bool] = True  # the multistart's perturbed starts are seeded
     requires: ClassVar[tuple[str, ...]] = ("casadi",)
     budget_field: ClassVar[str] = "max_iter"
     Config = NLPConfig

@@ -1,0 +1,42 @@
+"""Run the installed ``armpa`` command as a user does: one subprocess per call.
+
+Tests (and scripts) that check the command line go through the console
+script that ``pip install`` wrote, so a missing runtime dependency or a broken
+entry point fails them as it would fail a user.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+
+def installed_script() -> Path:
+    """The ``armpa`` console script next to the running interpreter.
+
+    Raises:
+        FileNotFoundError: If the package's console script is not installed there.
+    """
+    script = Path(sys.executable).with_name("armpa")
+    if not script.exists():
+        raise FileNotFoundError(
+            f"the 'armpa' console script is not installed next to {sys.executable}"
+        )
+    return script
+
+
+def run_installed(
+    *args: str, cwd: str | Path | None = None, timeout: float = 600
+) -> subprocess.CompletedProcess:
+    """Run ``armpa ARGS...``; returns the completed process (text stdout/stderr)."""
+    env = {**os.environ, "COLUMNS": "200"}
+    return subprocess.run(
+        [str(installed_script()), *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+        env=env,
+    )

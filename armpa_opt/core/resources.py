@@ -1,0 +1,47 @@
+"""Files shipped with the package, found by name from any folder.
+
+The book's parameter sets live in ``formulations/`` (installed with the
+package), so ``armpa run --config armpa_ch7`` works wherever the command runs;
+a path to a file of one's own is accepted everywhere a name is.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from armpa_opt.core.errors import InputError
+
+
+def _folder(*parts: str) -> Path:
+    return Path(str(resources.files("armpa_opt").joinpath(*parts)))
+
+
+def list_formulations() -> list[str]:
+    """Names of the built-in formulations (``formulations/NAME.toml``)."""
+    folder = _folder("formulations")
+    return sorted(p.stem for p in folder.glob("*.toml")) if folder.is_dir() else []
+
+
+def formulation_path(name_or_path: str | Path, option: str = "--config") -> Path:
+    """The file of a built-in formulation by name, or the given file path.
+
+    Raises:
+        InputError: If it is neither an existing file nor a built-in name; the
+            message lists the built-in names.
+    """
+    p = Path(name_or_path)
+    if p.is_file():
+        return p
+    if p.exists():
+        raise InputError(f"{option} {p}: is a folder; give a TOML file")
+    text = str(name_or_path)
+    stem = text[:-5] if text.endswith(".toml") else text
+    if "/" not in stem and "\\" not in stem:
+        builtin = _folder("formulations") / f"{stem}.toml"
+        if builtin.is_file():
+            return builtin
+    raise InputError(
+        f"{option} {text}: file does not exist and is not a built-in formulation "
+        f"(built-in: {', '.join(list_formulations())})"
+    )
