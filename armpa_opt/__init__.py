@@ -4,7 +4,42 @@ Implements the Augmented Reactive Mission-Motion Planning Architecture (ARMPA):
 a mission layer (task routing on an operation network), a motion layer
 (B-spline paths through currents, coastline and obstacles), the Synchron
 closed loop that runs both, and exact-solver baselines for each layer.
+
+The top-level functions are the quickest way in::
+
+    from armpa_opt import generate_network, solve_mission, solve_leg, run_mission, load_world
+
+    net = generate_network(30, seed=1)
+    result = solve_mission(net, "milp-cpsat")
+
+They are imported on first use, so ``import armpa_opt`` stays light.
 """
 
+from typing import Any
+
 __version__ = "0.1.0"
-__all__ = ["__version__"]
+__all__ = [
+    "__version__",
+    "generate_network",
+    "load_world",
+    "run_mission",
+    "solve_leg",
+    "solve_mission",
+]
+
+_API = frozenset(__all__) - {"__version__"}
+
+
+def __getattr__(name: str) -> Any:
+    # PEP 562: the API module (and numpy, the solvers, ...) load on first access
+    if name in _API:
+        from armpa_opt import _api
+
+        value = getattr(_api, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'armpa_opt' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | _API)

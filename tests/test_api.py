@@ -1,0 +1,206 @@
+"""The top-level API: its docstring examples run, and each function does what it says."""
+
+import doctest
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import armpa_opt
+from armpa_opt import _api, generate_network, load_world, run_mission, solve_leg, solve_mission
+from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.registry import UnknownNameError
+from armpa_opt.mission import save_network
+from armpa_opt.mission.evaluate import route_metrics
+from armpa_opt.motion.problem import make_leg_problem
+from armpa_opt.world import GridMap, UniformCurrent
+
+
+def tight_network(seed: int = 4, k: int = 9):
+    """A small open-water network whose budget leaves out some tasks."""
+    net = generate_network(k, seed=seed, map_=GridMap.all_water(4000, 4000, 50), n_tasks=8)
+    return net.replace(budget=max(1.1 * net.shortest_time(), 0.3 * float(net.times.sum())))
+
+
+def enumerate_best_weight(net) -> float:
+    """Oracle: depth-first enumeration of every simple S-D route within T_nabla."""
+    nbrs = [set(map(int, n)) for n in net.neighbours]
+    best = -math.inf
+    stack = [(net.start,)]
+    while stack:
+        route = stack.pop()
+        m = route_metrics(net, route)
+        if m["route_time"] > net.budget + 1e-9:
+            continue
+        if route[-1] == net.end:
+            best = max(best, m["weight"])
+            continue
+        stack.extend(route + (j,) for j in nbrs[route[-1]] if j not in route)
+    return best
+
+
+def test_docstring_examples_run():
+    res = doctest.testmod(_api, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert res.attempted >= 20
+    assert res.failed == 0
+
+
+def test_import_is_lazy():
+    code = (
+        "import sys, armpa_opt; "
+        "print(sorted(m for m in ('numpy', 'armpa_opt._api', 'armpa_opt.mission') "
+        "if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_top_level_names():
+    assert set(armpa_opt.__all__) >= {
+        "solve_mission",
+        "solve_leg",
+        "run_mission",
+        "generate_network",
+        "load_world",
+    }
+    assert "solve_mission" in dir(armpa_opt)
+    with pytest.raises(AttributeError, match="no_such_thing"):
+        armpa_opt.no_such_thing  # noqa: B018
+
+
+@pytest.mark.parametrize("seed", [1, 4, 7])
+def test_exact_solve_matches_enumeration(seed):
+    net = tight_network(seed)
+    best = enumerate_best_weight(net)
+    result = solve_mission(net, "milp-cpsat")
+    assert result.status.value == "optimal"
+    assert result.objective == pytest.approx(best, rel=1e-9)
+    assert route_metrics(net, result.solution)["feasible"]
+
+
+def test_metaheuristic_stays_below_the_optimum_and_repeats_with_its_seed():
+    net = tight_network(4)
+    best = solve_mission(net, "brute-force").objective
+    a = solve_mission(net, "de", seed=3, pop_size=10, iterations=15)
+    b = solve_mission(net, "de", seed=3, pop_size=10, iterations=15)
+    assert a.solution == b.solution
+    assert a.objective <= best + 1e-9
+    assert a.stats.evaluations > 0
+
+
+def test_book_objective_is_passed_on():
+    net = tight_network(4)
+    result = solve_mission(net, "de", objective="book", seed=0, pop_size=10, iterations=5)
+    assert result.sense == "min"
+    assert result.objective == pytest.approx(route_metrics(net, result.solution)["cost"])
+    with pytest.raises(ConfigError, match="objective"):
+        solve_mission(net, "milp-cpsat", objective="book")
+
+
+def test_network_from_a_file(tmp_path):
+    net = tight_network(7)
+    path = tmp_path / "net.json"
+    save_network(net, path)
+    assert solve_mission(path, "milp-cpsat").objective == pytest.approx(
+        solve_mission(net, "milp-cpsat").objective
+    )
+    orienteering = tmp_path / "tiny.txt"
+    # S (0, 0), D (20, 20); one detour takes 10 + 22.4 <= 40, visiting both takes 46.5
+    orienteering.write_text("40 1\n0 0 0\n10 0 5\n0 10 7\n20 20 0\n")
+    result = solve_mission(orienteering, "brute-force")
+    assert result.objective == pytest.approx(7.0)
+    assert result.solution == (0, 2, 3)
+    with pytest.raises(InputError, match="does not exist"):
+        solve_mission(tmp_path / "missing.json")
+
+
+def test_unknown_settings_are_named():
+    net = tight_network(4)
+    with pytest.raises(ConfigError, match="popsize"):
+        solve_mission(net, "de", popsize=10)
+    with pytest.raises(ConfigError, match="max_iters"):
+        solve_leg((0, 0, 10), (1000, 0, 10), solver="nlp-ipopt", max_iters=3)
+    with pytest.raises(ConfigError, match="n_task"):
+        generate_network(10, n_task=3)
+    with pytest.raises(UnknownNameError, match="milp-cpsat"):
+        solve_mission(net, "milp-cp-sat")
+
+
+def test_crossing_a_uniform_current_takes_the_zermelo_time():
+    # 2000 m east across a 0.4 m/s northward current (within the sway limit): crabbing,
+    # the ground speed is sqrt(2.5^2 - 0.4^2)
+    res = solve_leg(
+        (0, 0, 10),
+        (2000, 0, 10),
+        current=UniformCurrent(0.0, 0.4, 0.0),
+        seed=0,
+        pop_size=10,
+        iterations=10,
+    )
+    assert res.metrics["feasible"]
+    assert res.metrics["path_time"] == pytest.approx(2000 / math.sqrt(2.5**2 - 0.4**2), rel=1e-3)
+
+
+def test_leg_problem_and_world_inputs():
+    world = load_world(
+        {
+            "map": {"source": "none", "width_km": 4, "height_km": 4},
+            "current": {"kind": "uniform", "u": 0.4},
+        }
+    )
+    a, b = (500.0, 500.0, 10.0), (3000.0, 800.0, 10.0)
+    via_world = solve_leg(a, b, world=world, seed=2, pop_size=10, iterations=5)
+    problem = make_leg_problem(a, b, grid=world.grid, current=world.current, vehicle=world.vehicle)
+    direct = solve_leg(problem, seed=2, pop_size=10, iterations=5)
+    assert np.allclose(via_world.solution.points, direct.solution.points)
+    with pytest.raises(InputError, match="goal"):
+        solve_leg(problem, b)
+    with pytest.raises(InputError, match="goal"):
+        solve_leg(a)
+
+
+def test_load_world_sources(tmp_path):
+    from pathlib import Path
+
+    toml = Path(__file__).parents[1] / "formulations" / "whitsunday.toml"
+    a, b = load_world(toml, seed=5), load_world(seed=5)
+    assert a.grid.extent == b.grid.extent
+    assert load_world(toml, seed=5).config.seed == 5
+    with pytest.raises(InputError, match="does not exist"):
+        load_world(tmp_path / "nope.toml")
+    with pytest.raises(ConfigError, match="curent"):
+        load_world({"curent": {"kind": "none"}})
+
+
+SMALL_MISSION = {
+    "network": {"nodes_min": 8, "nodes_max": 8, "n_tasks": 4, "budget": 9000},
+    "solvers": {
+        "mission_options": {"pop_size": 10, "iterations": 10},
+        "motion_options": {"pop_size": 10, "iterations": 10},
+    },
+    "loop": {"replan_iterations": 5},
+}
+
+
+def test_run_mission_matches_the_harness_and_draws_fig_7_8(tmp_path):
+    from armpa_opt.synchron import ArmpaConfig, build_mission
+
+    events = []
+    result = run_mission(
+        SMALL_MISSION, seed=1, figure=tmp_path / "fig.png", on_event=events.append
+    )
+    _, _, harness = build_mission(ArmpaConfig.model_validate(SMALL_MISSION), seed=1)
+    reference = harness.run(seed=1)
+    assert result.route == reference.route
+    assert result.route_time == pytest.approx(reference.route_time)
+    assert len(events) == len(result.events) > 0
+    assert (tmp_path / "fig.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_run_mission_rejects_bad_config(tmp_path):
+    with pytest.raises(ConfigError, match="nodes_mn"):
+        run_mission({"network": {"nodes_mn": 3}})
+    with pytest.raises(InputError, match="does not exist"):
+        run_mission(tmp_path / "missing.toml")
