@@ -1,4 +1,8 @@
-"""Drawing an operation network and a route on the map (like the book's Figs 5.1, 7.8)."""
+"""Drawing an operation network and a route on the map (like the book's Figs 5.1, 7.8).
+
+Figures are :class:`matplotlib.figure.Figure` objects written with
+``fig.savefig``: no backend is chosen here. Plan views are in kilometres.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +14,28 @@ import numpy as np
 
 from armpa_opt.mission.network import OperationNetwork
 
+KM = 1e-3
+ROUTE_COLOUR = "#d62728"
+TASK_COLOUR = "#f0a500"
+
+
+def number_route(ax: Any, xy_km: np.ndarray, route: Sequence[int], *, colour: str = "k",
+                 zorder: float = 8) -> None:
+    """Write the visit order 1, 2, ... next to the waypoints between start and end."""
+    for order, node in enumerate(list(route)[1:-1], start=1):
+        ax.annotate(
+            str(order),
+            xy_km[node],
+            xytext=(4, 4),
+            textcoords="offset points",
+            fontsize=7,
+            color=colour,
+            fontweight="bold",
+            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": colour, "lw": 0.6,
+                  "alpha": 0.85},
+            zorder=zorder,
+        )
+
 
 def plot_route(
     network: OperationNetwork,
@@ -19,76 +45,70 @@ def plot_route(
     ax: Any = None,
     title: str | None = None,
 ) -> Any:
-    """Draw the map (if given), every edge, the task edges and the route.
+    """Draw the map (if given), every edge, the task edges and the route with its visit order.
 
     Args:
         network: The network.
         route: Node ids of the route to highlight, or ``None``.
-        map_: A ``GridMap`` drawn underneath (water blue, shallow light, land brown).
+        map_: A ``GridMap`` drawn underneath (land brown, shallow light blue, water pale).
         ax: Matplotlib axes to draw on (a new figure if ``None``).
         title: Axes title.
 
     Returns:
         The axes.
     """
-    import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
-    from matplotlib.colors import ListedColormap
+    from matplotlib.lines import Line2D
 
     if ax is None:
-        _, ax = plt.subplots(figsize=(7, 7))
+        from matplotlib.figure import Figure
+
+        ax = Figure(figsize=(7, 7), layout="constrained").add_subplot()
+    handles: list[Any] = []
     if map_ is not None:
-        cmap = ListedColormap(["#8c6d46", "#9ecae1", "#2b6ca3"])
-        v = np.asarray(map_.values)
-        classes = np.where(v <= 0, 0, np.where(v < 0.9, 1, 2))
-        ax.imshow(
-            classes,
-            origin="lower",
-            extent=map_.extent,
-            cmap=cmap,
-            vmin=0,
-            vmax=2,
-            interpolation="nearest",
-        )
-    xy = network.positions[:, :2]
+        from armpa_opt.world.plot import draw_map, map_handles
+
+        draw_map(ax, map_)
+        handles += map_handles(map_)
+    xy = network.positions[:, :2] * KM
     segs = xy[network.edges]
     plain = ~network.has_task
-    ax.add_collection(
-        LineCollection(segs[plain], colors="0.75", linewidths=0.8, zorder=2, label="edge")
-    )
+    ax.add_collection(LineCollection(segs[plain], colors="0.6", linewidths=0.8, zorder=2))
+    handles.append(Line2D([], [], color="0.6", lw=0.8, label="edge"))
     if network.has_task.any():
         ax.add_collection(
-            LineCollection(
-                segs[network.has_task],
-                colors="#f0a500",
-                linewidths=2.0,
-                zorder=3,
-                label="task edge",
-            )
+            LineCollection(segs[network.has_task], colors=TASK_COLOUR, linewidths=2.0, zorder=3)
         )
+        handles.append(Line2D([], [], color=TASK_COLOUR, lw=2.0, label="edge with a task"))
     scored = network.scores > 0
     ax.scatter(xy[~scored, 0], xy[~scored, 1], s=12, c="k", zorder=4)
+    handles.append(Line2D([], [], ls="none", marker="o", ms=4, color="k", label="waypoint"))
     if scored.any():
-        ax.scatter(
-            xy[scored, 0],
-            xy[scored, 1],
-            s=10 + 4 * network.scores[scored],
-            c="#f0a500",
-            edgecolors="k",
-            zorder=4,
-            label="scored node",
-        )
+        ax.scatter(xy[scored, 0], xy[scored, 1], s=10 + 4 * network.scores[scored],
+                   c=TASK_COLOUR, edgecolors="k", zorder=4)
+        handles.append(Line2D([], [], ls="none", marker="o", ms=6, mfc=TASK_COLOUR, mec="k",
+                              label="scored waypoint (size = score)"))
     if route is not None and len(route) > 1:
         r = np.asarray(route)
-        ax.plot(xy[r, 0], xy[r, 1], "-", color="#d62728", lw=2.5, zorder=5, label="route")
+        ax.plot(xy[r, 0], xy[r, 1], "-", color=ROUTE_COLOUR, lw=2.5, zorder=5)
+        number_route(ax, xy, route, colour=ROUTE_COLOUR)
+        handles.append(Line2D([], [], color=ROUTE_COLOUR, lw=2.5,
+                              label=f"route, {len(r) - 2} waypoints in visit order 1, 2, ..."))
     s, d = network.start, network.end
-    ax.scatter(*xy[s], marker="s", s=90, c="#2ca02c", edgecolors="k", zorder=6, label="start")
-    ax.scatter(*xy[d], marker="*", s=180, c="#d62728", edgecolors="k", zorder=6, label="end")
+    ax.scatter(*xy[s], marker="o", s=90, c="white", edgecolors="k", linewidths=1.5, zorder=6)
+    ax.scatter(*xy[d], marker="s", s=90, c="white", edgecolors="k", linewidths=1.5, zorder=6)
+    handles += [
+        Line2D([], [], ls="none", marker="o", ms=8, mfc="white", mec="k", label=f"start S ({s})"),
+        Line2D([], [], ls="none", marker="s", ms=8, mfc="white", mec="k",
+               label=f"destination D ({d})"),
+    ]
     ax.set_aspect("equal")
     ax.autoscale_view()
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.legend(loc="best", fontsize=8, framealpha=0.9)
+    ax.set_xlabel("x east (km)")
+    ax.set_ylabel("y north (km)")
+    # below the map, so that it hides nothing
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3,
+              fontsize=7, frameon=False)
     if title:
         ax.set_title(title)
     return ax
@@ -103,15 +123,11 @@ def save_route_plot(
     title: str | None = None,
 ) -> Path:
     """Draw with :func:`plot_route` and write the figure to ``path`` (PNG, SVG, ...)."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 7))
-    plot_route(network, route, map_=map_, ax=ax, title=title)
+    fig = Figure(figsize=(7, 8), layout="constrained")
+    plot_route(network, route, map_=map_, ax=fig.add_subplot(), title=title)
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(p, dpi=120, bbox_inches="tight")
-    plt.close(fig)
     return p

@@ -1,7 +1,8 @@
 """Figures of planned legs: paths over map, current and obstacles (Figs 6.7–6.9, 6.12).
 
-Matplotlib is imported inside the functions and the Agg backend is used, so
-figures can be written without a display.
+Matplotlib is imported inside the functions and figures are plain
+:class:`matplotlib.figure.Figure` objects written with ``fig.savefig``, so no
+backend is chosen here and figures can be written without a display.
 """
 
 from __future__ import annotations
@@ -40,36 +41,51 @@ def draw_plan(ax: Any, problem: LegProblem, results: Mapping[str, Any], *,
         arrows: Quiver arrows per axis.
         grid: Map to draw (default: the problem's window).
     """
-    from matplotlib.colors import ListedColormap
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
+
+    from armpa_opt.world.plot import (
+        OBSTACLE_COLOURS,
+        draw_endpoints,
+        draw_map,
+        endpoint_handles,
+        label_axes_km,
+        map_handles,
+        obstacle_handles,
+    )
 
     t = problem.t0 if t is None else t
     km = 1e-3
     xmin, xmax, ymin, ymax = problem.bounds
     g = problem.grid if grid is None else grid
+    handles: list[Any] = []
     if g is not None:
-        from armpa_opt.world.imagemap import classes_of
-
-        gx0, gx1, gy0, gy1 = g.extent
-        ax.imshow(classes_of(g), origin="lower", cmap=ListedColormap(MAP_COLOURS), vmin=-0.5,
-                  vmax=2.5, extent=(gx0 * km, gx1 * km, gy0 * km, gy1 * km),
-                  interpolation="nearest")
+        draw_map(ax, g)
+        handles += map_handles(g)
     z = 0.5 * (problem.start[2] + problem.goal[2])
     qx, qy = np.meshgrid(np.linspace(xmin, xmax, arrows), np.linspace(ymin, ymax, arrows))
     vel = problem.current.velocity(np.stack([qx, qy, np.full_like(qx, z)], -1), t)
     sp = np.hypot(vel[..., 0], vel[..., 1])
     if sp.max() > 0:
-        ax.quiver(qx * km, qy * km, vel[..., 0], vel[..., 1], sp, cmap="viridis", width=0.0025,
-                  scale=sp.max() * arrows * 1.2)
+        q = ax.quiver(qx * km, qy * km, vel[..., 0], vel[..., 1], sp, cmap="viridis",
+                      width=0.0025, scale=sp.max() * arrows * 1.2)
+        ax.figure.colorbar(q, ax=ax, shrink=0.7, label=f"current speed at t = {t:.0f} s (m/s)")
+    paths = _paths(results)
+    t_end = max([p.times[-1] for p in paths.values()], default=t)
+    kinds = set()
     for o in problem.obstacles:
         c = o.centre_at(t)
-        colour = "black" if o.kind == "static" else "crimson"
+        colour = OBSTACLE_COLOURS.get(o.kind, "black")
+        kinds.add(o.kind)
         ax.add_patch(Circle((c[0] * km, c[1] * km), float(o.radius_at(t)) * km, fill=False,
                             ec=colour, lw=1.2))
-    for i, (name, p) in enumerate(_paths(results).items()):
+        if o.kind == "buoyant" and t_end > t:
+            tr = o.centre_at(np.linspace(t, t_end, 60))
+            ax.plot(tr[:, 0] * km, tr[:, 1] * km, color=colour, lw=0.8, ls=":")
+    for i, (name, p) in enumerate(paths.items()):
         col = PATH_COLOURS[i % len(PATH_COLOURS)]
-        ax.plot(p.points[:, 0] * km, p.points[:, 1] * km, color=col, lw=1.8,
-                label=f"{name} ({p.duration:.0f} s)")
+        ax.plot(p.points[:, 0] * km, p.points[:, 1] * km, color=col, lw=1.8)
+        handles.append(Line2D([], [], color=col, lw=1.8, label=f"{name} ({p.duration:.0f} s)"))
         # obstacle boundaries where each obstacle is when the path passes it
         for o in problem.obstacles:
             d = np.linalg.norm(p.points - o.centre_at(p.times), axis=1)
@@ -77,14 +93,14 @@ def draw_plan(ax: Any, problem: LegProblem, results: Mapping[str, Any], *,
             c = o.centre_at(p.times[k])
             ax.add_patch(Circle((c[0] * km, c[1] * km), float(o.radius_at(p.times[k])) * km,
                                 fill=False, ec=col, lw=0.7, ls="--"))
-    ax.plot(problem.start[0] * km, problem.start[1] * km, "ko", mfc="white", ms=8)
-    ax.plot(problem.goal[0] * km, problem.goal[1] * km, "ks", mfc="white", ms=8)
+    draw_endpoints(ax, problem.start, problem.goal)
+    handles += endpoint_handles()
+    grown = "grown boundary as the path passes (dashed)" if paths else ""
+    handles += obstacle_handles(kinds, grown=grown, drift=bool(paths))
     ax.set_xlim(xmin * km, xmax * km)
     ax.set_ylim(ymin * km, ymax * km)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x east (km)")
-    ax.set_ylabel("y north (km)")
-    ax.legend(fontsize=8, loc="best")
+    label_axes_km(ax)
+    ax.legend(handles=handles, fontsize=7, loc="best", framealpha=0.85)
     return ax
 
 
@@ -92,13 +108,10 @@ def save_leg_figure(problem: LegProblem, results: Mapping[str, Any], path: str, 
                     three_d: bool = False, profiles_panel: bool = True, grid: Any = None,
                     title: str | None = None) -> None:
     """Write a figure: plan view, optional 3-D view, and surge/sway/yaw-rate profiles."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     n_cols = 1 + int(three_d) + int(profiles_panel)
-    fig = plt.figure(figsize=(6.5 * n_cols, 6.0), layout="constrained")
+    fig = Figure(figsize=(6.5 * n_cols, 6.0), layout="constrained")
     panels = np.atleast_1d(fig.subfigures(1, n_cols))
     ax = panels[0].add_subplot()
     draw_plan(ax, problem, results, grid=grid)
@@ -122,7 +135,7 @@ def save_leg_figure(problem: LegProblem, results: Mapping[str, Any], path: str, 
             axes[1].plot(pr["s"], pr["sway"], color=c, lw=1)
             axes[2].plot(pr["s"][1:], np.degrees(pr["yaw_rate"]), color=c, lw=1)
         v = problem.vehicle
-        axes[0].axhline(v.u_max, color="r", ls="--")
+        axes[0].axhline(v.u_max, color="r", ls="--", label="vehicle limit")
         for sgn in (-1, 1):
             axes[1].axhline(sgn * v.sway_max, color="r", ls="--")
             axes[2].axhline(sgn * np.degrees(v.yaw_rate_max), color="r", ls="--")
@@ -132,4 +145,3 @@ def save_leg_figure(problem: LegProblem, results: Mapping[str, Any], path: str, 
         axes[2].set_xlabel("arc length (m)")
         axes[0].legend(fontsize=7)
     fig.savefig(path, dpi=110)
-    plt.close(fig)

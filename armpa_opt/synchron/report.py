@@ -110,100 +110,115 @@ def plot_mission(
 ) -> Any:
     """Fig 7.8: map, current, obstacles, mission plans, planned and executed leg paths.
 
-    Obstacles are drawn at the leg's start and end (the growing boundary), every
-    mission plan as a dashed route, replaced local paths thin, the flown path red.
+    Obstacles are drawn where they are when their leg starts (thin) and ends (bold:
+    the boundary has grown with the uncertainty), with the drift of buoyant ones
+    between the two; every mission plan as a dashed route, replaced local paths
+    thin, the flown path red with the visit order of its waypoints. Plan views
+    are in km.
 
-    Returns the figure; saves it as PNG when ``path`` is given.
+    Returns the :class:`matplotlib.figure.Figure` (no pyplot, no backend switch);
+    saves it as PNG when ``path`` is given.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
 
-    from armpa_opt.world.plot import plot_world
+    from armpa_opt.mission.plot import number_route
+    from armpa_opt.world.plot import (
+        OBSTACLE_COLOURS,
+        map_handles,
+        new_figure,
+        obstacle_handles,
+        plot_world,
+    )
 
     km = 1e-3
-    fig = plt.figure(figsize=(13 if three_d else 8.5, 7.5), constrained_layout=True)
+    fig = new_figure((13 if three_d else 8.5, 9.0))
     ax = fig.add_subplot(1, 2 if three_d else 1, 1)
     plot_world(
         world,
         t=0.0,
         ax=ax,
         arrows=18,
+        legend=False,
         title=(
             f"ARMPA mission: {len(result.plans)} plan(s), "
             f"{result.motion_replans} motion re-plans, "
             f"T_R = {result.route_time:.0f} / {result.budget:.0f} s"
         ),
     )
+    handles: list[Any] = map_handles(world.grid)
     P = network.positions
     for u, v in network.edges:
         ax.plot(P[[u, v], 0] * km, P[[u, v], 1] * km, color="0.6", lw=0.5, zorder=2)
     ax.scatter(P[:, 0] * km, P[:, 1] * km, s=10, color="k", zorder=3)
-    for n in range(len(P)):
-        ax.annotate(
-            str(n),
-            (P[n, 0] * km, P[n, 1] * km),
-            fontsize=6,
-            xytext=(2, 2),
-            textcoords="offset points",
-            zorder=3,
-        )
+    handles += [
+        Line2D([], [], color="0.6", lw=0.5, label="network edge"),
+        Line2D([], [], ls="none", marker="o", ms=3, color="k", label="waypoint"),
+    ]
     for p in result.plans:
         r = np.asarray(p.route)
         c = ROUTE_COLOURS[p.index % len(ROUTE_COLOURS)]
-        ax.plot(
-            P[r, 0] * km,
-            P[r, 1] * km,
-            ls="--",
-            lw=1.2,
-            color=c,
-            zorder=4,
-            label=f"plan {p.index + 1} ({p.reason.split(' (')[0]})",
+        ax.plot(P[r, 0] * km, P[r, 1] * km, ls="--", lw=1.2, color=c, zorder=4)
+        handles.append(
+            Line2D([], [], ls="--", lw=1.2, color=c,
+                   label=f"mission plan {p.index + 1} ({p.reason.split(' (')[0]})")
         )
+    kinds: set[str] = set()
     for lg in result.legs:
         for pp in lg.planned_paths[:-1]:
             ax.plot(pp[:, 0] * km, pp[:, 1] * km, color="0.2", lw=0.6, alpha=0.6, zorder=5)
         ax.plot(lg.path[:, 0] * km, lg.path[:, 1] * km, color="red", lw=1.8, zorder=6)
         for o in lg.obstacles:
-            for centre, radius, alpha in (
-                (o["centre_start"], o["radius_start"], 0.25),
-                (o["centre_end"], o["radius_end"], 0.5),
+            colour = OBSTACLE_COLOURS.get(o["kind"], "black")
+            kinds.add(o["kind"])
+            for centre, radius, lw, ls in (
+                (o["centre_start"], o["radius_start"], 0.8, "-"),
+                (o["centre_end"], o["radius_end"], 1.2, "--"),
             ):
                 ax.add_patch(
-                    Circle(
-                        (centre[0] * km, centre[1] * km),
-                        radius * km,
-                        fill=False,
-                        color="k" if o["kind"] == "static" else "m",
-                        lw=0.8,
-                        alpha=alpha,
-                        zorder=5,
-                    )
+                    Circle((centre[0] * km, centre[1] * km), radius * km, fill=False,
+                           color=colour, lw=lw, ls=ls, zorder=5)
                 )
-    ax.plot([], [], color="red", lw=1.8, label="executed path")
-    ax.plot([], [], color="0.2", lw=0.6, label="replaced local paths")
+            if o["kind"] == "buoyant":
+                a, b = np.asarray(o["centre_start"]), np.asarray(o["centre_end"])
+                ax.plot([a[0] * km, b[0] * km], [a[1] * km, b[1] * km], color=colour, lw=0.8,
+                        ls=":", zorder=5)
+    flown = list(result.route)
+    number_route(ax, P[:, :2] * km, flown, colour="red")
+    handles += [
+        Line2D([], [], color="red", lw=1.8,
+               label=f"executed path, {max(len(flown) - 2, 0)} waypoints in visit order"),
+        Line2D([], [], color="0.2", lw=0.6, label="replaced local paths"),
+    ]
+    handles += obstacle_handles(kinds, grown="same obstacle at its leg's end (grown)",
+                                drift=True)
     s, d = P[result.start], P[result.end]
-    ax.plot(s[0] * km, s[1] * km, "o", ms=9, mfc="none", mec="red", mew=2, zorder=7)
-    ax.plot(d[0] * km, d[1] * km, "s", ms=9, mfc="none", mec="red", mew=2, zorder=7)
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
+    ax.plot(s[0] * km, s[1] * km, "o", ms=9, mfc="white", mec="red", mew=2, zorder=7)
+    ax.plot(d[0] * km, d[1] * km, "s", ms=9, mfc="white", mec="red", mew=2, zorder=7)
+    handles += [
+        Line2D([], [], ls="none", marker="o", ms=8, mfc="white", mec="red", mew=2,
+               label=f"start S ({result.start})"),
+        Line2D([], [], ls="none", marker="s", ms=8, mfc="white", mec="red", mew=2,
+               label=f"destination D ({result.end})"),
+    ]
+    # below the map, so that it hides nothing
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3,
+              fontsize=7, frameon=False)
     if three_d:
         ax3 = fig.add_subplot(1, 2, 2, projection="3d")
         for lg in result.legs:
             ax3.plot(lg.path[:, 0] * km, lg.path[:, 1] * km, lg.path[:, 2], color="red")
         ax3.scatter(
-            P[list(result.route), 0] * km,
-            P[list(result.route), 1] * km,
-            P[list(result.route), 2],
+            P[flown, 0] * km,
+            P[flown, 1] * km,
+            P[flown, 2],
             color="k",
             s=12,
         )
-        ax3.set_xlabel("x (km)")
-        ax3.set_ylabel("y (km)")
+        ax3.set_xlabel("x east (km)")
+        ax3.set_ylabel("y north (km)")
         ax3.set_zlabel("depth (m)")
         ax3.invert_zaxis()
     if path is not None:
-        fig.savefig(path, dpi=130)
-        plt.close(fig)
+        fig.savefig(path, dpi=130, bbox_inches="tight")
     return fig

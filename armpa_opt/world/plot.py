@@ -1,7 +1,10 @@
 """Pictures of a world: map classes, current arrows, obstacle boundaries (book Figs 6.1, 6.7).
 
-Matplotlib is imported inside the functions; callers choose the backend
-(the CLI uses Agg).
+Matplotlib is imported inside the functions and figures are plain
+:class:`matplotlib.figure.Figure` objects (written with ``fig.savefig``), so no
+backend is chosen here. Plan views are in kilometres; the helpers below are
+shared by the mission, motion and Synchron pictures so that all of them use
+the same colours, units and legend entries.
 """
 
 from __future__ import annotations
@@ -17,6 +20,104 @@ from armpa_opt.world.world import World
 
 MAP_COLOURS = ("#7a5230", "#9ec9e8", "#f2f7fb")
 """Colours of coast/land, uncertain/shallow and water."""
+OBSTACLE_COLOURS = {"static": "black", "buoyant": "crimson"}
+"""Edge colours of static and buoyant (drifting) obstacles."""
+KM = 1e-3
+"""Metres to kilometres: every plan view is drawn in km."""
+
+
+def new_figure(figsize: tuple[float, float] = (7.5, 7.0), **kwargs: Any) -> Any:
+    """A :class:`matplotlib.figure.Figure` that needs neither pyplot nor a backend."""
+    from matplotlib.figure import Figure
+
+    kwargs.setdefault("layout", "constrained")
+    return Figure(figsize=figsize, **kwargs)
+
+
+def draw_map(ax: Any, grid: Any, *, zorder: float = 0) -> None:
+    """Draw a map's classes (land, shallow/uncertain, water) with axes in km."""
+    from matplotlib.colors import ListedColormap
+
+    xmin, xmax, ymin, ymax = grid.extent
+    ax.imshow(classes_of(grid), origin="lower", cmap=ListedColormap(MAP_COLOURS), vmin=-0.5,
+              vmax=2.5, extent=(xmin * KM, xmax * KM, ymin * KM, ymax * KM),
+              interpolation="nearest", zorder=zorder)
+
+
+def map_handles(grid: Any = None) -> list[Any]:
+    """Legend entries of the map classes (only those present in ``grid``, if given)."""
+    from matplotlib.patches import Patch
+
+    present = {0, 1} if grid is None else set(np.unique(classes_of(grid)).tolist())
+    out = []
+    if 0 in present:
+        out.append(Patch(fc=MAP_COLOURS[0], label="land / coast"))
+    if 1 in present:
+        out.append(Patch(fc=MAP_COLOURS[1], ec="0.7", lw=0.5, label="shallow / uncertain"))
+    return out
+
+
+def obstacle_handles(kinds: set[str], *, grown: str = "", drift: bool = False,
+                     nominal: bool = False) -> list[Any]:
+    """Legend entries of the obstacles drawn (one per kind present).
+
+    Args:
+        kinds: Obstacle kinds present (``"static"``, ``"buoyant"``).
+        grown: Label of the grown 98 % boundary drawn later on (dashed), if drawn.
+        drift: The picture shows drift tracks of buoyant obstacles.
+        nominal: The picture fills the nominal radius.
+    """
+    from matplotlib.lines import Line2D
+
+    out = []
+    for kind in ("static", "buoyant"):
+        if kind in kinds:
+            c = OBSTACLE_COLOURS[kind]
+            out.append(Line2D([], [], ls="none", marker="o", ms=10, mfc="none", mec=c,
+                              label=f"{kind} obstacle, 98 % boundary"))
+    if nominal and kinds:
+        out.append(Line2D([], [], ls="none", marker="o", ms=8, mfc="0.4", mec="none",
+                          alpha=0.35, label="nominal radius"))
+    if grown and kinds:
+        out.append(Line2D([], [], ls="none", marker=_dashed_circle(), ms=13, mfc="none",
+                          mec="0.3", mew=0.8, label=grown))
+    if drift and "buoyant" in kinds:
+        out.append(Line2D([], [], color=OBSTACLE_COLOURS["buoyant"], ls=":", lw=1,
+                          label="drift track"))
+    return out
+
+
+def _dashed_circle() -> Any:
+    """A marker path: a circle drawn as dashes (legend entry of a grown boundary)."""
+    from matplotlib.path import Path as MplPath
+
+    verts, codes = [], []
+    for a0 in np.linspace(0, 2 * np.pi, 12, endpoint=False):
+        arc = np.linspace(a0, a0 + 0.6 * 2 * np.pi / 12, 4)
+        verts += list(zip(np.cos(arc), np.sin(arc), strict=True))
+        codes += [MplPath.MOVETO] + [MplPath.LINETO] * 3
+    return MplPath(verts, codes)
+
+
+def endpoint_handles(start: str = "start", goal: str = "goal") -> list[Any]:
+    """Legend entries of the start (○) and goal (□) markers drawn by :func:`draw_endpoints`."""
+    from matplotlib.lines import Line2D
+
+    return [Line2D([], [], ls="none", marker="o", mfc="white", mec="k", ms=8, label=start),
+            Line2D([], [], ls="none", marker="s", mfc="white", mec="k", ms=8, label=goal)]
+
+
+def draw_endpoints(ax: Any, a: Any, b: Any, *, zorder: float = 7) -> None:
+    """Start ○ and goal □ markers at points given in metres."""
+    ax.plot(a[0] * KM, a[1] * KM, "ko", mfc="white", ms=8, zorder=zorder)
+    ax.plot(b[0] * KM, b[1] * KM, "ks", mfc="white", ms=8, zorder=zorder)
+
+
+def label_axes_km(ax: Any) -> None:
+    """Axis labels of a plan view in km, equal aspect."""
+    ax.set_xlabel("x east (km)")
+    ax.set_ylabel("y north (km)")
+    ax.set_aspect("equal")
 
 
 def demo_leg(world: World, seed: int | None = 0, min_length: float = 3000.0,
@@ -39,7 +140,8 @@ def demo_leg(world: World, seed: int | None = 0, min_length: float = 3000.0,
 
 def plot_world(world: World, t: float = 0.0, *, ax: Any = None,
                obstacles: ObstacleSet | None = None, leg: tuple[Any, Any] | None = None,
-               depth: float = 0.0, arrows: int = 24, title: str | None = None) -> Any:
+               depth: float = 0.0, arrows: int = 24, title: str | None = None,
+               legend: bool = True) -> Any:
     """Draw the map, the current at ``depth`` and time ``t``, and obstacle boundaries.
 
     Args:
@@ -51,22 +153,19 @@ def plot_world(world: World, t: float = 0.0, *, ax: Any = None,
         depth: Depth of the current slice, metres.
         arrows: Quiver arrows per axis.
         title: Axes title (default: a summary line).
+        legend: Draw the legend (callers that add more to the axes draw their own).
 
     Returns:
         The axes drawn on.
     """
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import ListedColormap
     from matplotlib.patches import Circle
 
     if ax is None:
-        _, ax = plt.subplots(figsize=(7.5, 7.0), constrained_layout=True)
+        ax = new_figure((7.5, 7.0)).add_subplot()
     grid = world.grid
     xmin, xmax, ymin, ymax = grid.extent
-    km = 1e-3
-    ax.imshow(classes_of(grid), origin="lower", cmap=ListedColormap(MAP_COLOURS), vmin=-0.5,
-              vmax=2.5, extent=(xmin * km, xmax * km, ymin * km, ymax * km),
-              interpolation="nearest")
+    km = KM
+    draw_map(ax, grid)
 
     # current slice: arrows coloured by horizontal speed
     gx, gy = np.meshgrid(np.linspace(xmin, xmax, arrows + 2)[1:-1],
@@ -77,29 +176,35 @@ def plot_world(world: World, t: float = 0.0, *, ax: Any = None,
     if speed.max() > 0:
         q = ax.quiver(gx * km, gy * km, vel[..., 0], vel[..., 1], speed, cmap="viridis",
                       scale=speed.max() * arrows * 1.1, width=0.0025)
-        plt.colorbar(q, ax=ax, shrink=0.8, label="current speed (m/s)")
+        ax.figure.colorbar(q, ax=ax, shrink=0.8, label="current speed (m/s)")
 
     everything = world.obstacles + (obstacles if obstacles is not None else ObstacleSet())
+    kinds = set()
     for o in everything:
         c = o.centre_at(t)
         r = float(o.radius_at(t))
-        colour = "black" if o.kind == "static" else "crimson"
+        colour = OBSTACLE_COLOURS.get(o.kind, "black")
+        kinds.add(o.kind)
         ax.add_patch(Circle((c[0] * km, c[1] * km), r * km, fill=False, lw=1.2, ec=colour))
         ax.add_patch(Circle((c[0] * km, c[1] * km), o.radius * km, fill=True, alpha=0.35,
                             fc=colour, ec="none"))
         if o.kind == "buoyant":
             tr = o.centre_at(np.linspace(o.t0, max(t, o.times[-1]), 60))
             ax.plot(tr[:, 0] * km, tr[:, 1] * km, color=colour, lw=0.8, ls=":")
+    handles = map_handles(grid)
     if leg is not None:
         a, b = np.asarray(leg[0]), np.asarray(leg[1])
-        ax.plot([a[0] * km, b[0] * km], [a[1] * km, b[1] * km], "k--", lw=1)
-        ax.plot(a[0] * km, a[1] * km, "ko", mfc="white", ms=8)
-        ax.plot(b[0] * km, b[1] * km, "ks", mfc="white", ms=8)
+        ax.plot([a[0] * km, b[0] * km], [a[1] * km, b[1] * km], "k--", lw=1,
+                label="straight leg")
+        draw_endpoints(ax, a, b)
+        handles += endpoint_handles("leg start", "leg goal")
+    handles += ax.get_legend_handles_labels()[0]
+    handles += obstacle_handles(kinds, drift=True, nominal=True)
+    if legend:
+        ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
     ax.set_xlim(xmin * km, xmax * km)
     ax.set_ylim(ymin * km, ymax * km)
-    ax.set_xlabel("x east (km)")
-    ax.set_ylabel("y north (km)")
-    ax.set_aspect("equal")
+    label_axes_km(ax)
     if title is None:
         title = (f"{world.config.map.source} map, land {grid.land_fraction:.1%}; "
                  f"{world.config.current.kind} current at t = {t:g} s, z = {depth:g} m")
