@@ -33,7 +33,7 @@ def test_formulation_file_builds_book_world():
     assert w.vehicle.speed == 2.5 and w.sonar.range_m == 300.0
     info = w.summary()
     assert info["land_fraction"] == pytest.approx(w.grid.land_fraction, abs=1e-4)
-    assert 0.5 < info["current_speed_max_m_s"] <= 1.05
+    assert 0.5 < info["current_speed_max"] <= 1.05
 
 
 def test_default_world_deterministic_by_seed():
