@@ -1,13 +1,8 @@
 """Motion layer: leg problems, B-spline paths, kinematics, cost (6-14), solvers, re-planning."""
 
-from armpa_opt.motion.cost import Evaluation, cost, evaluate
+from armpa_opt.motion.cost import VIOLATION_KINDS, CostWeights, Evaluation, cost, evaluate
 from armpa_opt.motion.metrics import Path, make_path, path_metrics, profiles
-from armpa_opt.motion.problem import (
-    VIOLATION_KINDS,
-    CostWeights,
-    LegProblem,
-    make_leg_problem,
-)
+from armpa_opt.motion.problem import LegProblem, make_leg_problem
 from armpa_opt.motion.spline import SplineBasis
 
 __all__ = [

@@ -22,12 +22,48 @@ the indicator itself (:mod:`armpa_opt.motion.metrics`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from armpa_opt.core.errors import ConfigError
 from armpa_opt.motion.kinematics import Kinematics, march
-from armpa_opt.motion.problem import VIOLATION_KINDS, LegProblem
+
+if TYPE_CHECKING:  # the problem holds the weights of this module; only annotations here
+    from armpa_opt.motion.problem import LegProblem
+
+VIOLATION_KINDS = ("depth", "surge", "sway", "yaw_rate", "coast", "obstacle", "ground_speed")
+"""Kinds of constraint violation reported for every path."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class CostWeights:
+    """Penalty weights Φ of (6-14), per unit of each violation measure.
+
+    Each penalty is ``T_ref · Φ_k · violation_k`` with ``T_ref`` the straight
+    leg's still-water time (or length for the length objective), so the same
+    weights serve legs of any size. Units of the violations are given in
+    :mod:`armpa_opt.motion.cost`.
+    """
+
+    depth: float = 1.0
+    surge: float = 100.0
+    sway: float = 100.0
+    yaw_rate: float = 1000.0
+    coast: float = 20.0
+    obstacle: float = 20.0
+    ground_speed: float = 50.0
+
+    def __post_init__(self) -> None:
+        for name, value in self.as_dict().items():
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"weights.{name}", f"must be a finite number >= 0, got {value}")
+
+    def as_dict(self) -> dict[str, float]:
+        """Weights by violation kind."""
+        return {k: float(getattr(self, k)) for k in VIOLATION_KINDS}
 
 
 @dataclass(frozen=True)

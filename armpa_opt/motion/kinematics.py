@@ -25,6 +25,7 @@ from typing import Literal
 import numpy as np
 
 from armpa_opt.core.errors import ConfigError
+from armpa_opt.world.current import CurrentField, TimeVariation
 
 KinematicsModel = Literal["crab", "book"]
 MODELS: tuple[str, ...] = ("crab", "book")
@@ -106,17 +107,9 @@ def ground_speed(
     return vg, surge, cross, feasible
 
 
-def _is_static(current: object) -> bool:
-    """Whether the field is known not to vary in time (one evaluation suffices)."""
-    flag = getattr(current, "time_varying", None)
-    if flag is not None:
-        return not bool(flag)
-    return type(current).__name__ in ("NoCurrent", "UniformCurrent", "ShearCurrent")
-
-
 def march(
     points: np.ndarray,
-    current: object,
+    current: CurrentField,
     t0: float,
     speed: float,
     model: str = "crab",
@@ -125,7 +118,8 @@ def march(
 
     Args:
         points: Sample points ``(pop, m, 3)`` (or ``(m, 3)`` for one path).
-        current: Field with ``velocity(points, t)``.
+        current: The current field; how it varies in time
+            (:class:`~armpa_opt.world.current.TimeVariation`) decides the integration.
         t0: Time at the first sample.
         speed: Water-referenced speed ``|υ|``.
         model: Kinematics model, ``"crab"`` or ``"book"``.
@@ -143,12 +137,13 @@ def march(
     floor = MIN_GROUND_FRACTION * speed
     times = np.empty((pop, m))
     times[:, 0] = t0
-    if _is_static(current):
+    variation = current.time_variation
+    if variation is TimeVariation.STEADY:
         c = np.asarray(current.velocity(mid, t0), dtype=float)
         vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
         # (6-13) T = sum ds / v_g with the floor where the vehicle cannot make way
         times[:, 1:] = t0 + np.cumsum(ds / np.where(ok, np.maximum(vg, floor), floor), axis=1)
-    elif hasattr(current, "snapshot_index"):
+    elif variation is TimeVariation.PIECEWISE:
         # Piecewise-constant field in time: the current met on a segment depends only
         # on the snapshot in force when the segment is entered. Guess the entry times,
         # evaluate the whole population in one call, re-march, and repeat until no
@@ -156,7 +151,7 @@ def march(
         guess = np.concatenate(
             [np.zeros((pop, 1)), np.cumsum(ds / speed, axis=1)[:, :-1]], axis=1
         ) + t0
-        for _ in range(int(getattr(current, "n_snapshots", 1)) + 2):
+        for _ in range(current.n_snapshots + 2):
             c = np.asarray(current.velocity(mid, guess), dtype=float)
             vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
             step = np.where(ok, np.maximum(vg, floor), floor)

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armpa_opt.motion.cost import Evaluation, evaluate, evaluate_points
-from armpa_opt.motion.problem import VIOLATION_KINDS, LegProblem
+from armpa_opt.motion.cost import VIOLATION_KINDS, Evaluation, evaluate, evaluate_points
+from armpa_opt.motion.problem import LegProblem
 from armpa_opt.motion.spline import SplineBasis
 
 KINEMATIC_TOL = 1e-6

@@ -17,64 +17,17 @@ from typing import Any
 import numpy as np
 
 from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.motion.cost import CostWeights, evaluate
 from armpa_opt.motion.kinematics import MODELS
 from armpa_opt.motion.spline import SplineBasis
 from armpa_opt.world.current import CurrentField, NoCurrent
-from armpa_opt.world.grid import LEG_WINDOW_SIZE, GridMap
+from armpa_opt.world.grid import LEG_WINDOW_SIZE, GridMap, leg_window_bounds
 from armpa_opt.world.obstacles import ObstacleSet
 from armpa_opt.world.vehicle import Vehicle
 
 OBJECTIVES = ("time", "length")
 MIN_LEG_LENGTH = 1.0
 """Legs shorter than this (metres) are rejected as zero-length."""
-
-
-@dataclass(frozen=True, kw_only=True)
-class CostWeights:
-    """Penalty weights Φ of (6-14), per unit of each violation measure.
-
-    Each penalty is ``T_ref · Φ_k · violation_k`` with ``T_ref`` the straight
-    leg's still-water time (or length for the length objective), so the same
-    weights serve legs of any size. Units of the violations are given in
-    :mod:`armpa_opt.motion.cost`.
-    """
-
-    depth: float = 1.0
-    surge: float = 100.0
-    sway: float = 100.0
-    yaw_rate: float = 1000.0
-    coast: float = 20.0
-    obstacle: float = 20.0
-    ground_speed: float = 50.0
-
-    def __post_init__(self) -> None:
-        for name, value in self.as_dict().items():
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"weights.{name}", f"must be a finite number >= 0, got {value}")
-
-    def as_dict(self) -> dict[str, float]:
-        """Weights by violation kind."""
-        return {k: float(getattr(self, k)) for k in VIOLATION_KINDS}
-
-
-VIOLATION_KINDS = ("depth", "surge", "sway", "yaw_rate", "coast", "obstacle", "ground_speed")
-"""Kinds of constraint violation reported for every path."""
-
-
-def free_leg_bounds(
-    a: np.ndarray, b: np.ndarray, size: float = LEG_WINDOW_SIZE
-) -> tuple[float, float, float, float]:
-    """Operating window of a leg without a map (SPEC 3.1, unclipped).
-
-    The larger, per axis, of the ``size`` square centred on the leg and the
-    leg's bounding box grown by half the leg length on each side.
-    """
-    pa, pb = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
-    half = 0.5 * float(np.hypot(*(pb - pa)))
-    mid = 0.5 * (pa + pb)
-    lo = np.minimum(mid - 0.5 * size, np.minimum(pa, pb) - half)
-    hi = np.maximum(mid + 0.5 * size, np.maximum(pa, pb) + half)
-    return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -162,8 +115,6 @@ class LegProblem:
 
     def cost(self, X: np.ndarray) -> np.ndarray:
         """Path cost (6-14) of a population ``(pop, 3n)`` → ``(pop,)``."""
-        from armpa_opt.motion.cost import evaluate
-
         return evaluate(self, np.atleast_2d(X)).cost
 
     def replace(self, **changes: Any) -> LegProblem:
@@ -272,7 +223,7 @@ def make_leg_problem(
         window = grid.window(*bounds)
         bounds = window.extent
     else:
-        bounds = free_leg_bounds(a, b, window_size)
+        bounds = leg_window_bounds(a, b, window_size)
     current = current if current is not None else NoCurrent()
     basis = SplineBasis(n_free=n_ctrl, degree=degree, samples=samples)
     problem = LegProblem(

@@ -31,6 +31,7 @@ from armpa_opt.motion.kinematics import march
 from armpa_opt.motion.metrics import KINEMATIC_TOL, Path
 from armpa_opt.motion.problem import LegProblem, make_leg_problem
 from armpa_opt.motion.solvers.base import MotionSolver
+from armpa_opt.world.current import CurrentField
 from armpa_opt.world.obstacles import ObstacleSet, Sonar
 
 
@@ -180,9 +181,8 @@ class LegExecution:
         return sum(e.adopted for e in self.events if e.reason != "initial")
 
 
-def _snapshot(current: object, t: float) -> int:
-    f = getattr(current, "snapshot_index", None)
-    return int(f(t)) if f is not None else 0
+def _snapshot(current: CurrentField, t: float) -> int:
+    return int(current.snapshot_index(t))
 
 
 def simulate_leg(

@@ -23,6 +23,8 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from enum import Enum
+from typing import ClassVar
 
 import numpy as np
 
@@ -34,8 +36,41 @@ _CHUNK = 16_384  # points per evaluation chunk
 _TINY = 1e-30  # keeps the Lamb–Oseen factor finite at r = 0 without changing it elsewhere
 
 
+class TimeVariation(Enum):
+    """How a current field changes in time (what a planner may assume)."""
+
+    STEADY = "steady"
+    """The same at every time: one evaluation per point suffices."""
+    PIECEWISE = "piecewise"
+    """Constant between snapshot changes: :meth:`CurrentField.snapshot_index` tells
+    which snapshot is in force, :meth:`CurrentField.snapshot_start` when it begins."""
+    CONTINUOUS = "continuous"
+    """Any function of time: evaluate at the time each point is reached."""
+
+
 class CurrentField(ABC):
-    """Interface of every current field: a pure function of ``(points, t)``."""
+    """Interface of every current field: a pure function of ``(points, t)``.
+
+    A field declares how it varies in time (:attr:`time_variation`); a
+    piecewise-constant field also numbers its snapshots. Planners decide how
+    to integrate travel time from that declaration alone.
+    """
+
+    time_variation: ClassVar[TimeVariation] = TimeVariation.CONTINUOUS
+
+    @property
+    def n_snapshots(self) -> int:
+        """Number of snapshots (1 unless the field is piecewise constant in time)."""
+        return 1
+
+    def snapshot_index(self, t: object) -> np.ndarray | int:
+        """Index of the snapshot in force at time(s) ``t`` (0 for a field without any)."""
+        tt = np.asarray(t, dtype=float)
+        return 0 if tt.ndim == 0 else np.zeros(tt.shape, dtype=np.int64)
+
+    def snapshot_start(self, k: int) -> float:
+        """Time at which snapshot ``k`` takes over, seconds (0 for a field without any)."""
+        return 0.0
 
     def velocity(self, points: object, t: object = 0.0) -> np.ndarray:
         """Current velocity ``(u, v, w)`` in m/s at ``points`` (``(..., 3)``) and times ``t``.
@@ -80,6 +115,8 @@ class CurrentField(ABC):
 class NoCurrent(CurrentField):
     """Still water everywhere."""
 
+    time_variation: ClassVar[TimeVariation] = TimeVariation.STEADY
+
     def _velocity(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
         return np.zeros(pts.shape)
 
@@ -88,6 +125,7 @@ class NoCurrent(CurrentField):
 class UniformCurrent(CurrentField):
     """The same velocity ``(u, v, w)`` (m/s) everywhere and always."""
 
+    time_variation: ClassVar[TimeVariation] = TimeVariation.STEADY
     u: float = 0.0
     v: float = 0.0
     w: float = 0.0
@@ -112,6 +150,7 @@ class ShearCurrent(CurrentField):
         y0: Northing of zero current in metres.
     """
 
+    time_variation: ClassVar[TimeVariation] = TimeVariation.STEADY
     k: float = 0.001
     y0: float = 0.0
 
@@ -198,6 +237,7 @@ class VortexCurrent(CurrentField):
         gamma: Vertical-profile scale γ.
     """
 
+    time_variation: ClassVar[TimeVariation] = TimeVariation.PIECEWISE
     depths: np.ndarray
     centres: np.ndarray
     circulation: np.ndarray
@@ -251,6 +291,10 @@ class VortexCurrent(CurrentField):
     def horizon(self) -> float:
         """Time after which the last snapshot holds, seconds."""
         return (self.n_snapshots - 1) * self.update_period
+
+    def snapshot_start(self, k: int) -> float:
+        """Time at which snapshot ``k`` takes over, ``k · update_period``."""
+        return float(k) * self.update_period
 
     def snapshot_index(self, t: object) -> np.ndarray | int:
         """Index of the snapshot in force at time(s) ``t`` (clipped to ``[0, K−1]``)."""

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
-from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.errors import ArmpaError, ConfigError, InputError
+from armpa_opt.core.io import read_bytes
 from armpa_opt.world._validate import as_points
 
 WATER_MIN = 0.9
@@ -24,8 +25,28 @@ WATER_MIN = 0.9
 UNCERTAIN_MAX = 0.8
 """Upper end of the uncertain/shallow class ``(0, UNCERTAIN_MAX]``."""
 
+MAX_CELLS = 25_000_000
+"""Largest number of cells a map read from a file or image may have (5000 × 5000)."""
+
 LEG_WINDOW_SIZE = 3500.0
 """Side of the motion planner's square window around a leg (book: 3.5 km)."""
+
+
+def leg_window_bounds(
+    a: object, b: object, size: float = LEG_WINDOW_SIZE
+) -> tuple[float, float, float, float]:
+    """Operating window ``(xmin, xmax, ymin, ymax)`` of the leg ``a → b``, unclipped (SPEC 3.1).
+
+    Per axis the larger of the ``size``-metre square centred on the leg's
+    midpoint and the leg's bounding box grown by half the leg length on each
+    side. :meth:`GridMap.leg_bounds` clips it to a map.
+    """
+    pa, pb = np.asarray(a, dtype=float)[:2], np.asarray(b, dtype=float)[:2]
+    half_len = 0.5 * float(np.hypot(*(pb - pa)))
+    mid = 0.5 * (pa + pb)
+    lo = np.minimum(mid - 0.5 * size, np.minimum(pa, pb) - half_len)
+    hi = np.maximum(mid + 0.5 * size, np.maximum(pa, pb) + half_len)
+    return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
 
 
 @dataclass(frozen=True, eq=False)
@@ -239,17 +260,9 @@ class GridMap:
             raise InputError("a, b: each leg end must be one point (x, y[, z])")
         if not (np.isfinite(size) and size > 0):
             raise ConfigError("size", f"must be > 0 metres, got {size}")
-        half_len = 0.5 * float(np.hypot(*(pb - pa)))
-        mid = 0.5 * (pa + pb)
-        lo = np.minimum(mid - 0.5 * size, np.minimum(pa, pb) - half_len)
-        hi = np.maximum(mid + 0.5 * size, np.maximum(pa, pb) + half_len)
+        lo0, hi0, lo1, hi1 = leg_window_bounds(pa, pb, size)
         xmin, xmax, ymin, ymax = self.extent
-        return (
-            float(max(lo[0], xmin)),
-            float(min(hi[0], xmax)),
-            float(max(lo[1], ymin)),
-            float(min(hi[1], ymax)),
-        )
+        return (max(lo0, xmin), min(hi0, xmax), max(lo1, ymin), min(hi1, ymax))
 
     def leg_window(self, a: object, b: object, size: float = LEG_WINDOW_SIZE) -> GridMap:
         """Sub-map of the leg ``a → b``'s operating window (see :meth:`leg_bounds`)."""
@@ -272,17 +285,39 @@ class GridMap:
         Raises:
             InputError: If the file is missing or not a map file.
         """
+        import io
+        import zipfile
+
         p = Path(path)
-        if not p.is_file():
-            raise InputError(f"map file not found: {p}")
+        raw = read_bytes(p)
         try:
-            with np.load(p) as data:
-                values = data["values"].astype(float)
-                origin = tuple(float(v) for v in data["origin"])
-                res = float(data["resolution"])
-        except (OSError, KeyError, ValueError) as exc:
+            loaded = np.load(io.BytesIO(raw), allow_pickle=False)
+            if not isinstance(loaded, np.lib.npyio.NpzFile):
+                raise InputError(f"{p}: a single array, not a map file written by GridMap.save")
+            with loaded as data:
+                values, origin, res = data["values"], data["origin"], data["resolution"]
+                for name, arr in (("values", values), ("origin", origin), ("resolution", res)):
+                    if arr.dtype.kind not in "biuf":
+                        raise InputError(f"{p}: {name} must be real numbers, not {arr.dtype}")
+                if values.size > MAX_CELLS:
+                    raise InputError(f"{p}: a map of {values.size:,} cells is larger than the "
+                                     f"{MAX_CELLS:,} allowed")
+                values = values.astype(float)
+                origin = tuple(float(v) for v in origin)
+                res = float(res)
+        except InputError:
+            raise
+        # np.load reports a file of the wrong kind as OSError or ValueError (bad
+        # header, pickled data), a damaged archive as BadZipFile or EOFError, a
+        # missing array as KeyError and a non-numeric one as TypeError
+        except (OSError, KeyError, ValueError, TypeError, EOFError, zipfile.BadZipFile) as exc:
             raise InputError(f"{p}: not a map file written by GridMap.save ({exc})") from None
-        return cls(values, origin=origin, resolution=res)  # type: ignore[arg-type]
+        if len(origin) != 2:
+            raise InputError(f"{p}: origin must be two numbers, got {len(origin)}")
+        try:
+            return cls(values, origin=origin, resolution=res)  # type: ignore[arg-type]
+        except ArmpaError as exc:
+            raise InputError(f"{p}: {exc}") from None
 
     @classmethod
     def all_water(

@@ -21,11 +21,20 @@ metrics report:
 
 from __future__ import annotations
 
+from functools import singledispatch
+
 import casadi as ca
 import numpy as np
 
 from armpa_opt.motion.problem import LegProblem
-from armpa_opt.world.current import NoCurrent, ShearCurrent, UniformCurrent, VortexCurrent
+from armpa_opt.world.current import (
+    CurrentField,
+    NoCurrent,
+    ShearCurrent,
+    TimeVariation,
+    UniformCurrent,
+    VortexCurrent,
+)
 
 SWITCH_WIDTH = 10.0
 """Time scale (s) of the smoothed switch between current snapshots."""
@@ -81,13 +90,15 @@ def _vortex_expr(field: VortexCurrent, k: int, x, y, z):
     return tuple(out)
 
 
-def _tabulated_expr(problem: LegProblem, x, y, z, n: int = 60):
+def _tabulated_expr(problem: LegProblem, x, y, z, k: int = 0, n: int = 60):
     xmin, xmax, ymin, ymax = problem.bounds
     xs, ys = np.linspace(xmin, xmax, n), np.linspace(ymin, ymax, n)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     zmid = 0.5 * (problem.start[2] + problem.goal[2])
     pts = np.stack([gx, gy, np.full_like(gx, zmid)], -1)
-    vel = problem.current.velocity(pts, problem.t0)
+    field = problem.current
+    t = max(problem.t0, field.snapshot_start(k)) if k else problem.t0
+    vel = field.velocity(pts, t)
     comps = []
     for c in range(3):
         f = ca.interpolant(f"cur{c}", "bspline", [xs, ys], vel[..., c].ravel(order="F"))
@@ -95,9 +106,44 @@ def _tabulated_expr(problem: LegProblem, x, y, z, n: int = 60):
     return tuple(comps)
 
 
+@singledispatch
+def snapshot_expr(field: CurrentField, k: int, x, y, z, problem: LegProblem) -> tuple | None:
+    """The current of snapshot ``k`` as CasADi expressions, or ``None`` to tabulate it.
+
+    Fields register their own symbolic form (``@snapshot_expr.register``); one
+    without gets tabulated on the leg's window and read through an interpolant.
+    """
+    return None
+
+
+@snapshot_expr.register
+def _(field: NoCurrent, k, x, y, z, problem):
+    return (0 * x, 0 * x, 0 * x)
+
+
+@snapshot_expr.register
+def _(field: UniformCurrent, k, x, y, z, problem):
+    return (0 * x + field.u, 0 * x + field.v, 0 * x + field.w)
+
+
+@snapshot_expr.register
+def _(field: ShearCurrent, k, x, y, z, problem):
+    return (field.k * (y - field.y0), 0 * x, 0 * x)
+
+
+@snapshot_expr.register
+def _(field: VortexCurrent, k, x, y, z, problem):
+    return _vortex_expr(field, k, x, y, z)
+
+
 def current_snapshots(problem: LegProblem, x, y, z, t_end: float | None = None,
                       mode: str = "piecewise") -> tuple[list[tuple], list[float]]:
     """Current expressions per time snapshot over ``[t0, t_end]`` and the switch times.
+
+    A steady field has one snapshot; a piecewise-constant one
+    (:class:`~armpa_opt.world.current.TimeVariation`) has one per snapshot in
+    force during the leg (``mode="start"``: only the one at the start); a
+    continuously varying field is frozen at the start time.
 
     Returns:
         ``(fields, switches)``: ``fields[i]`` is ``(u, v, w)`` at the symbolic points
@@ -105,19 +151,16 @@ def current_snapshots(problem: LegProblem, x, y, z, t_end: float | None = None,
         ``i + 1`` takes over (``len(switches) == len(fields) - 1``).
     """
     field = problem.current
-    if isinstance(field, NoCurrent):
-        return [(0 * x, 0 * x, 0 * x)], []
-    if isinstance(field, UniformCurrent):
-        return [(0 * x + field.u, 0 * x + field.v, 0 * x + field.w)], []
-    if isinstance(field, ShearCurrent):
-        return [(field.k * (y - field.y0), 0 * x, 0 * x)], []
-    if isinstance(field, VortexCurrent):
-        k0 = int(field.snapshot_index(problem.t0))
-        k1 = k0 if mode == "start" or t_end is None else int(field.snapshot_index(t_end))
-        fields = [_vortex_expr(field, k, x, y, z) for k in range(k0, k1 + 1)]
-        switches = [float(k * field.update_period) for k in range(k0 + 1, k1 + 1)]
-        return fields, switches
-    return [_tabulated_expr(problem, x, y, z)], []
+    k0 = int(field.snapshot_index(problem.t0))
+    k1 = k0
+    if field.time_variation is TimeVariation.PIECEWISE and mode != "start" and t_end is not None:
+        k1 = int(field.snapshot_index(t_end))
+    fields = []
+    for k in range(k0, k1 + 1):
+        expr = snapshot_expr(field, k, x, y, z, problem)
+        fields.append(expr if expr is not None else _tabulated_expr(problem, x, y, z, k))
+    switches = [field.snapshot_start(k) for k in range(k0 + 1, k1 + 1)]
+    return fields, switches
 
 
 def blend(fields: list[tuple], switches: list[float], t, i: int | None = None) -> tuple:
