@@ -1,0 +1,70 @@
+"""The scripts in docs/examples run as a user runs them: a fresh interpreter, a temp folder."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).parents[1] / "docs" / "examples"
+
+
+def run_example(name: str, cwd: Path, *args: str) -> str:
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""  # no warnings, no backend chatter
+    return proc.stdout
+
+
+def is_png(path: Path) -> bool:
+    return path.is_file() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_solve_network_prints_a_gap_to_the_optimum(tmp_path):
+    out = run_example("solve_network.py", tmp_path)
+    w = {
+        m[0]: float(m[1])
+        for m in re.findall(r"^(milp-cpsat|de)\s+\w+\s+W_R =\s+([\d.]+)", out, flags=re.M)
+    }
+    assert set(w) == {"milp-cpsat", "de"}
+    assert "milp-cpsat  optimal" in out
+    gap = float(re.search(r"gap to the proven optimum: ([\d.]+) %", out).group(1))
+    assert gap == pytest.approx(100 * (w["milp-cpsat"] - w["de"]) / w["milp-cpsat"], abs=0.06)
+    assert gap >= 0
+    # the default output folder is relative to the working directory
+    folder = tmp_path / "armpa-examples" / "solve_network"
+    assert is_png(folder / "route_milp-cpsat.png") and is_png(folder / "route_de.png")
+
+
+@pytest.mark.slow
+def test_plan_leg_with_de_and_ipopt(tmp_path):
+    out = run_example("plan_leg.py", tmp_path, "leg-out")
+    rows = re.findall(
+        r"^(de|nlp-ipopt)\s+\S+\s+T =\s+([\d.]+) s .* feasible = (\w+)", out, flags=re.M
+    )
+    assert [r[0] for r in rows] == ["de", "nlp-ipopt"]
+    assert all(r[2] == "True" for r in rows)
+    distance = float(re.search(r"leg of (\d+) m", out).group(1))
+    still_water = float(re.search(r"would take (\d+) s", out).group(1))
+    for _, t, _ in rows:
+        # no path beats the vehicle's 2.5 m/s plus the 1 m/s peak current all the way,
+        # and a good one is not much slower than crossing still water
+        assert distance / 3.5 < float(t) < 1.15 * still_water
+    assert is_png(tmp_path / "leg-out" / "leg.png")
+
+
+@pytest.mark.slow
+def test_run_mission_writes_fig_7_8_and_table_7_1(tmp_path):
+    out = run_example("run_mission.py", tmp_path, "mission-out")
+    assert "| Resultant route |" in out
+    assert re.search(r"^success: route \d+( -> \d+)+$", out, flags=re.M)
+    folder = tmp_path / "mission-out"
+    assert is_png(folder / "fig_7_8.png")
+    assert (folder / "table_7_1.md").read_text().startswith("| Mission |")
