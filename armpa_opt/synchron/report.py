@@ -11,8 +11,6 @@ from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.synchron.result import MissionResult
 from armpa_opt.world.world import World
 
-TABLE_COLUMNS = ("mission", "route_time", "budget", "nodes", "total_cost", "cpu_time", "reason")
-
 
 def table_rows(result: MissionResult) -> list[dict[str, Any]]:
     """Rows like the book's Table 7.1: each mission plan, then the resultant route.

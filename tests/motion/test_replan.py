@@ -12,6 +12,7 @@ from armpa_opt.motion.replan import (
 )
 from armpa_opt.motion.scenarios import build_scenario
 from armpa_opt.motion.solvers import get_solver
+from armpa_opt.motion.solvers.base import MotionSolver, RunOutcome
 
 
 @pytest.fixture(scope="module")
@@ -38,16 +39,49 @@ def test_reprojection_follows_the_remaining_path(s1):
     np.testing.assert_allclose(pts[-1], s1.goal)
 
 
-def test_replan_adopts_only_better_feasible_paths(s1):
+def _detour(problem, amount=900.0):
+    """Control points pushed sideways off the straight leg: a feasible but slow path."""
+    x = problem.straight().reshape(-1, 3)
+    d = problem.goal[:2] - problem.start[:2]
+    normal = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+    x[:, :2] += amount * normal
+    return np.clip(x.ravel(), problem.lower, problem.upper)
+
+
+class _Fixed(MotionSolver):
+    """Returns the decision vector it was built with (a scripted planner)."""
+
+    name = "fixed"
+
+    def __init__(self, x):
+        super().__init__()
+        self.x = x
+
+    def with_budget(self, budget):
+        return self
+
+    def _solve(self, problem, rng, time_limit, x0):
+        return RunOutcome(x=self.x)
+
+
+def test_replan_adopts_a_better_feasible_path(s1):
     p = s1.problem(samples=60)
-    path = get_solver("de", pop_size=30, iterations=20).solve(p, seed=0).solution
-    p2 = _advance(s1, path, 25)
-    out = replan(p2, path, get_solver("de", pop_size=30, iterations=20), seed=1, budget=10)
-    if out.adopted:
-        assert out.new_cost < out.previous_cost and out.result.metrics["feasible"]
-        assert out.path is out.result.solution
-    else:
-        assert out.path is path
+    previous = _Fixed(_detour(p)).solve(p).solution
+    p2 = _advance(s1, previous, 10)
+    out = replan(p2, previous, get_solver("de", pop_size=30, iterations=20), seed=1)
+    assert out.adopted
+    assert out.new_cost < out.previous_cost and out.result.metrics["feasible"]
+    assert out.path is out.result.solution
+
+
+def test_replan_keeps_the_old_path_when_the_new_one_is_worse(s1):
+    p = s1.problem(samples=60)
+    previous = get_solver("de", pop_size=30, iterations=20).solve(p, seed=0).solution
+    p2 = _advance(s1, previous, 25)
+    out = replan(p2, previous, _Fixed(_detour(p2)), seed=1)
+    assert not out.adopted
+    assert out.new_cost > out.previous_cost
+    assert out.path is previous
 
 
 def test_warm_replan_needs_fewer_evaluations_than_scratch():

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -191,8 +190,3 @@ def initial_population(
     if not rows:
         return np.empty((0, problem.n_var))
     return np.array(rows)[:pop_size]
-
-
-def finite_or(x: float, default: float = math.inf) -> float:
-    """``x`` if finite, else ``default``."""
-    return x if math.isfinite(x) else default

@@ -36,6 +36,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from armpa_opt.core.errors import InputError
 from armpa_opt.core.result import Status
 from armpa_opt.motion.cost import evaluate
 from armpa_opt.motion.metrics import path_metrics
@@ -277,6 +278,8 @@ def multistart(
     time_limit: float | None,
 ) -> RunOutcome:
     """Run IPOPT from each start; keep the best path by the numpy cost, feasible first."""
+    if not starts:
+        raise InputError("multistart: at least one start point is needed")
     t_begin = time.perf_counter()
     model = _Model(problem, cfg)
     best = None
@@ -293,7 +296,6 @@ def multistart(
         key = (not met["feasible"], met["cost"])
         if best is None or key < best[0]:
             best = (key, x, code, met)
-    assert best is not None
     _, x, code, met = best
     status = STATUS_MAP.get(code, Status.ERROR)
     if status is Status.FEASIBLE and not met["feasible"]:
