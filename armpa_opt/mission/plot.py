@@ -19,8 +19,9 @@ ROUTE_COLOUR = "#d62728"
 TASK_COLOUR = "#f0a500"
 
 
-def number_route(ax: Any, xy_km: np.ndarray, route: Sequence[int], *, colour: str = "k",
-                 zorder: float = 8) -> None:
+def number_route(
+    ax: Any, xy_km: np.ndarray, route: Sequence[int], *, colour: str = "k", zorder: float = 8
+) -> None:
     """Write the visit order 1, 2, ... next to the waypoints between start and end."""
     for order, node in enumerate(list(route)[1:-1], start=1):
         ax.annotate(
@@ -31,8 +32,13 @@ def number_route(ax: Any, xy_km: np.ndarray, route: Sequence[int], *, colour: st
             fontsize=7,
             color=colour,
             fontweight="bold",
-            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": colour, "lw": 0.6,
-                  "alpha": 0.85},
+            bbox={
+                "boxstyle": "round,pad=0.15",
+                "fc": "white",
+                "ec": colour,
+                "lw": 0.6,
+                "alpha": 0.85,
+            },
             zorder=zorder,
         )
 
@@ -84,31 +90,61 @@ def plot_route(
     ax.scatter(xy[~scored, 0], xy[~scored, 1], s=12, c="k", zorder=4)
     handles.append(Line2D([], [], ls="none", marker="o", ms=4, color="k", label="waypoint"))
     if scored.any():
-        ax.scatter(xy[scored, 0], xy[scored, 1], s=10 + 4 * network.scores[scored],
-                   c=TASK_COLOUR, edgecolors="k", zorder=4)
-        handles.append(Line2D([], [], ls="none", marker="o", ms=6, mfc=TASK_COLOUR, mec="k",
-                              label="scored waypoint (size = score)"))
+        ax.scatter(
+            xy[scored, 0],
+            xy[scored, 1],
+            s=10 + 4 * network.scores[scored],
+            c=TASK_COLOUR,
+            edgecolors="k",
+            zorder=4,
+        )
+        handles.append(
+            Line2D(
+                [],
+                [],
+                ls="none",
+                marker="o",
+                ms=6,
+                mfc=TASK_COLOUR,
+                mec="k",
+                label="scored waypoint (size = score)",
+            )
+        )
     if route is not None and len(route) > 1:
         r = np.asarray(route)
         ax.plot(xy[r, 0], xy[r, 1], "-", color=ROUTE_COLOUR, lw=2.5, zorder=5)
         number_route(ax, xy, route, colour=ROUTE_COLOUR)
-        handles.append(Line2D([], [], color=ROUTE_COLOUR, lw=2.5,
-                              label=f"route, {len(r) - 2} waypoints in visit order 1, 2, ..."))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color=ROUTE_COLOUR,
+                lw=2.5,
+                label=f"route, {len(r) - 2} waypoints in visit order 1, 2, ...",
+            )
+        )
     s, d = network.start, network.end
     ax.scatter(*xy[s], marker="o", s=90, c="white", edgecolors="k", linewidths=1.5, zorder=6)
     ax.scatter(*xy[d], marker="s", s=90, c="white", edgecolors="k", linewidths=1.5, zorder=6)
     handles += [
         Line2D([], [], ls="none", marker="o", ms=8, mfc="white", mec="k", label=f"start S ({s})"),
-        Line2D([], [], ls="none", marker="s", ms=8, mfc="white", mec="k",
-               label=f"destination D ({d})"),
+        Line2D(
+            [], [], ls="none", marker="s", ms=8, mfc="white", mec="k", label=f"destination D ({d})"
+        ),
     ]
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.set_xlabel("x east (km)")
     ax.set_ylabel("y north (km)")
     # below the map, so that it hides nothing
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3,
-              fontsize=7, frameon=False)
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.08),
+        ncol=3,
+        fontsize=7,
+        frameon=False,
+    )
     if title:
         ax.set_title(title)
     return ax

@@ -158,8 +158,14 @@ def plot_mission(
         c = ROUTE_COLOURS[p.index % len(ROUTE_COLOURS)]
         ax.plot(P[r, 0] * km, P[r, 1] * km, ls="--", lw=1.2, color=c, zorder=4)
         handles.append(
-            Line2D([], [], ls="--", lw=1.2, color=c,
-                   label=f"mission plan {p.index + 1} ({p.reason.split(' (')[0]})")
+            Line2D(
+                [],
+                [],
+                ls="--",
+                lw=1.2,
+                color=c,
+                label=f"mission plan {p.index + 1} ({p.reason.split(' (')[0]})",
+            )
         )
     kinds: set[str] = set()
     for lg in result.legs:
@@ -174,34 +180,75 @@ def plot_mission(
                 (o["centre_end"], o["radius_end"], 1.2, "--"),
             ):
                 ax.add_patch(
-                    Circle((centre[0] * km, centre[1] * km), radius * km, fill=False,
-                           color=colour, lw=lw, ls=ls, zorder=5)
+                    Circle(
+                        (centre[0] * km, centre[1] * km),
+                        radius * km,
+                        fill=False,
+                        color=colour,
+                        lw=lw,
+                        ls=ls,
+                        zorder=5,
+                    )
                 )
             if o["kind"] == "buoyant":
                 a, b = np.asarray(o["centre_start"]), np.asarray(o["centre_end"])
-                ax.plot([a[0] * km, b[0] * km], [a[1] * km, b[1] * km], color=colour, lw=0.8,
-                        ls=":", zorder=5)
+                ax.plot(
+                    [a[0] * km, b[0] * km],
+                    [a[1] * km, b[1] * km],
+                    color=colour,
+                    lw=0.8,
+                    ls=":",
+                    zorder=5,
+                )
     flown = list(result.route)
     number_route(ax, P[:, :2] * km, flown, colour="red")
     handles += [
-        Line2D([], [], color="red", lw=1.8,
-               label=f"executed path, {max(len(flown) - 2, 0)} waypoints in visit order"),
+        Line2D(
+            [],
+            [],
+            color="red",
+            lw=1.8,
+            label=f"executed path, {max(len(flown) - 2, 0)} waypoints in visit order",
+        ),
         Line2D([], [], color="0.2", lw=0.6, label="replaced local paths"),
     ]
-    handles += obstacle_handles(kinds, grown="same obstacle at its leg's end (grown)",
-                                drift=True)
+    handles += obstacle_handles(kinds, grown="same obstacle at its leg's end (grown)", drift=True)
     s, d = P[result.start], P[result.end]
     ax.plot(s[0] * km, s[1] * km, "o", ms=9, mfc="white", mec="red", mew=2, zorder=7)
     ax.plot(d[0] * km, d[1] * km, "s", ms=9, mfc="white", mec="red", mew=2, zorder=7)
     handles += [
-        Line2D([], [], ls="none", marker="o", ms=8, mfc="white", mec="red", mew=2,
-               label=f"start S ({result.start})"),
-        Line2D([], [], ls="none", marker="s", ms=8, mfc="white", mec="red", mew=2,
-               label=f"destination D ({result.end})"),
+        Line2D(
+            [],
+            [],
+            ls="none",
+            marker="o",
+            ms=8,
+            mfc="white",
+            mec="red",
+            mew=2,
+            label=f"start S ({result.start})",
+        ),
+        Line2D(
+            [],
+            [],
+            ls="none",
+            marker="s",
+            ms=8,
+            mfc="white",
+            mec="red",
+            mew=2,
+            label=f"destination D ({result.end})",
+        ),
     ]
     # below the map, so that it hides nothing
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3,
-              fontsize=7, frameon=False)
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.08),
+        ncol=3,
+        fontsize=7,
+        frameon=False,
+    )
     if three_d:
         ax3 = fig.add_subplot(1, 2, 2, projection="3d")
         for lg in result.legs:
