@@ -45,6 +45,12 @@ class Vehicle(BaseModel):
             raise ValueError(
                 f"depth_max ({self.depth_max}) must be greater than depth_min ({self.depth_min})"
             )
+        # a limit is either finite and physical or inf (no limit: a point vehicle)
+        for name, top in (("u_max", 10.0), ("sway_max", 5.0), ("yaw_rate_max_deg", 180.0)):
+            value = getattr(self, name)
+            if math.isfinite(value) and value > top:
+                raise ValueError(f"{name} must be at most {top:g} (or inf for no limit), "
+                                 f"got {value:g}")
         if self.u_max < self.speed:
             raise ValueError(f"u_max ({self.u_max}) must be at least speed ({self.speed})")
         return self
