@@ -14,6 +14,9 @@ from armpa_opt.mission.evaluate import (
 )
 from armpa_opt.mission.generate import NetworkConfig, generate_network
 from armpa_opt.mission.io import (
+    builtin_optima,
+    builtin_orienteering,
+    list_builtin_orienteering,
     load_network,
     load_orienteering,
     network_from_dict,
@@ -31,12 +34,15 @@ __all__ = [
     "NetworkConfig",
     "OperationNetwork",
     "Task",
+    "builtin_optima",
+    "builtin_orienteering",
     "check_route",
     "check_structure",
     "decode",
     "decode_batch",
     "encode",
     "generate_network",
+    "list_builtin_orienteering",
     "load_network",
     "load_orienteering",
     "mission_cost",

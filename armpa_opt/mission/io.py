@@ -15,6 +15,10 @@ Orienteering text (Tsiligirides 1984, Chao et al. 1996; SPEC 2.5): a first line
 ``Tmax P`` and one ``x y score`` line per point. The instance becomes a complete
 graph with the scores on the nodes, Euclidean distances as edge times (speed 1),
 neutral edge weight 0 and the budget ``Tmax``.
+
+Built-in benchmark sets (Tsiligirides 1-3, Chao diamond and square) ship as
+package data; :func:`builtin_orienteering` resolves one by name and
+:func:`builtin_optima` gives its known optimal scores by budget.
 """
 
 from __future__ import annotations
@@ -30,6 +34,8 @@ from armpa_opt.mission.network import OperationNetwork, Task
 
 ENDPOINTS = {"first-last": (0, -1), "first-second": (0, 1)}
 """Start/end conventions: Tsiligirides sets use first/last, Chao sets first/second."""
+
+_BUILTIN = Path(__file__).parent / "data" / "orienteering"
 
 
 def network_to_dict(network: OperationNetwork) -> dict:
@@ -202,3 +208,35 @@ def load_orienteering(
     except UnicodeDecodeError:
         raise InputError(f"{p.name}: not a text file") from None
     return parse_orienteering(text, budget=budget, endpoints=endpoints, name=p.name)
+
+
+def list_builtin_orienteering() -> list[str]:
+    """Names of the built-in orienteering benchmark sets (file stems), sorted."""
+    return sorted(p.stem for p in _BUILTIN.glob("*.txt"))
+
+
+def builtin_orienteering(name: str) -> Path:
+    """Path of a built-in orienteering set, e.g. ``"tsiligirides_1"`` or ``"chao_square_66"``.
+
+    A trailing ``.txt`` is accepted.
+
+    Raises:
+        InputError: For an unknown name (the message lists the built-in names).
+    """
+    stem = str(name).removesuffix(".txt")
+    path = _BUILTIN / f"{stem}.txt"
+    if not path.is_file() or stem != Path(stem).name:
+        known = ", ".join(list_builtin_orienteering())
+        raise InputError(f"unknown built-in orienteering set {name!r}; built-in: {known}")
+    return path
+
+
+def builtin_optima(name: str) -> dict[float, float]:
+    """Known optimal scores of a built-in set, budget -> score.
+
+    Raises:
+        InputError: For an unknown name.
+    """
+    stem = builtin_orienteering(name).stem
+    table = json.loads((_BUILTIN / "optima.json").read_text())
+    return {float(b): float(v) for b, v in table[stem].items()}

@@ -82,11 +82,7 @@ class PSO(Engine):
         r1 = rng.random(x.shape)
         r2 = rng.random(x.shape)
         # (5-10) velocity and position update
-        v = (
-            w * self.velocity
-            + cfg.c1 * r1 * (self.population - x)
-            + cfg.c2 * r2 * (gbest - x)
-        )
+        v = w * self.velocity + cfg.c1 * r1 * (self.population - x) + cfg.c2 * r2 * (gbest - x)
         v = np.clip(v, -self.v_max, self.v_max)
         x_new = x + v
         out = (x_new < self.lower) | (x_new > self.upper)

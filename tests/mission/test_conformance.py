@@ -50,6 +50,10 @@ def test_registry_lists_every_solver():
         "milp-cvxpy",
         "knapsack-bound",
         "brute-force",
+        "de-ls",
+        "pso-ls",
+        "bbo-ls",
+        "cpsat-anytime",
     }
     assert set(EXACT) == {"milp-cpsat", "milp-mip", "milp-cvxpy", "brute-force"}
     for name in ALL:
@@ -60,7 +64,7 @@ def test_registry_lists_every_solver():
 
 
 def test_unknown_solver_lists_names():
-    with pytest.raises(UnknownNameError, match="registered: bbo, brute-force"):
+    with pytest.raises(UnknownNameError, match="registered: bbo, bbo-ls, brute-force"):
         REGISTRY.get("simplex")
 
 

@@ -1,43 +1,68 @@
-"""Metaheuristics against proven optima on 24 seeded networks of 12-20 nodes.
+"""Mission heuristics against CP-SAT-proven optima on the binding-budget corpus.
 
-Measured with the book settings (population 70, 100 iterations, seed 0 per
-network; budgets that bind, see ``small_network``): mean / worst relative gap
-in W_R to the CP-SAT optimum was DE 1.1 % / 8.3 %, PSO 2.1 % / 17.3 %,
-BBO 1.4 % / 9.9 %. The assertions keep a margin over those numbers.
+The corpus (``data/binding_corpus.json``, built by ``python -m
+armpa_opt.mission.corpus``) holds 32 instances: 8 seeded networks of 15-50
+nodes on open water with budgets at 25 / 50 / 75 % of T_full and T_nabla =
+14 400 s. Each solver runs once per instance with the book settings and seed =
+instance index. The bars are the measured mean / worst gaps plus a small
+margin: a regression guard, not a target (the measured table is in
+``docs/mission.md``, produced by ``python -m armpa_opt.mission.gaptable``).
 """
 
 import numpy as np
 import pytest
 
-from armpa_opt.core.result import Status
-from armpa_opt.mission import MissionProblem
-from armpa_opt.mission.solvers import get_solver
+from armpa_opt.mission.corpus import load_corpus
+from armpa_opt.mission.gaptable import Instance, measure
 
-from .conftest import small_network
+from .conftest import DATA
 
-MEAN_GAP = 0.05
-WORST_GAP = 0.30
-NETWORKS = [small_network(100 + s, 12 + s % 9) for s in range(24)]
+CORPUS = [
+    Instance(c.name, c.group, c.network, c.optimum)
+    for c in load_corpus(DATA / "binding_corpus.json")
+]
+# measured mean / worst relative gap (seed = instance index, book settings)
+MEASURED = {
+    "de": (0.0509, 0.669),
+    "pso": (0.0835, 0.666),
+    "bbo": (0.0879, 0.669),
+    "de-ls": (0.0219, 0.253),
+    "pso-ls": (0.0250, 0.328),
+    "bbo-ls": (0.0224, 0.250),
+    "nsga2": (0.0829, 0.307),
+    "nsga3": (0.1265, 0.669),
+    "cpsat-anytime": (0.0, 0.0),
+}
+MEAN_MARGIN, WORST_MARGIN = 0.005, 0.02
+QUICK = ["de", "de-ls"]
+_RUNS: dict = {}
 
 
-@pytest.fixture(scope="module")
-def optima():
-    out = []
-    for net in NETWORKS:
-        res = get_solver("milp-cpsat").solve(net)
-        assert res.status is Status.OPTIMAL
-        out.append(res.objective)
-    return out
+def gaps(name):
+    if name not in _RUNS:
+        _RUNS[name] = np.array([r.gap for r in measure(name, CORPUS)])
+    return _RUNS[name]
 
 
-@pytest.mark.parametrize("name", ["de", "pso", "bbo"])
-def test_metaheuristic_gap_to_the_optimum(name, optima):
-    gaps = []
-    for net, opt in zip(NETWORKS, optima, strict=True):
-        res = get_solver(name).solve(MissionProblem(net), seed=0)
-        assert res.metrics["feasible"]
-        gaps.append((opt - res.objective) / opt)
-    gaps = np.array(gaps)
-    assert gaps.min() >= -1e-9
-    assert gaps.mean() <= MEAN_GAP, f"{name}: mean gap {gaps.mean():.3%}"
-    assert gaps.max() <= WORST_GAP, f"{name}: worst gap {gaps.max():.3%}"
+def _check(name):
+    g = gaps(name)
+    mean, worst = MEASURED[name]
+    assert g.min() >= -1e-9  # nobody beats a proven optimum
+    assert g.mean() <= mean + MEAN_MARGIN, f"{name}: mean gap {g.mean():.2%}"
+    assert g.max() <= worst + WORST_MARGIN, f"{name}: worst gap {g.max():.2%}"
+
+
+@pytest.mark.parametrize("name", QUICK)
+def test_gap_quick(name):
+    _check(name)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [n for n in MEASURED if n not in QUICK])
+def test_gap(name):
+    _check(name)
+
+
+def test_local_search_closes_most_of_the_gap():
+    plain, memetic = gaps("de"), gaps("de-ls")
+    assert memetic.mean() < 0.5 * plain.mean()

@@ -1,14 +1,21 @@
-"""Exact solvers reproduce the published optima of the Tsiligirides (1984) sets.
+"""Exact solvers reproduce the known optima of the built-in orienteering sets.
 
-The instance files and optimal scores are copied in ``data/`` (see its README).
+Tsiligirides (1984) sets 1-3 (also copied in ``data/`` for the CLI tests) and
+the Chao diamond and square sets ship as package data with their optima.
 """
 
 import json
 
 import pytest
 
+from armpa_opt.core.errors import InputError
 from armpa_opt.core.result import Status
-from armpa_opt.mission import load_orienteering
+from armpa_opt.mission import (
+    builtin_optima,
+    builtin_orienteering,
+    list_builtin_orienteering,
+    load_orienteering,
+)
 from armpa_opt.mission.solvers import get_solver
 
 from .conftest import DATA
@@ -89,3 +96,51 @@ def test_metaheuristics_on_a_benchmark(name):
     res = get_solver(name).solve(net, seed=0)
     assert res.metrics["feasible"] and res.objective <= 265
     assert res.objective >= 0.5 * 265
+
+
+BUILTIN = list_builtin_orienteering()
+CHAO_QUICK = [("chao_square_66", b) for b in (5.0, 10.0, 15.0)]
+# proven by CP-SAT in 20-40 s each on two loaded cores
+CHAO_SLOW = [("chao_square_66", b) for b in (20.0, 125.0, 130.0)] + [("chao_diamond_64", 80.0)]
+
+
+def test_builtin_sets_and_optima():
+    assert BUILTIN == [
+        "chao_diamond_64",
+        "chao_square_66",
+        "tsiligirides_1",
+        "tsiligirides_2",
+        "tsiligirides_3",
+    ]
+    for name in BUILTIN:
+        assert builtin_optima(name)  # every set has optima
+    for f, table in OPTIMA.items():  # the copies in tests/ agree with the package data
+        stem = f.removesuffix(".txt")
+        assert builtin_orienteering(stem).read_text() == (DATA / f).read_text()
+        assert builtin_optima(stem) == {float(b): float(v) for b, v in table.items()}
+    chao = load_orienteering(builtin_orienteering("chao_diamond_64.txt"))
+    assert (chao.start, chao.end, chao.n_nodes) == (0, 1, 64)
+
+
+def test_unknown_builtin_lists_the_names():
+    with pytest.raises(InputError, match="built-in: chao_diamond_64, chao_square_66, tsil"):
+        builtin_orienteering("chao_hexagon")
+
+
+def _check_builtin(name, budget, time_limit):
+    best = builtin_optima(name)[budget]
+    net = load_orienteering(builtin_orienteering(name), budget=budget)
+    res = get_solver("milp-cpsat").solve(net, time_limit=time_limit)
+    assert res.status is Status.OPTIMAL
+    assert res.objective == pytest.approx(best) and res.metrics["route_time"] <= budget
+
+
+@pytest.mark.parametrize(("name", "budget"), CHAO_QUICK, ids=[f"{n}-{b:g}" for n, b in CHAO_QUICK])
+def test_cpsat_proves_chao(name, budget):
+    _check_builtin(name, budget, time_limit=60)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "budget"), CHAO_SLOW, ids=[f"{n}-{b:g}" for n, b in CHAO_SLOW])
+def test_cpsat_proves_chao_slow(name, budget):
+    _check_builtin(name, budget, time_limit=300)

@@ -1,16 +1,20 @@
 """Mission solvers, registered by name in :data:`REGISTRY`.
 
 Importing this package registers every solver: the book's metaheuristics
-(``de``, ``pso``, ``bbo``), pymoo's multi-objective ``nsga2`` / ``nsga3``, the
+(``de``, ``pso``, ``bbo``), their memetic variants with a route local search
+(``de-ls``, ``pso-ls``, ``bbo-ls``), pymoo's multi-objective ``nsga2`` / ``nsga3``, the
 exact ``milp-cpsat``, ``milp-mip`` and ``milp-cvxpy`` models, the
-``knapsack-bound`` relaxation and ``brute-force`` enumeration.
+``knapsack-bound`` relaxation, ``brute-force`` enumeration, and
+``cpsat-anytime`` (a heuristic route hinting a time-limited CP-SAT run).
 """
 
 from armpa_opt.mission.solvers import (  # noqa: F401  (importing registers the solvers)
+    anytime,
     bounds,
     brute,
     cpsat,
     cvxpy_model,
+    memetic,
     metaheuristics,
     mip,
     moo,

@@ -27,7 +27,7 @@ from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.decode import decode, encode
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, route_result
-from armpa_opt.optim import BBOConfig, DEConfig, EngineConfig, PSOConfig, minimize
+from armpa_opt.optim import BBOConfig, DEConfig, EngineConfig, OptimResult, PSOConfig, minimize
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -55,7 +55,7 @@ class _Metaheuristic(MissionSolver):
         # engine fields (pop_size, iterations, cr, ...) may be given directly
         engine_fields = {f.name for f in dataclasses.fields(self.engine_config)}
         eng = {k: overrides.pop(k) for k in list(overrides) if k in engine_fields}
-        base = config or MetaheuristicConfig(engine=self.engine_config())
+        base = config or self.Config(engine=self.engine_config())
         if not isinstance(base.engine, self.engine_config):
             raise ConfigError("engine", f"{self.name!r} needs a {self.engine_config.__name__}")
         try:
@@ -80,16 +80,7 @@ class _Metaheuristic(MissionSolver):
             seeds = np.array([encode(problem.network, r, rng) for r in problem.hints[:pop]])
             init = seeds if init is None else np.vstack([seeds, init])[:pop]
         remaining = None if time_limit is None else max(time_limit - timer.elapsed(), 1e-3)
-        res = minimize(
-            cfg.engine,
-            problem.fitness,
-            problem.lower,
-            problem.upper,
-            rng,
-            init=init,
-            time_limit=remaining,
-        )
-        route = decode(problem.network, res.x)
+        res, route, extra = self._search(problem, rng, init, remaining)
         result = route_result(
             self.name,
             problem,
@@ -98,10 +89,31 @@ class _Metaheuristic(MissionSolver):
             evaluations=res.evaluations,
             history=_objective_history(problem, res.history),
             message=f"stopped on {res.stopped}",
+            extra=extra,
         )
         if res.stopped == "time_limit" and result.status is Status.FEASIBLE:
             result = dataclasses.replace(result, status=Status.TIME_LIMIT)
         return result
+
+    def _search(
+        self,
+        problem: MissionProblem,
+        rng: np.random.Generator,
+        init: np.ndarray | None,
+        time_limit: float | None,
+    ) -> tuple[OptimResult, list[int], dict[str, Any]]:
+        """Run the engine; returns its result, the route to report and extra fields."""
+        cfg: MetaheuristicConfig = self.config  # type: ignore[assignment]
+        res = minimize(
+            cfg.engine,
+            problem.fitness,
+            problem.lower,
+            problem.upper,
+            rng,
+            init=init,
+            time_limit=time_limit,
+        )
+        return res, decode(problem.network, res.x), {}
 
 
 def _objective_history(problem: MissionProblem, history: tuple[float, ...]) -> list[float]:

@@ -1,0 +1,445 @@
+"""Route local search for the orienteering objective (beyond the book).
+
+The book's priority decoding (Fig 5.2) visits nodes in key order, so many good
+routes are hard for DE, PSO or BBO to express. :func:`improve` polishes a
+decoded route with moves on the route itself; every move keeps a simple S-D
+path over existing edges within T_nabla:
+
+* **re-route** a segment: the nodes strictly between route positions ``i`` and
+  ``j`` (at most ``max_release`` of them) are replaced by a path of at most
+  ``max_insert`` nodes that are off the route or released by the move. This one
+  neighbourhood holds *drop* (fewer nodes), *add* (more nodes, including the
+  classic insertion of one node between two consecutive ones) and *swap* (one
+  node for another);
+* **2-opt**: reverse the segment between two positions (the edges at both ends
+  change);
+* **relocate**: move one node to another place on the route.
+
+Moves are ranked weight first, then time: a move is improving if it raises W_R,
+or keeps W_R and shortens T_R (which frees time for later additions). Each step
+applies the best improving move over all neighbourhoods (best improvement);
+the search stops at a local optimum or after ``max_moves`` moves. Every
+neighbourhood is evaluated with numpy over all positions at once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.mission.network import OperationNetwork
+
+_EPS_W = 1e-9
+_EPS_T = 1e-9
+
+
+@dataclass(frozen=True, kw_only=True)
+class LocalSearchConfig:
+    """Settings of :func:`improve`.
+
+    Attributes:
+        max_insert: Largest number of nodes a re-routed segment may pass through (0-2).
+        max_release: Largest number of route nodes one re-route may take out.
+        two_opt: Use 2-opt moves.
+        relocate: Use relocate moves.
+        path_insert: Use path-insertion moves (a valuable edge or node off the route
+            reached by fastest paths, replacing any segment).
+        path_candidates: Best-priced path insertions checked for validity per step.
+        max_moves: Improving moves applied at most per call.
+    """
+
+    max_insert: int = 2
+    max_release: int = 3
+    two_opt: bool = True
+    relocate: bool = True
+    path_insert: bool = True
+    path_candidates: int = 20
+    max_moves: int = 500
+
+    def __post_init__(self) -> None:
+        limits = (("max_insert", 0, 2), ("max_release", 0, 50), ("max_moves", 0, 10**6))
+        for name, lo, hi in limits:
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:
+                raise ConfigError(name, f"must be an integer in [{lo}, {hi}], got {v!r}")
+
+
+@dataclass(frozen=True)
+class LocalSearchResult:
+    """Outcome of :func:`improve`.
+
+    Attributes:
+        route: The improved route (node ids, S to D).
+        weight: Its W_R.
+        time: Its T_R.
+        moves: Improving moves applied.
+        scans: Neighbourhood evaluations (one per step, all moves of the step).
+    """
+
+    route: tuple[int, ...]
+    weight: float
+    time: float
+    moves: int
+    scans: int
+
+
+@dataclass(frozen=True)
+class _Move:
+    gain_w: float
+    gain_t: float  # time saved (positive is better)
+    route: list[int]
+
+    def better_than(self, other: _Move | None) -> bool:
+        if other is None:
+            return True
+        if self.gain_w > other.gain_w + _EPS_W:
+            return True
+        return abs(self.gain_w - other.gain_w) <= _EPS_W and self.gain_t > other.gain_t + _EPS_T
+
+
+class _Graph:
+    """Dense views of a network used by the moves."""
+
+    def __init__(self, network: OperationNetwork):
+        self.T = np.asarray(network.time_matrix)  # inf where there is no edge
+        self.W = np.asarray(network.weight_matrix)
+        self.s = np.asarray(network.scores)
+        self.k = network.n_nodes
+        self.budget = network.budget
+        self._sp = None
+
+    @property
+    def shortest(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fastest-path times ``D``, predecessors and the weights ``WD`` along those paths."""
+        if self._sp is None:
+            from scipy.sparse.csgraph import shortest_path
+
+            finite = np.where(np.isfinite(self.T), self.T, 0.0)
+            D, pred = shortest_path(finite, method="D", directed=False, return_predecessors=True)
+            WD = np.zeros_like(D)
+            for src in range(self.k):
+                # weight of the fastest path src -> t, accumulated along the predecessor tree
+                order = np.argsort(D[src])
+                for t in order:
+                    p = pred[src, t]
+                    if p >= 0:
+                        WD[src, t] = WD[src, p] + self.W[p, t] + self.s[t]
+            self._sp = (D, pred, WD)
+        return self._sp
+
+    def path(self, a: int, b: int) -> list[int]:
+        """Nodes of the fastest path from ``a`` to ``b``, both ends included."""
+        _, pred, _ = self.shortest
+        out = [b]
+        while out[-1] != a:
+            out.append(int(pred[a, out[-1]]))
+        return out[::-1]
+
+    def weight(self, r: Sequence[int]) -> float:
+        a = np.asarray(r)
+        return float(self.W[a[:-1], a[1:]].sum() + self.s[a].sum())
+
+    def time(self, r: Sequence[int]) -> float:
+        a = np.asarray(r)
+        return float(self.T[a[:-1], a[1:]].sum())
+
+
+def improve(
+    network: OperationNetwork,
+    route: Sequence[int],
+    config: LocalSearchConfig | None = None,
+) -> LocalSearchResult:
+    """Improve a route by local search (see the module docstring).
+
+    Args:
+        network: The network (its budget is T_nabla).
+        route: A simple S-D path; if it overruns T_nabla, moves that save time are
+            taken until it fits (weight is then secondary).
+        config: Move settings.
+
+    Returns:
+        The local optimum reached (the input route if nothing improves it).
+    """
+    cfg = config or LocalSearchConfig()
+    g = _Graph(network)
+    r = [int(n) for n in route]
+    moves = scans = 0
+    while moves < cfg.max_moves:
+        slack = g.budget - g.time(r)
+        scans += 1
+        best = _best_move(g, r, slack, cfg)
+        if best is None:
+            break
+        r = best.route
+        moves += 1
+    return LocalSearchResult(tuple(r), g.weight(r), g.time(r), moves, scans)
+
+
+def _best_move(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _Move | None:
+    over = slack < 0
+    best: _Move | None = None
+    for candidate in (
+        _reroute(g, r, slack, cfg),
+        _path_insert(g, r, slack, cfg) if cfg.path_insert and not over else None,
+        _two_opt(g, r, slack) if cfg.two_opt else None,
+        _relocate(g, r, slack) if cfg.relocate else None,
+    ):
+        if candidate is None:
+            continue
+        if over:  # first get within the budget: time saved decides
+            if candidate.gain_t > _EPS_T and (best is None or candidate.gain_t > best.gain_t):
+                best = candidate
+        elif _improving(candidate) and candidate.better_than(best):
+            best = candidate
+    return best
+
+
+def _improving(m: _Move) -> bool:
+    return m.gain_w > _EPS_W or (abs(m.gain_w) <= _EPS_W and m.gain_t > _EPS_T)
+
+
+def _pick(gain_w: np.ndarray, gain_t: np.ndarray, ok: np.ndarray, over: bool) -> int | None:
+    """Index of the best admissible entry (weight first, then time), or ``None``."""
+    if not ok.any():
+        return None
+    if over:
+        key_t = np.where(ok, gain_t, -np.inf)
+        i = int(np.argmax(key_t))
+        return i if key_t[i] > _EPS_T else None
+    gw = np.where(ok, gain_w, -np.inf)
+    top = gw.max()
+    if top > _EPS_W:
+        tie = ok & (gain_w >= top - _EPS_W)
+    else:
+        tie = ok & (np.abs(gain_w) <= _EPS_W) & (gain_t > _EPS_T)
+        if not tie.any():
+            return None
+    return int(np.argmax(np.where(tie, gain_t, -np.inf)))
+
+
+def _reroute(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _Move | None:
+    """Best replacement of the inner nodes of a segment ``r[i..j]`` by <= max_insert nodes."""
+    n = len(r)
+    ra = np.asarray(r)
+    on_route = np.zeros(g.k, dtype=bool)
+    on_route[ra] = True
+    # cumulative time / weight along the route, to price a segment in O(1)
+    edge_t = g.T[ra[:-1], ra[1:]]
+    edge_w = g.W[ra[:-1], ra[1:]]
+    cum_t = np.concatenate([[0.0], np.cumsum(edge_t)])
+    cum_w = np.concatenate([[0.0], np.cumsum(edge_w)])
+    cum_s = np.concatenate([[0.0], np.cumsum(g.s[ra])])
+    pairs = [(i, j) for i in range(n - 1) for j in range(i + 1, min(n, i + cfg.max_release + 2))]
+    if not pairs:
+        return None
+    lo_i = np.array([p[0] for p in pairs])
+    hi_j = np.array([p[1] for p in pairs])
+    a, b = ra[lo_i], ra[hi_j]
+    old_t = cum_t[hi_j] - cum_t[lo_i]
+    old_w = cum_w[hi_j] - cum_w[lo_i] + (cum_s[hi_j] - cum_s[lo_i + 1])  # inner node scores
+    # nodes a new path may use: off the route, or released by this move
+    free = np.broadcast_to(~on_route, (len(pairs), g.k)).copy()
+    for p, (i, j) in enumerate(pairs):
+        free[p, ra[i + 1 : j]] = True
+    over = slack < 0
+    best: _Move | None = None
+    # drop: the direct edge a-b replaces the inner nodes
+    new_t = g.T[a, b]
+    ok = np.isfinite(new_t) & (hi_j - lo_i >= 2)
+    gain_t = old_t - np.where(ok, new_t, 0.0)
+    gain_w = np.where(ok, g.W[a, b], 0.0) - old_w
+    idx = _pick(gain_w, gain_t, _fits(ok, gain_t, slack, g), over)
+    if idx is not None:
+        i, j = pairs[idx]
+        best = _Move(float(gain_w[idx]), float(gain_t[idx]), r[: i + 1] + r[j:])
+    # add / swap through one node x: a-x-b
+    if cfg.max_insert >= 1:
+        new_t = g.T[a] + g.T[:, b].T  # (P, k)
+        ok = free & np.isfinite(new_t)
+        gain_t = old_t[:, None] - np.where(ok, new_t, 0.0)
+        gain_w = np.where(ok, g.W[a] + g.W[:, b].T + g.s[None, :], 0.0) - old_w[:, None]
+        ok = _fits(ok, gain_t, slack, g)
+        idx = _pick(gain_w.ravel(), gain_t.ravel(), ok.ravel(), over)
+        if idx is not None:
+            p, x = divmod(idx, g.k)
+            i, j = pairs[p]
+            m = _Move(float(gain_w.flat[idx]), float(gain_t.flat[idx]), r[: i + 1] + [x] + r[j:])
+            best = _choose(best, m, over)
+    # add / swap through two nodes x, y: a-x-y-b
+    if cfg.max_insert >= 2:
+        # x must neighbour a and y must neighbour b: both neighbour the route
+        near = np.isfinite(g.T[ra]).any(axis=0)
+        cand = np.flatnonzero(free.any(axis=0) & near)
+        if len(cand) >= 2:
+            c = len(cand)
+            fa = free[:, cand]
+            t_ax, t_yb = g.T[np.ix_(a, cand)], g.T[np.ix_(cand, b)].T  # (P, c)
+            w_ax, w_yb = g.W[np.ix_(a, cand)], g.W[np.ix_(cand, b)].T
+            sc = g.s[cand]
+            new_t = t_ax[:, :, None] + g.T[np.ix_(cand, cand)][None] + t_yb[:, None, :]
+            ok = fa[:, :, None] & fa[:, None, :] & np.isfinite(new_t)
+            ok &= ~np.eye(c, dtype=bool)[None]
+            new_w = (
+                (w_ax + sc)[:, :, None] + g.W[np.ix_(cand, cand)][None] + (w_yb + sc)[:, None, :]
+            )
+            gain_t = old_t[:, None, None] - np.where(ok, new_t, 0.0)
+            gain_w = np.where(ok, new_w, 0.0) - old_w[:, None, None]
+            ok = _fits(ok, gain_t, slack, g)
+            idx = _pick(gain_w.ravel(), gain_t.ravel(), ok.ravel(), over)
+            if idx is not None:
+                p, rest = divmod(idx, c * c)
+                xi, yi = divmod(rest, c)
+                i, j = pairs[p]
+                route = r[: i + 1] + [int(cand[xi]), int(cand[yi])] + r[j:]
+                m = _Move(float(gain_w.flat[idx]), float(gain_t.flat[idx]), route)
+                best = _choose(best, m, over)
+    return best
+
+
+def _fits(ok: np.ndarray, gain_t: np.ndarray, slack: float, g: _Graph) -> np.ndarray:
+    """Admissible moves: the new T_R = T_R - gain_t stays within T_nabla.
+
+    A route over budget (``slack < 0``) may take any move; :func:`_pick` then ranks
+    by time saved.
+    """
+    if slack < 0:
+        return ok
+    return ok & (gain_t >= -slack - 1e-9 * g.budget)
+
+
+def _choose(best: _Move | None, m: _Move, over: bool) -> _Move:
+    if best is None:
+        return m
+    if over:
+        return m if m.gain_t > best.gain_t else best
+    return m if m.better_than(best) else best
+
+
+def _path_insert(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _Move | None:
+    """Replace a segment ``r[i..j]`` by ``a ~> u - v ~> b`` over fastest paths.
+
+    ``(u, v)`` is a valuable edge off the route (either direction) or ``u = v`` a
+    scored node off the route. Candidates are priced with the fastest-path times
+    and weights, then checked best-first until one gives a simple route.
+    """
+    D, _, WD = g.shortest
+    n = len(r)
+    ra = np.asarray(r)
+    on_route = np.zeros(g.k, dtype=bool)
+    on_route[ra] = True
+    off = ~on_route
+    uu, vv = np.nonzero(np.triu(np.isfinite(g.T), 1) & (g.W > 0) & off[:, None] & off[None, :])
+    targets_u = np.concatenate([uu, vv, np.flatnonzero(off & (g.s > 0))])
+    targets_v = np.concatenate([vv, uu, np.flatnonzero(off & (g.s > 0))])
+    if targets_u.size == 0:
+        return None
+    single = targets_u == targets_v
+    core_t = np.where(single, 0.0, g.T[targets_u, targets_v])
+    core_w = np.where(single, 0.0, g.W[targets_u, targets_v] + g.s[targets_v]) + g.s[targets_u]
+    edge_t = g.T[ra[:-1], ra[1:]]
+    edge_w = g.W[ra[:-1], ra[1:]]
+    cum_t = np.concatenate([[0.0], np.cumsum(edge_t)])
+    cum_w = np.concatenate([[0.0], np.cumsum(edge_w)])
+    cum_s = np.concatenate([[0.0], np.cumsum(g.s[ra])])
+    lo_i, hi_j = np.triu_indices(n, 1)
+    a, b = ra[lo_i], ra[hi_j]
+    old_t = cum_t[hi_j] - cum_t[lo_i]
+    old_w = cum_w[hi_j] - cum_w[lo_i] + cum_s[hi_j] - cum_s[lo_i + 1]
+    # a ~> u, (u, v), v ~> b; WD counts the scores of the nodes after the first
+    new_t = D[a][:, targets_u] + core_t[None, :] + D[targets_v][:, b].T
+    new_w = (
+        WD[a][:, targets_u]
+        + core_w[None, :]
+        - g.s[targets_u][None, :]
+        + WD[targets_v][:, b].T
+        - g.s[b][:, None]
+    )
+    gain_t = old_t[:, None] - new_t
+    gain_w = new_w - old_w[:, None]
+    ok = np.isfinite(new_t) & (gain_t >= -slack - 1e-9 * g.budget) & (gain_w > _EPS_W)
+    if not ok.any():
+        return None
+    flat = np.flatnonzero(ok.ravel())
+    order = flat[np.lexsort((-gain_t.ravel()[flat], -gain_w.ravel()[flat]))]
+    for idx in order[: cfg.path_candidates]:
+        p, t = divmod(int(idx), targets_u.size)
+        i, j = int(lo_i[p]), int(hi_j[p])
+        u, v = int(targets_u[t]), int(targets_v[t])
+        middle = g.path(r[i], u)[1:] + ([v] if u != v else []) + g.path(v, r[j])[1:-1]
+        route = r[: i + 1] + middle + r[j:]
+        if len(set(route)) != len(route):
+            continue
+        w, t_new = g.weight(route), g.time(route)
+        if t_new <= g.budget * (1 + 1e-12):
+            return _Move(w - g.weight(r), g.time(r) - t_new, route)
+    return None
+
+
+def _two_opt(g: _Graph, r: list[int], slack: float) -> _Move | None:
+    """Best reversal of ``r[i..j]`` (1 <= i < j <= n - 2)."""
+    n = len(r)
+    if n < 4:
+        return None
+    ra = np.asarray(r)
+    lo_i, hi_j = np.triu_indices(n - 1, 1)
+    keep = (lo_i >= 1) & (hi_j <= n - 2)
+    lo_i, hi_j = lo_i[keep], hi_j[keep]
+    if lo_i.size == 0:
+        return None
+    p, q = ra[lo_i - 1], ra[lo_i]
+    u, v = ra[hi_j], ra[hi_j + 1]
+    new_t = g.T[p, u] + g.T[q, v]
+    old_t = g.T[p, q] + g.T[u, v]
+    ok = np.isfinite(new_t)
+    gain_t = old_t - np.where(ok, new_t, 0.0)
+    gain_w = np.where(ok, g.W[p, u] + g.W[q, v], 0.0) - (g.W[p, q] + g.W[u, v])
+    idx = _pick(gain_w, gain_t, _fits(ok, gain_t, slack, g), slack < 0)
+    if idx is None:
+        return None
+    i, j = int(lo_i[idx]), int(hi_j[idx])
+    route = r[:i] + r[i : j + 1][::-1] + r[j + 1 :]
+    return _Move(float(gain_w[idx]), float(gain_t[idx]), route)
+
+
+def _relocate(g: _Graph, r: list[int], slack: float) -> _Move | None:
+    """Best move of one inner node ``r[p]`` to between ``r[q]`` and ``r[q + 1]``."""
+    n = len(r)
+    if n < 4:
+        return None
+    ra = np.asarray(r)
+    P, Q = np.meshgrid(np.arange(1, n - 1), np.arange(0, n - 1), indexing="ij")
+    P, Q = P.ravel(), Q.ravel()
+    keep = (Q != P) & (Q != P - 1)
+    P, Q = P[keep], Q[keep]
+    if P.size == 0:
+        return None
+    x, prev, nxt = ra[P], ra[P - 1], ra[P + 1]
+    a, b = ra[Q], ra[Q + 1]
+    rem_t = g.T[prev, nxt] - g.T[prev, x] - g.T[x, nxt]
+    rem_w = g.W[prev, nxt] - g.W[prev, x] - g.W[x, nxt]
+    ins_t = g.T[a, x] + g.T[x, b] - g.T[a, b]
+    ins_w = g.W[a, x] + g.W[x, b] - g.W[a, b]
+    ok = np.isfinite(rem_t) & np.isfinite(ins_t)
+    gain_t = -np.where(ok, rem_t + ins_t, 0.0)
+    gain_w = np.where(ok, rem_w + ins_w, 0.0)
+    idx = _pick(gain_w, gain_t, _fits(ok, gain_t, slack, g), slack < 0)
+    if idx is None:
+        return None
+    p, q = int(P[idx]), int(Q[idx])
+    node = r[p]
+    rest = r[:p] + r[p + 1 :]
+    at = q + 1 if q < p else q  # insertion index in ``rest``
+    route = rest[:at] + [node] + rest[at:]
+    return _Move(float(gain_w[idx]), float(gain_t[idx]), route)
+
+
+def route_value(network: OperationNetwork, route: Sequence[int]) -> tuple[float, float]:
+    """``(W_R, T_R)`` of a route, as the local search computes them."""
+    g = _Graph(network)
+    return g.weight(route), g.time(route)
+
+
+__all__ = ["LocalSearchConfig", "LocalSearchResult", "improve", "route_value"]

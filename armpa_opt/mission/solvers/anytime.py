@@ -1,0 +1,114 @@
+"""Anytime exact search: a heuristic's route as the hint of a time-limited CP-SAT run.
+
+For networks too large to prove within the time available. The heuristic
+(default ``de-ls``) runs first; its route is given to ``milp-cpsat`` as a
+solution hint, and CP-SAT searches for the rest of the time limit. The result
+is the better of the two routes with CP-SAT's proven upper bound, so ``gap``
+says how far from optimal the route can at most be; the status is ``OPTIMAL``
+when CP-SAT closed the gap, else ``TIME_LIMIT`` (or ``FEASIBLE``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.result import SolveResult, Status
+from armpa_opt.core.solver import SolverConfig, Timer
+from armpa_opt.mission.problem import MissionProblem
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
+
+
+@dataclass(frozen=True, kw_only=True)
+class AnytimeConfig(SolverConfig):
+    """Settings of ``cpsat-anytime``.
+
+    Attributes:
+        heuristic: Registered solver whose route seeds CP-SAT.
+        iterations: Generations of the heuristic (if it is a metaheuristic).
+        time_limit: Total seconds when ``solve()`` is given no limit.
+        num_workers: CP-SAT search workers.
+    """
+
+    heuristic: str = "de-ls"
+    iterations: int = 100
+    time_limit: float = 10.0
+    num_workers: int = 2
+
+    def __post_init__(self) -> None:
+        t = self.time_limit
+        if not (isinstance(t, int | float) and math.isfinite(t) and t > 0):
+            raise ConfigError("time_limit", f"must be a finite number of seconds > 0, got {t!r}")
+        for name in ("iterations", "num_workers"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ConfigError(name, f"must be an integer >= 1, got {v!r}")
+
+
+@REGISTRY.register("cpsat-anytime")
+class AnytimeCPSAT(MissionSolver):
+    """A heuristic route, then CP-SAT hinted with it for the rest of the time limit."""
+
+    name = "cpsat-anytime"
+    exact = False  # proves optimality only when the time suffices
+    stochastic = True
+    objectives = ("orienteering",)
+    requires = ("ortools",)
+    Config = AnytimeConfig
+
+    def __init__(self, config: AnytimeConfig | None = None, **overrides):
+        super().__init__(config, **overrides)
+        heuristic = REGISTRY.get(self.config.heuristic)
+        if heuristic is type(self) or "orienteering" not in heuristic.objectives:
+            raise ConfigError("heuristic", f"{self.config.heuristic!r} cannot seed {self.name!r}")
+
+    def _solve(
+        self,
+        problem: MissionProblem,
+        *,
+        seed: int | None,
+        time_limit: float | None,
+        timer: Timer,
+    ) -> SolveResult:
+        cfg: AnytimeConfig = self.config  # type: ignore[assignment]
+        net = problem.network
+        if net.shortest_time() > net.budget:
+            return over_budget(self.name, problem)
+        limit = cfg.time_limit if time_limit is None else time_limit
+        heuristic = REGISTRY.get(cfg.heuristic)
+        overrides = {"iterations": cfg.iterations} if heuristic.stochastic else {}
+        first = heuristic(**overrides).solve(problem, seed=seed, time_limit=limit)
+        hints = problem.hints
+        if first.status.has_solution:
+            hints = (tuple(first.solution), *hints)
+        left = max(limit - timer.elapsed(), 0.1)
+        from armpa_opt.mission.solvers.cpsat import CPSATSolver
+
+        exact = CPSATSolver(num_workers=cfg.num_workers).solve(
+            MissionProblem(net, hints=hints), seed=seed, time_limit=left
+        )
+        candidates = [r for r in (exact, first) if r.status.has_solution]
+        if not candidates:
+            return route_result(self.name, problem, None, status=exact.status)
+        best = max(candidates, key=lambda r: r.objective)
+        proven = exact.status is Status.OPTIMAL and best.objective >= exact.objective - 1e-9
+        status = Status.OPTIMAL if proven else exact.status
+        if not status.has_solution:
+            status = Status.TIME_LIMIT
+        return route_result(
+            self.name,
+            problem,
+            best.solution,
+            status=status,
+            bound=exact.bound,
+            iterations=first.stats.iterations,
+            evaluations=first.stats.evaluations,
+            history=(*first.stats.history, best.objective),
+            message=f"{cfg.heuristic}: {first.objective:.6g}; CP-SAT {exact.status.value}",
+            extra={
+                "heuristic": cfg.heuristic,
+                "heuristic_objective": first.objective,
+                "cpsat_status": exact.status.value,
+            },
+        )

@@ -1,0 +1,99 @@
+"""Route local search: moves keep routes valid and within budget, weight first."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.mission import (
+    OperationNetwork,
+    Task,
+    check_route,
+    check_structure,
+    decode,
+    route_metrics,
+)
+from armpa_opt.mission.localsearch import LocalSearchConfig, improve
+from armpa_opt.mission.solvers import get_solver
+
+from .conftest import small_network
+
+NETS = [small_network(s, k, frac=f) for s, k, f in ((1, 12, 0.3), (2, 25, 0.2), (3, 40, 0.15))]
+
+
+def line_network(budget: float) -> OperationNetwork:
+    """0 = S, 4 = D on a line 0-1-2-4, with a detour 1-3-2 carrying a task."""
+    pos = [[0, 0, 0], [10, 0, 0], [20, 0, 0], [15, 5, 0], [30, 0, 0]]
+    edges = [(0, 1), (1, 2), (2, 4), (1, 3), (3, 2)]
+    tasks = [None, None, None, Task(8.0, 10.0, 0.0), None]
+    return OperationNetwork(
+        pos, edges, start=0, end=4, budget=budget, speed=1.0, tasks=tasks, neutral_weight=1.0
+    )
+
+
+def test_adds_a_detour_that_fits():
+    net = line_network(budget=40.0)
+    res = improve(net, [0, 1, 2, 4])
+    assert res.route == (0, 1, 3, 2, 4)
+    assert res.weight == pytest.approx(route_metrics(net, res.route)["weight"])
+    assert res.weight > route_metrics(net, [0, 1, 2, 4])["weight"]
+
+
+def test_keeps_the_budget():
+    net = line_network(budget=31.0)  # the detour (+~4.1 s) does not fit
+    assert improve(net, [0, 1, 2, 4]).route == (0, 1, 2, 4)
+
+
+def test_over_budget_route_is_repaired():
+    net = line_network(budget=31.0)
+    res = improve(net, [0, 1, 3, 2, 4])
+    assert res.route == (0, 1, 2, 4) and res.time <= net.budget
+
+
+def test_two_opt_shortens_at_equal_weight():
+    # square 0-1-2-3 with S = 0, D = 4 reached from 1 or 3; crossing diagonals 0-2, 1-3
+    pos = [[0, 0, 0], [10, 0, 0], [10, 10, 0], [0, 10, 0], [20, 0, 0]]
+    edges = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3), (1, 4), (3, 4)]
+    net = OperationNetwork(pos, edges, start=0, end=4, budget=100.0, speed=1.0)
+    res = improve(net, [0, 2, 1, 3, 4], LocalSearchConfig(max_insert=0, max_release=0))
+    assert res.weight == pytest.approx(4.0)  # four neutral edges either way
+    assert res.time < route_metrics(net, [0, 2, 1, 3, 4])["route_time"]
+    assert check_route(net, res.route) == []
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_any_route_stays_valid_and_never_gets_worse(data):
+    net = data.draw(st.sampled_from(NETS))
+    seed = data.draw(st.integers(0, 10_000))
+    keys = np.random.default_rng(seed).uniform(-100, 100, net.n_nodes)
+    start = decode(net, keys)
+    before = route_metrics(net, start)
+    res = improve(net, start)
+    after = route_metrics(net, res.route)
+    assert check_structure(net, res.route) == []
+    if not before["feasible"]:  # over budget: only moves that save time
+        assert after["route_time"] <= before["route_time"] - 1e-9 or res.moves == 0
+    else:
+        assert after["feasible"]
+        assert after["weight"] >= before["weight"] - 1e-9
+        if after["weight"] <= before["weight"] + 1e-9:
+            assert after["route_time"] <= before["route_time"] + 1e-9
+    assert res.weight == pytest.approx(after["weight"])
+    assert res.time == pytest.approx(after["route_time"])
+
+
+@pytest.mark.parametrize("i", range(len(NETS)))
+def test_cannot_beat_the_optimum(i):
+    net = NETS[i]
+    opt = get_solver("milp-cpsat").solve(net)
+    res = improve(net, opt.solution)
+    assert res.weight == pytest.approx(opt.objective, rel=1e-9)
+
+
+def test_bad_settings_name_the_field():
+    with pytest.raises(ConfigError, match="max_insert"):
+        LocalSearchConfig(max_insert=3)
+    with pytest.raises(ConfigError, match="max_release"):
+        LocalSearchConfig(max_release=-1)

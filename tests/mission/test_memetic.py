@@ -1,0 +1,69 @@
+"""Memetic variants and the anytime CP-SAT heuristic."""
+
+import pytest
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.result import Status
+from armpa_opt.mission import (
+    MissionProblem,
+    builtin_optima,
+    builtin_orienteering,
+    load_orienteering,
+)
+from armpa_opt.mission.corpus import load_corpus
+from armpa_opt.mission.solvers import get_solver
+
+from .conftest import DATA, small_network
+
+CORPUS = {c.name: c for c in load_corpus(DATA / "binding_corpus.json")}
+
+
+def test_book_solvers_are_untouched_by_the_memetic_variants():
+    plain = get_solver("de")
+    assert not hasattr(plain.config, "local_search")
+    memetic = get_solver("de-ls", ls_every=5, pop_size=20)
+    assert memetic.config.ls_every == 5 and memetic.config.engine.pop_size == 20
+    assert memetic.config.engine.cr == plain.config.engine.cr  # same book engine settings
+
+
+def test_memetic_reports_its_local_search():
+    res = get_solver("pso-ls", iterations=20).solve(small_network(4, 30, frac=0.2), seed=0)
+    assert res.extra["ls_rounds"] == 2  # every 10 generations
+    assert res.extra["ls_scans"] >= res.extra["ls_moves"]
+    assert res.metrics["feasible"]
+
+
+def test_memetic_is_orienteering_only():
+    with pytest.raises(ConfigError, match="objective"):
+        get_solver("bbo-ls").solve(MissionProblem(small_network(1, 10), "book"))
+
+
+def test_bad_memetic_settings():
+    with pytest.raises(ConfigError, match="ls_every"):
+        get_solver("de-ls", ls_every=0)
+
+
+def test_anytime_proves_a_corpus_instance():
+    inst = CORPUS["k40-b50%"]
+    res = get_solver("cpsat-anytime").solve(inst.network(), seed=0)
+    assert res.status is Status.OPTIMAL
+    assert res.objective == pytest.approx(inst.optimum, rel=1e-9)
+    assert res.bound >= res.objective - 1e-6
+    assert res.extra["heuristic_objective"] <= res.objective + 1e-9
+
+
+def test_anytime_reports_a_bound_when_stopped():
+    best = builtin_optima("chao_square_66")[60.0]
+    net = load_orienteering(builtin_orienteering("chao_square_66"), budget=60.0)
+    res = get_solver("cpsat-anytime", iterations=20).solve(net, seed=0, time_limit=3.0)
+    assert res.status in (Status.TIME_LIMIT, Status.OPTIMAL)
+    assert res.metrics["feasible"]
+    assert res.objective <= best + 1e-9 <= res.bound + 1e-6
+    assert res.gap == pytest.approx((res.bound - res.objective) / res.objective)
+
+
+def test_anytime_settings():
+    with pytest.raises(ConfigError, match="heuristic"):
+        get_solver("cpsat-anytime", heuristic="cpsat-anytime")
+    with pytest.raises(ConfigError, match="time_limit"):
+        get_solver("cpsat-anytime", time_limit=0.0)
