@@ -62,9 +62,11 @@ class LegRecord:
         weight: Edge weight collected.
         has_task: Whether the edge carries a task.
         motion_replans: In-leg motion re-plans adopted.
-        motion_cost: Motion cost C_p (6-14) of the executed path.
+        motion_cost: Motion cost C_p (6-14) of the leg's initial plan, the path planned at
+            departure before any in-leg re-plan (not of the executed path); the executed
+            travel time when the planner reported no cost.
         collision: Whether the executed path violated map or obstacle clearance.
-        violations: Constraint violation totals of the executed path by kind.
+        violations: Constraint violation totals of the leg's initial plan by kind.
         cpu_time: Motion planner CPU seconds for the leg (plan and re-plans).
         path: Executed positions ``(m, 3)``.
         path_times: Times at the executed positions ``(m,)``.

@@ -1,0 +1,128 @@
+"""Where a simulated ARMPA mission stands between two steps of the loop."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from armpa_opt.mission.network import OperationNetwork
+from armpa_opt.synchron.events import Event
+from armpa_opt.synchron.legs import Leg
+from armpa_opt.synchron.result import LegRecord, PlanRecord
+
+
+@dataclass(kw_only=True)
+class MissionState:
+    """The mutable state of one run, stepped by the harness.
+
+    Attributes:
+        network: The mission's full operation network (S, D, T_nabla).
+        node: Waypoint the vehicle is at.
+        time: Simulated mission time (s).
+        route: The current plan's route (``None`` once no plan could be made).
+        position: Index of ``node`` along ``route``.
+        plan_speed: Speed the current plan's leg times t_ij assume.
+        fallback: Whether the vehicle is heading for D the fastest way, tasks skipped.
+        message: Why the mission ended badly, if it did.
+        flown: Waypoints visited, in order, the start included.
+        traversed: Edges flown, in order.
+        plans: Mission plans made so far.
+        legs: Legs flown so far.
+        events: The timeline so far.
+        cpu_mission: Mission planner CPU seconds so far.
+        cpu_motion: Motion planner CPU seconds so far.
+        waiting: Wall seconds spent waiting for a leg's initial path.
+        listener: Called with each event as it happens.
+    """
+
+    network: OperationNetwork
+    node: int
+    time: float = 0.0
+    route: tuple[int, ...] | None = ()
+    position: int = 0
+    plan_speed: float
+    fallback: bool = False
+    message: str = ""
+    flown: list[int] = field(default_factory=list)
+    traversed: list[tuple[int, int]] = field(default_factory=list)
+    plans: list[PlanRecord] = field(default_factory=list)
+    legs: list[LegRecord] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+    cpu_mission: float = 0.0
+    cpu_motion: float = 0.0
+    waiting: float = 0.0
+    listener: Callable[[Event], None] | None = None
+
+    @classmethod
+    def begin(
+        cls, network: OperationNetwork, listener: Callable[[Event], None] | None = None
+    ) -> MissionState:
+        """The state at S, time 0, before the first plan."""
+        return cls(
+            network=network,
+            node=network.start,
+            plan_speed=network.speed,
+            flown=[network.start],
+            listener=listener,
+        )
+
+    @property
+    def at_destination(self) -> bool:
+        """Whether the vehicle is at D."""
+        return self.node == self.network.end
+
+    @property
+    def route_ahead(self) -> tuple[int, ...]:
+        """The rest of the current route, from the current waypoint on."""
+        return self.route[self.position :] if self.route else ()
+
+    def emit(self, event: Event) -> None:
+        """Append an event to the timeline and pass it to the listener."""
+        self.events.append(event)
+        if self.listener is not None:
+            self.listener(event)
+
+    def adopt(self, route: tuple[int, ...] | None) -> None:
+        """Follow a new route from the current waypoint (``None``: no route, the loop ends)."""
+        self.route, self.position = route, 0
+
+    def next_leg(self) -> Leg:
+        """The next leg of the current route as the current plan expects it."""
+        net, j = self.network, self.route[self.position + 1]
+        e = net.edge_index[(self.node, j)]
+        has_task = bool(net.has_task[e]) and not self.fallback
+        task_time = float(net.durations[e]) if has_task else 0.0
+        # a skipped task earns nothing; an edge without a task its neutral weight
+        earned = 0.0 if (net.has_task[e] and not has_task) else float(net.weights[e])
+        return Leg(
+            index=len(self.legs),
+            plan=len(self.plans) - 1,
+            i=self.node,
+            j=j,
+            start=net.positions[self.node],
+            goal=net.positions[j],
+            start_time=self.time,
+            has_task=has_task,
+            task_time=task_time,
+            # T_eps: the time the current plan expects for this leg
+            expected=float(net.lengths[e] / self.plan_speed + task_time),
+            weight=earned,
+        )
+
+    def complete(self, record: LegRecord) -> None:
+        """Move the vehicle to the end of a flown leg, its task done."""
+        self.legs.append(record)
+        self.time = record.start_time + record.path_time + record.task_time
+        self.traversed.append((record.i, record.j))
+        self.node = record.j
+        self.flown.append(record.j)
+        self.position += 1
+
+    def slowdown(self, adapt: bool) -> float:
+        """Observed travel time over straight-line time at |v| on the legs flown so far."""
+        net = self.network
+        if not adapt or not self.legs:
+            return 1.0
+        straight = sum(float(net.lengths[net.edge_index[(lg.i, lg.j)]]) for lg in self.legs)
+        ratio = sum(lg.path_time for lg in self.legs) / (straight / net.speed)
+        return min(max(ratio, 0.5), 3.0)
