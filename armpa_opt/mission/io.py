@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from armpa_opt.core.errors import InputError
+from armpa_opt.core.io import read_json, read_text
 from armpa_opt.mission.network import OperationNetwork, Task
 
 ENDPOINTS = {"first-last": (0, -1), "first-second": (0, 1)}
@@ -118,17 +119,15 @@ def load_network(path: str | Path, budget: float | None = None) -> OperationNetw
     """Read a network written by :func:`save_network` (budget optionally overridden).
 
     Raises:
-        InputError: If the file is not valid JSON or not a valid network.
-        FileNotFoundError: If the file does not exist.
+        InputError: If the file is missing, not valid JSON or not a valid network
+            (the message names the file and the field).
     """
     p = Path(path)
+    data = read_json(p)
     try:
-        data = json.loads(p.read_text())
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{p.name}: not valid JSON ({exc})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{p.name}: not a text file") from None
-    return network_from_dict(data, budget=budget)
+        return network_from_dict(data, budget=budget)
+    except InputError as exc:
+        raise InputError(f"{p}: {exc}") from None
 
 
 def parse_orienteering(
@@ -197,17 +196,13 @@ def load_orienteering(
     """Read an orienteering file; endpoints default by name (``chao*`` first/second).
 
     Raises:
-        InputError: For a malformed file.
-        FileNotFoundError: If the file does not exist.
+        InputError: For a missing, unreadable or malformed file (naming it).
     """
     p = Path(path)
     if endpoints is None:
         endpoints = "first-second" if p.name.lower().startswith("chao") else "first-last"
-    try:
-        text = p.read_text()
-    except UnicodeDecodeError:
-        raise InputError(f"{p.name}: not a text file") from None
-    return parse_orienteering(text, budget=budget, endpoints=endpoints, name=p.name)
+    text = read_text(p)
+    return parse_orienteering(text, budget=budget, endpoints=endpoints, name=str(p))
 
 
 def list_builtin_orienteering() -> list[str]:

@@ -125,7 +125,10 @@ class OperationNetwork:
         if self.neutral_weight < 0:
             raise InputError(f"neutral_weight: must be >= 0, got {self.neutral_weight}")
         self.risk_floor = _positive(risk_floor, "risk_floor")
-        sc = np.zeros(k) if scores is None else np.asarray(scores, dtype=float)
+        try:
+            sc = np.zeros(k) if scores is None else np.asarray(scores, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"scores: expected {k} numbers, one per node") from None
         if sc.shape != (k,):
             raise InputError(f"scores: expected {k} values (one per node), got shape {sc.shape}")
         if not np.all(np.isfinite(sc)) or np.any(sc < 0):

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.io import read_toml
 from armpa_opt.mission.generate import generate_network
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.synchron.harness import Synchron, SynchronConfig
@@ -18,7 +18,7 @@ from armpa_opt.world.world import World, build_world
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class NetworkSection(_Strict):
@@ -92,16 +92,15 @@ class ArmpaConfig(_Strict):
 
 
 def read_config(path: str | Path | None) -> ArmpaConfig:
-    """Read and validate an ARMPA TOML file (``None``: the built-in defaults)."""
+    """Read and validate an ARMPA TOML file (``None``: the built-in defaults).
+
+    Raises:
+        InputError: If the file is missing, unreadable, empty or not valid TOML.
+        ConfigError: Naming the dotted field of an unknown key or a wrong value.
+    """
     if path is None:
         return ArmpaConfig()
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"config file not found: {p}")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: not valid TOML ({exc})") from None
+    data = read_toml(path)
     try:
         return ArmpaConfig.model_validate(data)
     except ValidationError as exc:

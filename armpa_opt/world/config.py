@@ -12,13 +12,15 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from armpa_opt.core.errors import ConfigError
+from armpa_opt.world.grid import MAX_CELLS
 from armpa_opt.world.vehicle import Vehicle
 
 MAP_KEYWORDS = ("whitsunday", "synthetic", "none", "image")
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    # NaN and infinity are never meaningful settings; refuse them at the boundary
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class MapConfig(_Strict):
@@ -46,6 +48,14 @@ class MapConfig(_Strict):
             raise ValueError("source = 'image' needs the key image = 'path/to/map.png'")
         if self.source == "" or self.source.isspace():
             raise ValueError(f"source must be one of {MAP_KEYWORDS} or an image path")
+        if self.source in ("synthetic", "none"):
+            cells = (self.width_km * 1e3 / self.resolution) * (self.height_km * 1e3
+                                                               / self.resolution)
+            if cells > MAX_CELLS:
+                raise ValueError(
+                    f"width_km × height_km at resolution {self.resolution:g} m makes "
+                    f"{cells:,.0f} cells; at most {MAX_CELLS:,} are allowed"
+                )
         return self
 
     @property

@@ -21,9 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.io import read_bytes
 from armpa_opt.core.rng import as_generator
 from armpa_opt.world.coastline import SHALLOW_VALUE
-from armpa_opt.world.grid import WATER_MIN, GridMap
+from armpa_opt.world.grid import MAX_CELLS, WATER_MIN, GridMap
 
 WATER_RGB = (30, 90, 200)
 """Colour of open water in rendered maps."""
@@ -75,15 +76,26 @@ def read_image(path: str | Path) -> np.ndarray:
     Raises:
         InputError: If the file is missing, unreadable or not an image.
     """
-    from PIL import Image, UnidentifiedImageError
+    import io
+
+    from PIL import Image
 
     p = Path(path)
-    if not p.is_file():
-        raise InputError(f"image not found: {p}")
+    data = read_bytes(p)
+    if not data:
+        raise InputError(f"{p}: file is empty, not an image")
     try:
-        with Image.open(p) as im:
+        with Image.open(io.BytesIO(data)) as im:
+            width, height = im.size
+            if width * height > MAX_CELLS:
+                raise InputError(f"{p}: image of {width}×{height} pixels is larger than the "
+                                 f"{MAX_CELLS:,} cells a map may have")
             rgb = np.asarray(im.convert("RGB"))
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
+    except InputError:
+        raise
+    # Pillow reports broken files as OSError (UnidentifiedImageError, truncated data),
+    # ValueError, SyntaxError (broken PNG chunks), EOFError or DecompressionBombError
+    except (OSError, ValueError, SyntaxError, EOFError, Image.DecompressionBombError) as exc:
         raise InputError(f"{p}: not a readable image file ({exc})") from None
     if rgb.ndim != 3 or rgb.shape[0] < 1 or rgb.shape[1] < 1:
         raise InputError(f"{p}: image has no pixels")

@@ -9,7 +9,6 @@ TOML file's folder.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,7 +16,7 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from armpa_opt.core.errors import InputError
+from armpa_opt.core.io import read_toml
 from armpa_opt.core.rng import as_generator, spawn_seeds
 from armpa_opt.world.coastline import whitsunday_map
 from armpa_opt.world.config import WorldConfig, validation_to_config_error
@@ -202,13 +201,7 @@ def read_world_config(path: str | Path) -> WorldConfig:
         InputError: If the file is missing or not valid TOML.
         ConfigError: If a key is unknown or a value out of range.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"world config not found: {p}")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: not valid TOML ({exc})") from None
+    data = read_toml(path)
     prefix = ""
     if "world" in data and isinstance(data["world"], dict):
         data, prefix = data["world"], "world"

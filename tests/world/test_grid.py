@@ -129,7 +129,7 @@ def test_save_load_roundtrip(tmp_path):
     g.save(p)
     h = GridMap.load(p)
     assert np.array_equal(h.values, g.values) and h.origin == g.origin
-    with pytest.raises(InputError, match="not found"):
+    with pytest.raises(InputError, match="does not exist"):
         GridMap.load(tmp_path / "missing.npz")
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
     with pytest.raises(InputError):

@@ -62,7 +62,7 @@ def test_single_colour_image_is_all_water(tmp_path):
 
 
 def test_bad_image_inputs(tmp_path):
-    with pytest.raises(InputError, match="not found"):
+    with pytest.raises(InputError, match="does not exist"):
         map_from_image(tmp_path / "nope.png")
     junk = tmp_path / "junk.png"
     junk.write_text("this is not an image")

@@ -110,11 +110,11 @@ def test_bad_config_names_field_and_range(tmp_path, text, needles):
 
 
 def test_bad_files(tmp_path):
-    with pytest.raises(InputError, match="not found"):
+    with pytest.raises(InputError, match="missing.toml: file does not exist"):
         load_world(tmp_path / "missing.toml")
     with pytest.raises(InputError, match="TOML"):
         load_world(write(tmp_path, "this is = = not toml"))
-    with pytest.raises(InputError, match="image not found"):
+    with pytest.raises(InputError, match="does not exist"):
         load_world(write(tmp_path, '[map]\nsource = "nowhere.png"\n'))
     with pytest.raises(ConfigError, match="seed"):
         default_world(seed=-1)
