@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -122,66 +123,77 @@ def list_solvers(
     solver_table(REGISTRY, json)
 
 
+SolverOpt = Annotated[MotionSolverName, typer.Option("--solver", "-s", help="Motion solver.")]
+ScenarioOpt = Annotated[
+    ScenarioName | None, typer.Option("--scenario", help="A book scenario (6.4).")
+]
+ScenarioSeedOpt = Annotated[
+    int | None,
+    typer.Option("--scenario-seed", help="Seed of the scenario's instance (default: --seed)."),
+]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the solver's random choices.")]
+StartOpt = Annotated[str | None, typer.Option("--start", help="Leg start x,y,z in m.")]
+GoalOpt = Annotated[str | None, typer.Option("--goal", help="Leg goal x,y,z in m.")]
+SpeedOpt = Annotated[
+    float | None, typer.Option("--speed", help="Water-referenced speed in m/s.")
+]
+VehicleOpt = Annotated[
+    VehicleKind,
+    typer.Option("--vehicle", help="remus-100 (book limits) or none (a point vehicle without "
+                 "surge, sway and yaw-rate limits)."),
+]
+CurrentOpt = Annotated[
+    str,
+    typer.Option("--current", help="none | uniform:u=..,v=..[,w=..] | shear:k=.. | "
+                 "vortices:seed=..,count=..,speed=.."),
+]
+MapOpt = Annotated[
+    str, typer.Option("--map", help="default (Whitsunday) | none | FILE (.npz or image).")
+]
+KinematicsOpt = Annotated[
+    Kinematics, typer.Option("--kinematics", help="Ground-speed model (SPEC 3.2).")
+]
+TimeLimitOpt = Annotated[
+    float | None, typer.Option("--time-limit", help="Wall-clock limit in s.")
+]
+ConfigOpt = Annotated[
+    Path | None,
+    typer.Option("--config", help="TOML file of solver settings (and a [vehicle] table)."),
+]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Setting KEY=VALUE (TOML value), e.g. pop_size=40 or "
+                 "vehicle.sway_max=0.8; repeatable."),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Save a figure of the path (PNG).")]
+ThreeDOpt = Annotated[bool, typer.Option("--3d", help="Add a 3-D view to the figure.")]
+
+
 @app.command("solve")
 def solve(
-    solver: Annotated[
-        MotionSolverName, typer.Option("--solver", "-s", help="Motion solver.")
-    ] = "de",  # type: ignore[assignment]
-    scenario: Annotated[
-        ScenarioName | None, typer.Option("--scenario", help="A book scenario (6.4).")
-    ] = None,
-    scenario_seed: Annotated[
-        int | None,
-        typer.Option("--scenario-seed", help="Seed of the scenario's instance (default: --seed)."),
-    ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the solver's random choices.")] = 0,
-    start: Annotated[str | None, typer.Option("--start", help="Leg start x,y,z in m.")] = None,
-    goal: Annotated[str | None, typer.Option("--goal", help="Leg goal x,y,z in m.")] = None,
-    speed: Annotated[
-        float | None, typer.Option("--speed", help="Water-referenced speed in m/s.")
-    ] = None,
-    vehicle: Annotated[
-        VehicleKind,
-        typer.Option("--vehicle", help="remus-100 (book limits) or none (a point vehicle "
-                     "without surge, sway and yaw-rate limits)."),
-    ] = "remus-100",  # type: ignore[assignment]
-    current: Annotated[
-        str,
-        typer.Option("--current", help="none | uniform:u=..,v=..[,w=..] | shear:k=.. | "
-                     "vortices:seed=..,count=..,speed=.."),
-    ] = "none",
-    map_: Annotated[
-        str, typer.Option("--map", help="default (Whitsunday) | none | FILE (.npz or image).")
-    ] = "default",
-    kinematics: Annotated[
-        Kinematics, typer.Option("--kinematics", help="Ground-speed model (SPEC 3.2).")
-    ] = "crab",  # type: ignore[assignment]
-    time_limit: Annotated[
-        float | None, typer.Option("--time-limit", help="Wall-clock limit in s.")
-    ] = None,
-    config: Annotated[
-        Path | None,
-        typer.Option("--config", help="TOML file of solver settings (and a [vehicle] table)."),
-    ] = None,
-    sets: Annotated[
-        list[str] | None,
-        typer.Option("--set", help="Setting KEY=VALUE (TOML value), e.g. pop_size=40 or "
-                     "vehicle.sway_max=0.8; repeatable."),
-    ] = None,
-    as_json: Annotated[
-        bool, typer.Option("--json", help="Print one JSON object on stdout.")
-    ] = False,
-    plot: Annotated[
-        Path | None, typer.Option("--plot", help="Save a figure of the path (PNG).")
-    ] = None,
-    three_d: Annotated[bool, typer.Option("--3d", help="Add a 3-D view to the figure.")] = False,
+    solver: SolverOpt = "de",  # type: ignore[assignment]
+    scenario: ScenarioOpt = None,
+    scenario_seed: ScenarioSeedOpt = None,
+    seed: SeedOpt = 0,
+    start: StartOpt = None,
+    goal: GoalOpt = None,
+    speed: SpeedOpt = None,
+    vehicle: VehicleOpt = "remus-100",  # type: ignore[assignment]
+    current: CurrentOpt = "none",
+    map_: MapOpt = "default",
+    kinematics: KinematicsOpt = "crab",  # type: ignore[assignment]
+    time_limit: TimeLimitOpt = None,
+    config: ConfigOpt = None,
+    sets: SetOpt = None,
+    as_json: JsonOpt = False,
+    plot: PlotOpt = None,
+    three_d: ThreeDOpt = False,
 ) -> None:
     """Plan one leg and report its time, length, violations and effort."""
     from armpa_opt.cli.common import check_out_path
     from armpa_opt.core.result import solve_row
     from armpa_opt.motion.metrics import violations_of
-    from armpa_opt.motion.problem import make_leg_problem
-    from armpa_opt.world import REMUS_100
 
     cls = REGISTRY.get(value_of(solver))
     cls.check_available()
@@ -200,40 +212,19 @@ def solve(
     if plot is not None:
         check_out_path(plot, "--plot")
     kin = value_of(kinematics)
-    if scenario is not None:
-        from armpa_opt.motion.scenarios import build_scenario
-
-        if start is not None or goal is not None:
-            raise InputError("give either --scenario or --start/--goal, not both")
-        sc_seed = seed if scenario_seed is None else scenario_seed
-        sc = build_scenario(value_of(scenario), sc_seed)
-        veh = build_vehicle(sc.world.vehicle, value_of(vehicle), speed, vehicle_settings)
-        problem = sc.problem(kinematics=kin, vehicle=veh)
-        world_grid = sc.world.grid
-        instance_id = f"scenario:{value_of(scenario)},seed={sc_seed}"
-    else:
-        if start is None or goal is None:
-            raise InputError("give --start and --goal (x,y,z in m), or --scenario")
-        a, b = parse_point(start, "--start"), parse_point(goal, "--goal")
-        grid = _load_map(map_)
-        extent = grid.extent if grid is not None else (
-            min(a[0], b[0]) - 2000, max(a[0], b[0]) + 2000,
-            min(a[1], b[1]) - 2000, max(a[1], b[1]) + 2000)
-        field = parse_current(current, extent)
-        veh = build_vehicle(REMUS_100, value_of(vehicle), speed, vehicle_settings)
-        problem = make_leg_problem(a, b, grid=grid, current=field, vehicle=veh, kinematics=kin)
-        world_grid = grid
-        instance_id = f"leg:{start}->{goal},current={current},map={map_}"
-    result = instance.solve(problem, seed=seed, time_limit=time_limit)
+    leg = _leg(value_of(scenario), scenario_seed if scenario_seed is not None else seed,
+               start, goal, speed, value_of(vehicle), vehicle_settings, current, map_, kin)
+    result = instance.solve(leg.problem, seed=seed, time_limit=time_limit)
     if plot is not None:
         from armpa_opt.motion.plot import save_leg_figure
 
-        save_leg_figure(problem, {result.solver: result}, plot, three_d=three_d, grid=world_grid)
+        save_leg_figure(leg.problem, {result.solver: result}, plot, three_d=three_d,
+                        grid=leg.grid)
     m = dict(result.metrics)
     row = solve_row(
-        result, layer="motion", instance=instance_id, seed=seed, settings=instance.config,
-        problem={"objective": problem.objective, "kinematics": kin,
-                 "vehicle": veh.model_dump()},
+        result, layer="motion", instance=leg.instance, seed=seed, settings=instance.config,
+        problem={"objective": leg.problem.objective, "kinematics": kin,
+                 "vehicle": leg.problem.vehicle.model_dump()},
     )
     row["violations"] = violations_of(m) if m else {}
     if as_json:
@@ -244,6 +235,43 @@ def solve(
         f"collision-free = {row['collision_free']}  cost = {row['cost']:.1f}" if m else
         result.message))
     typer.echo(f"  evaluations {row['evaluations']}, CPU {row['cpu_time']:.2f} s")
+
+
+@dataclass(frozen=True)
+class _Leg:
+    problem: Any
+    grid: Any
+    instance: str
+
+
+def _leg(scenario: str | None, scenario_seed: int, start: str | None, goal: str | None,
+         speed: float | None, vehicle: str, vehicle_settings: dict, current: str, map_: str,
+         kinematics: str) -> _Leg:
+    """The leg the user asked for: a book scenario or start/goal in a current and map."""
+    from armpa_opt.motion.problem import make_leg_problem
+    from armpa_opt.world import REMUS_100
+
+    if scenario is not None:
+        from armpa_opt.motion.scenarios import build_scenario
+
+        if start is not None or goal is not None:
+            raise InputError("give either --scenario or --start/--goal, not both")
+        sc = build_scenario(scenario, scenario_seed)
+        veh = build_vehicle(sc.world.vehicle, vehicle, speed, vehicle_settings)
+        return _Leg(sc.problem(kinematics=kinematics, vehicle=veh), sc.world.grid,
+                    f"scenario:{scenario},seed={scenario_seed}")
+    if start is None or goal is None:
+        raise InputError("give --start and --goal (x,y,z in m), or --scenario")
+    a, b = parse_point(start, "--start"), parse_point(goal, "--goal")
+    grid = _load_map(map_)
+    extent = grid.extent if grid is not None else (
+        min(a[0], b[0]) - 2000, max(a[0], b[0]) + 2000,
+        min(a[1], b[1]) - 2000, max(a[1], b[1]) + 2000)
+    field = parse_current(current, extent)
+    veh = build_vehicle(REMUS_100, vehicle, speed, vehicle_settings)
+    problem = make_leg_problem(a, b, grid=grid, current=field, vehicle=veh,
+                               kinematics=kinematics)
+    return _Leg(problem, grid, f"leg:{start}->{goal},current={current},map={map_}")
 
 
 def _load_map(spec: str):

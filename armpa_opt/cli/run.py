@@ -48,37 +48,43 @@ class _Progress:
         )
 
 
+ConfigOpt = Annotated[
+    str | None,
+    typer.Option("--config", help="ARMPA formulation: a built-in name (armpa_ch7) or a TOML "
+                 "file; default: the built-in chapter-7 mission."),
+]
+MissionOpt = Annotated[
+    MissionSolverName | None,
+    typer.Option("--mission-solver", help="Mission solver (default: the config's)."),
+]
+MotionOpt = Annotated[
+    MotionSolverName | None,
+    typer.Option("--motion-solver", help="Motion solver (default: the config's)."),
+]
+SeedOpt = Annotated[int | None, typer.Option("--seed", help="Root seed (default: the config's).")]
+OutOpt = Annotated[
+    Path, typer.Option("--out", "-o", help="Output folder for table, figure and JSON.")
+]
+ConcurrentOpt = Annotated[
+    bool | None,
+    typer.Option("--concurrent/--sequential", help="Plan the next leg while flying the "
+                 "current one."),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+PlotOpt = Annotated[bool, typer.Option("--plot/--no-plot", help="Write the Fig 7.8 picture.")]
+ThreeDOpt = Annotated[bool, typer.Option("--3d", help="Add a 3-D view to the figure.")]
+
+
 def run(
-    config: Annotated[
-        str | None,
-        typer.Option("--config", help="ARMPA formulation: a built-in name (armpa_ch7) or a "
-                     "TOML file; default: the built-in chapter-7 mission."),
-    ] = None,
-    mission_solver: Annotated[
-        MissionSolverName | None,
-        typer.Option("--mission-solver", help="Mission solver (default: the config's)."),
-    ] = None,
-    motion_solver: Annotated[
-        MotionSolverName | None,
-        typer.Option("--motion-solver", help="Motion solver (default: the config's)."),
-    ] = None,
-    seed: Annotated[
-        int | None, typer.Option("--seed", help="Root seed (default: the config's).")
-    ] = None,
-    out: Annotated[
-        Path, typer.Option("--out", "-o", help="Output folder for table, figure and JSON.")
-    ] = Path("armpa-out"),
-    concurrent: Annotated[
-        bool | None,
-        typer.Option("--concurrent/--sequential",
-                     help="Plan the next leg while flying the current one."),
-    ] = None,
-    json_out: Annotated[
-        bool, typer.Option("--json", help="Print one JSON object on stdout.")
-    ] = False,
-    plot: Annotated[bool, typer.Option("--plot/--no-plot", help="Write the Fig 7.8 picture.")
-                    ] = True,
-    three_d: Annotated[bool, typer.Option("--3d", help="Add a 3-D view to the figure.")] = False,
+    config: ConfigOpt = None,
+    mission_solver: MissionOpt = None,
+    motion_solver: MotionOpt = None,
+    seed: SeedOpt = None,
+    out: OutOpt = Path("armpa-out"),
+    concurrent: ConcurrentOpt = None,
+    json_out: JsonOpt = False,
+    plot: PlotOpt = True,
+    three_d: ThreeDOpt = False,
 ) -> None:
     """Run the book's chapter-7 mission: mission and motion planning in closed loop."""
     from rich.console import Console
@@ -87,7 +93,7 @@ def run(
     from armpa_opt.core.errors import ConfigError
     from armpa_opt.core.resources import formulation_path
     from armpa_opt.synchron.config import build_mission, read_config
-    from armpa_opt.synchron.report import markdown_table, plot_mission, rich_table
+    from armpa_opt.synchron.report import markdown_table, plot_mission
 
     path = formulation_path(config) if config is not None else None
     cfg = read_config(path)
@@ -99,11 +105,8 @@ def run(
         )
     check_out_dir(out)
     world, network, harness = build_mission(
-        cfg,
-        seed=seed,
-        mission_solver=value_of(mission_solver),
-        motion_solver=value_of(motion_solver),
-        base_dir=path.parent if path else None,
+        cfg, seed=seed, mission_solver=value_of(mission_solver),
+        motion_solver=value_of(motion_solver), base_dir=path.parent if path else None,
     )
     console = err_console if json_out else Console()
     run_seed = cfg.seed if seed is None else seed
@@ -114,36 +117,46 @@ def run(
             f"motion [cyan]{harness.motion_name}[/], seed {run_seed}",
             highlight=False,
         )
-    if is_terminal() and not json_out:
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-        with Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
-                      console=console, transient=True) as progress:
-            task = progress.add_task("planning the mission ...", total=None)
-            result = harness.run(seed=run_seed, on_event=_Progress(progress, task))
-    else:
-        result = harness.run(seed=run_seed)
+    result = _run_with_progress(harness, run_seed, console, live=is_terminal() and not json_out)
     result.save_json(out / "mission.json")
     (out / "table_7_1.md").write_text(markdown_table(result) + "\n")
     if plot:
         plot_mission(result, world, network, out / "mission.png", three_d=three_d)
+    _report(result, out, console, json_out, plot)
+    if not result.success:
+        raise typer.Exit(1)
+
+
+def _run_with_progress(harness, seed: int, console, *, live: bool):
+    """Run the mission, with a live display of its progress on a terminal."""
+    if not live:
+        return harness.run(seed=seed)
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
+                  console=console, transient=True) as progress:
+        task = progress.add_task("planning the mission ...", total=None)
+        return harness.run(seed=seed, on_event=_Progress(progress, task))
+
+
+def _report(result, out: Path, console, json_out: bool, plot: bool) -> None:
+    from armpa_opt.synchron.report import rich_table
+
     if json_out:
         summary = result.summary()
         summary["events"] = [e.to_dict() for e in result.events]
         summary["output"] = str(out)
         print_json(summary)
-    else:
-        console.print(rich_table(result))
-        console.print(
-            f"weight {result.weight:.1f}, tasks {result.tasks}, remaining "
-            f"{result.remaining:.0f} s, collisions {result.collisions}, CPU mission "
-            f"{result.cpu_mission:.1f} s / motion {result.cpu_motion:.1f} s",
-            highlight=False,
-        )
-        console.print(
-            f"wrote {out / 'mission.json'}, {out / 'table_7_1.md'}"
-            + (f", {out / 'mission.png'}" if plot else ""),
-            highlight=False,
-        )
-    if not result.success:
-        raise typer.Exit(1)
+        return
+    console.print(rich_table(result))
+    console.print(
+        f"weight {result.weight:.1f}, tasks {result.tasks}, remaining "
+        f"{result.remaining:.0f} s, collisions {result.collisions}, CPU mission "
+        f"{result.cpu_mission:.1f} s / motion {result.cpu_motion:.1f} s",
+        highlight=False,
+    )
+    console.print(
+        f"wrote {out / 'mission.json'}, {out / 'table_7_1.md'}"
+        + (f", {out / 'mission.png'}" if plot else ""),
+        highlight=False,
+    )
