@@ -1,0 +1,302 @@
+"""Running a study: the cells an executor runs, the store the runner alone writes.
+
+Executors yield finished cell records as they come; ``local`` is a process
+pool (spawn context; ``workers=1`` runs in this process), ``dask`` runs on
+``dask.distributed`` (a ``LocalCluster`` of single-threaded worker processes, or
+an existing scheduler). A worker that dies takes its cells with it: the pool
+is restarted and those cells re-run (at most ``MAX_RESTARTS`` times); cells
+still lost after that stay missing and ``--resume`` runs them.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.studies.execute import execute_cell
+from armpa_opt.studies.spec import Cell, StudySpec, expand_cells
+from armpa_opt.studies.store import Store
+from armpa_opt.studies.tasks import TASKS, CellInput
+
+__all__ = ["EXECUTORS", "RunSummary", "plan_cells", "run_study"]
+
+EXECUTORS = ("local", "dask")
+MAX_RESTARTS = 3
+HEARTBEAT = 5.0
+
+
+@dataclass
+class RunSummary:
+    """What one ``run_study`` call did."""
+
+    total: int
+    skipped: int
+    run: int = 0
+    failed: int = 0
+    lost: int = 0
+    wall_time: float = 0.0
+    message: str = ""
+    lost_keys: list[str] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        """Whether every cell of the study now has a row."""
+        return self.lost == 0
+
+
+class Progress(Protocol):
+    """What the runner tells a progress display."""
+
+    def start(self, total: int, todo: int) -> None: ...  # noqa: D102
+
+    def update(self, *, done: int, failed: int, running: int) -> None: ...  # noqa: D102
+
+    def stop(self) -> None: ...  # noqa: D102
+
+
+class _Silent:
+    def start(self, total: int, todo: int) -> None:
+        pass
+
+    def update(self, *, done: int, failed: int, running: int) -> None:
+        pass
+
+    def stop(self) -> None:
+        pass
+
+
+def plan_cells(spec: StudySpec, limit: int | None = None) -> list[Cell]:
+    """The study's cells in order (the first ``limit`` of them if given)."""
+    cells = expand_cells(spec, TASKS.get(spec.task).expander(spec))
+    return cells[:limit] if limit is not None else cells
+
+
+def _inputs(spec: StudySpec, cells: list[Cell]) -> dict[str, CellInput]:
+    return {c.key: CellInput(task=spec.task, key=c.key, seed=c.seed, factors=c.factors,
+                             formulation=spec.formulation, settings=spec.settings,
+                             options=spec.options) for c in cells}
+
+
+# ---------------------------------------------------------------- executors
+
+Tick = Callable[[int], None]
+"""Called every few seconds and after each cell with the number of cells running."""
+
+
+def _run_inline(inputs: list[CellInput], tick: Tick) -> Iterator[dict[str, Any]]:
+    for cell in inputs:
+        tick(1)
+        yield execute_cell(cell)
+    tick(0)
+
+
+def _run_pool(inputs: list[CellInput], workers: int, tick: Tick,
+              lost: list[CellInput]) -> Iterator[dict[str, Any]]:
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    todo = list(inputs)
+    for _attempt in range(MAX_RESTARTS + 1):
+        if not todo:
+            return
+        broken: list[CellInput] = []
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+        try:
+            pending = {pool.submit(execute_cell, c): c for c in todo}
+            while pending:
+                tick(min(workers, len(pending)))
+                finished, _ = wait(pending, timeout=HEARTBEAT, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    cell = pending.pop(fut)
+                    try:
+                        outcome = fut.result()
+                    except BrokenProcessPool:
+                        broken.append(cell)
+                        continue
+                    yield outcome
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        todo = broken
+    lost.extend(todo)
+
+
+def _run_dask(inputs: list[CellInput], workers: int, scheduler: str | None, tick: Tick,
+              lost: list[CellInput]) -> Iterator[dict[str, Any]]:
+    try:
+        from distributed import Client, LocalCluster, wait
+    except ImportError:
+        raise ConfigError("--executor", "dask needs dask.distributed: pip install "
+                          "'armpa_opt[dask]'") from None
+    import logging
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=30)
+        except OSError as exc:
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    try:
+        pending = {client.submit(execute_cell, c, key=f"armpa-cell-{c.key}-{time.time_ns()}",
+                                 pure=False): c for c in inputs}
+        n_workers = max(len(client.scheduler_info().get("workers", {})), 1)
+        while pending:
+            tick(min(n_workers, len(pending)))
+            try:
+                done, _ = wait(list(pending), timeout=HEARTBEAT, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                continue
+            for fut in done:
+                cell = pending.pop(fut)
+                if fut.status == "finished":
+                    yield fut.result()
+                else:  # the cell's worker died repeatedly (KilledWorker) or it was cancelled
+                    lost.append(cell)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# ---------------------------------------------------------------- the run
+
+
+def run_study(
+    spec: StudySpec,
+    store_path: str | Path,
+    *,
+    workers: int = 1,
+    executor: str = "local",
+    scheduler: str | None = None,
+    resume: bool = False,
+    force: bool = False,
+    retry_errors: bool = False,
+    limit: int | None = None,
+    quick: bool = False,
+    progress: Progress | None = None,
+) -> RunSummary:
+    """Run the missing cells of ``spec`` into the store at ``store_path``.
+
+    Args:
+        spec: The validated study (its quick version for a quick run).
+        store_path: The SQLite store (its folder must exist).
+        workers: Worker processes.
+        executor: ``local`` (process pool) or ``dask``.
+        scheduler: Address of a running dask scheduler (``dask`` only).
+        resume: Run the cells missing from a partly filled store.
+        force: Re-run every cell; also replaces a store of another spec version.
+        retry_errors: With ``resume``, also re-run the cells stored as errors.
+        limit: Only the first ``limit`` cells.
+        quick: Recorded in the store (the spec is already the quick version).
+        progress: Display to update.
+
+    Raises:
+        ConfigError: For a bad option, or a task whose backend is missing.
+        InputError: For a bad store location, a store of another spec, a store
+            already being written, or a partly filled store without ``resume``.
+    """
+    if executor not in EXECUTORS:
+        raise ConfigError("--executor", f"must be one of {', '.join(EXECUTORS)}, got "
+                          f"{executor!r}")
+    if not isinstance(workers, int) or workers < 1:
+        raise ConfigError("--workers", f"must be an integer >= 1, got {workers!r}")
+    if scheduler is not None and executor != "dask":
+        raise ConfigError("--scheduler", "only with --executor dask")
+    if limit is not None and limit < 1:
+        raise ConfigError("--limit", f"must be >= 1, got {limit}")
+    task = TASKS.get(spec.task)
+    task.preflight()
+    cells = plan_cells(spec, limit)
+    progress = progress or _Silent()
+    store = Store.for_writing(store_path)
+    t0 = time.perf_counter()
+    summary = RunSummary(total=len(cells), skipped=0)
+    status = "refused"
+    try:
+        store.acquire(executor=executor, workers=workers)
+        store.bind_spec(spec, quick=quick, force=force)
+        stored = store.statuses()
+        if force:
+            todo = cells
+        else:
+            todo = [c for c in cells if c.key not in stored
+                    or (retry_errors and stored[c.key] == "error")]
+            have = len(cells) - len(todo)
+            if not todo:
+                errors = sum(stored.get(c.key) == "error" for c in cells)
+                summary.skipped = len(cells)
+                summary.message = (f"study {spec.name} is complete: {len(cells)} cells in "
+                                   f"{store.path} ({errors} errors); nothing to run "
+                                   "(--force re-runs every cell"
+                                   + (", --resume --retry-errors the failed ones)"
+                                      if errors else ")"))
+                status = "nothing"
+                return summary
+            if have and not resume:
+                raise InputError(
+                    f"store {store.path} already has {have} of {len(cells)} cells of study "
+                    f"{spec.name}; pass --resume to run the {len(todo)} missing, or --force to "
+                    "re-run every cell")
+        summary.skipped = len(cells) - len(todo)
+        status = "interrupted"
+        summary = _execute(spec, store, todo, summary, workers, executor, scheduler, progress)
+        status = "complete" if summary.complete else "incomplete"
+    finally:
+        progress.stop()
+        summary.wall_time = time.perf_counter() - t0
+        if store.token is not None:
+            store.release(status=status, run=summary.run, failed=summary.failed,
+                          lost=summary.lost, wall=summary.wall_time)
+        store.close()
+    return summary
+
+
+@dataclass
+class _Ticker:
+    """Refreshes the progress display, and the store's lease every ``HEARTBEAT`` s."""
+
+    store: Store
+    summary: RunSummary
+    progress: Progress
+    last_beat: float = field(default_factory=time.monotonic)
+
+    def __call__(self, running: int) -> None:
+        self.progress.update(done=self.summary.run, failed=self.summary.failed,
+                             running=running)
+        if time.monotonic() - self.last_beat > HEARTBEAT:
+            self.store.heartbeat()
+            self.last_beat = time.monotonic()
+
+
+def _execute(spec: StudySpec, store: Store, todo: list[Cell], summary: RunSummary,
+             workers: int, executor: str, scheduler: str | None,
+             progress: Progress) -> RunSummary:
+    by_key = {c.key: c for c in todo}
+    inputs = list(_inputs(spec, todo).values())
+    digest = spec.spec_hash()
+    lost: list[CellInput] = []
+    tick = _Ticker(store, summary, progress)
+    progress.start(summary.total, len(todo))
+
+    if executor == "dask":
+        outcomes = _run_dask(inputs, workers, scheduler, tick, lost)
+    elif workers == 1:
+        outcomes = _run_inline(inputs, tick)
+    else:
+        outcomes = _run_pool(inputs, workers, tick, lost)
+    for outcome in outcomes:
+        store.write(by_key[outcome["key"]], outcome, spec.metrics, digest)
+        summary.run += 1
+        summary.failed += outcome["status"] == "error"
+    summary.lost = len(lost)
+    summary.lost_keys = [c.key for c in lost]
+    progress.update(done=summary.run, failed=summary.failed, running=0)
+    return summary

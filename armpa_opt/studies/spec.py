@@ -1,0 +1,320 @@
+"""Study specifications (``studies/NAME.toml``), validated before anything runs.
+
+A study is one cell kind (``task``) × a grid of factors × replicates, with the
+metrics to record and the tables and figures to draw. Every replicate ``r``
+has one seed, ``SeedSequence(root_seed, spawn_key=(r,))``, shared by all
+combinations of the other factors, so every solver meets the same instances
+(common random numbers) and any cell can be re-run alone.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from armpa_opt.core.errors import ConfigError, InputError
+
+__all__ = [
+    "Cell",
+    "FigureSpec",
+    "QuickSpec",
+    "StudySpec",
+    "TableSpec",
+    "expand_cells",
+    "find_spec",
+    "load_spec",
+    "replicate_seed",
+]
+
+SET_PREFIX = "set."
+"""Factors named ``set.KEY`` sweep the solver setting ``KEY``."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class TableSpec(_Strict):
+    """One Markdown table of the study's page.
+
+    ``summary``: median, IQR and mean ± 95 % CI of each metric per group.
+    ``ranking``: per metric, our best-to-worst order of the groups next to the
+    book's, with Kruskal–Wallis across groups and pairwise Mann–Whitney U.
+    """
+
+    kind: Literal["summary", "ranking"]
+    title: str = ""
+    metrics: list[str] = Field(min_length=1)
+    by: list[str] = Field(default_factory=lambda: ["solver"], min_length=1)
+    book: dict[str, str] = Field(
+        default_factory=dict, description="metric -> the book's number or ranking, as text"
+    )
+    higher_is_better: dict[str, bool] = Field(
+        default_factory=dict, description="ranking direction per metric (default: lower)"
+    )
+    caption: str = ""
+
+
+class FigureSpec(_Strict):
+    """One figure of the study's page (PNG).
+
+    ``boxplot``: ``metric`` per ``by`` group (Figs 5.6-5.8, 7.3-7.7).
+    ``line``: median ``metric`` (IQR band) against the factor ``x`` per ``by`` group (Fig 5.5).
+    ``convergence``: median best objective per iteration per ``by`` group (Fig 6.10).
+    """
+
+    kind: Literal["boxplot", "line", "convergence"]
+    metric: str
+    by: str = "solver"
+    x: str | None = None
+    title: str = ""
+    book: str = Field("", description="the book's figure this one stands beside, e.g. 'Fig 5.6'")
+    file: str = Field(pattern=r"^[A-Za-z0-9_.-]+\.png$")
+
+
+class QuickSpec(_Strict):
+    """A small version of the study for tests and quick looks (``--quick``)."""
+
+    replicates: int | None = Field(None, ge=1, le=100_000)
+    factors: dict[str, list[Any]] = Field(default_factory=dict)
+    sampled: dict[str, tuple[int, int]] = Field(default_factory=dict)
+    settings: dict[str, dict[str, Any]] = Field(default_factory=dict)
+    options: dict[str, Any] = Field(default_factory=dict)
+
+
+class StudySpec(_Strict):
+    """A validated study specification."""
+
+    name: str = Field(pattern=r"^[a-z0-9_]+$")
+    title: str
+    description: str = ""
+    book: str = Field("", description="what the book reports, shown on the page")
+    task: str
+    formulation: str | None = None
+    root_seed: int = Field(2024, ge=0, lt=2**63)
+    replicates: int = Field(1, ge=1, le=100_000)
+    factors: dict[str, list[Any]] = Field(default_factory=dict)
+    sampled: dict[str, tuple[int, int]] = Field(
+        default_factory=dict,
+        description="factor -> [low, high]: an integer drawn per replicate from its seed",
+    )
+    settings: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="solver name -> settings over the formulation's"
+    )
+    options: dict[str, Any] = Field(
+        default_factory=dict, description="task options fixed for every cell"
+    )
+    metrics: list[str] = Field(min_length=1)
+    tables: list[TableSpec] = Field(default_factory=list)
+    figures: list[FigureSpec] = Field(default_factory=list)
+    quick: QuickSpec | None = None
+
+    @field_validator("factors")
+    @classmethod
+    def _non_empty(cls, value: dict[str, list[Any]]) -> dict[str, list[Any]]:
+        for name, levels in value.items():
+            if not levels:
+                raise ValueError(f"factor {name!r} has no levels")
+            if len({repr(v) for v in levels}) != len(levels):
+                raise ValueError(f"factor {name!r} repeats a level")
+        return value
+
+    @field_validator("sampled")
+    @classmethod
+    def _ranges(cls, value: dict[str, tuple[int, int]]) -> dict[str, tuple[int, int]]:
+        for name, (lo, hi) in value.items():
+            if hi < lo:
+                raise ValueError(f"sampled factor {name!r}: high {hi} < low {lo}")
+        return value
+
+    @property
+    def factor_names(self) -> list[str]:
+        """Grid factors then sampled factors, in spec order."""
+        return [*self.factors, *(n for n in self.sampled if n not in self.factors)]
+
+    def spec_hash(self) -> str:
+        """A stable hash of everything that decides the cells and their results."""
+        from armpa_opt.core.jsonio import dumps
+
+        keep = self.model_dump(
+            include={"task", "formulation", "root_seed", "replicates", "factors", "sampled",
+                     "settings", "options", "metrics"}
+        )
+        return hashlib.sha256(dumps(keep).encode()).hexdigest()[:16]
+
+    def quick_version(self) -> StudySpec:
+        """The ``[quick]`` variant: its counts, levels and settings over the full ones."""
+        if self.quick is None:
+            return self
+        q = self.quick
+        settings = {k: dict(v) for k, v in self.settings.items()}
+        for solver, table in q.settings.items():
+            settings[solver] = {**settings.get(solver, {}), **table}
+        data = self.model_dump()
+        data.update(
+            replicates=q.replicates or self.replicates,
+            factors={**self.factors, **q.factors},
+            sampled={**self.sampled, **q.sampled},
+            settings=settings,
+            options={**self.options, **q.options},
+            quick=None,
+        )
+        return StudySpec.model_validate(data)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One independent task of a study: its factors and the replicate's seed."""
+
+    key: str
+    index: int
+    replicate: int
+    seed: int
+    factors: dict[str, Any]
+
+
+def replicate_seed(root: int, replicate: int) -> int:
+    """The seed of replicate ``r``: ``SeedSequence(root, spawn_key=(r,))`` as a uint32."""
+    ss = np.random.SeedSequence(root, spawn_key=(replicate,))
+    return int(ss.generate_state(1, dtype=np.uint32)[0])
+
+
+def _sampled_levels(spec: StudySpec, replicate: int) -> dict[str, int]:
+    # a stream of its own (spawn key (r, 1)), apart from the cell seed (spawn key (r,))
+    ss = np.random.SeedSequence(spec.root_seed, spawn_key=(replicate, 1))
+    rng = np.random.default_rng(ss)
+    return {name: int(rng.integers(lo, hi + 1)) for name, (lo, hi) in spec.sampled.items()}
+
+
+def cell_key(factors: dict[str, Any], replicate: int) -> str:
+    """The identity of a cell in a store: a hash of its factors and replicate."""
+    from armpa_opt.core.jsonio import dumps
+
+    text = dumps({"factors": dict(sorted(factors.items())), "replicate": replicate})
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def expand_cells(spec: StudySpec, expand: Any = None) -> list[Cell]:
+    """Every cell of the study, replicate by replicate, in a fixed order.
+
+    Args:
+        spec: The study.
+        expand: Optional ``f(factors) -> list[factors]`` of the task kind, which may
+            turn one combination into several (e.g. every budget with a known optimum).
+    """
+    names = list(spec.factors)
+    cells: list[Cell] = []
+    for r in range(spec.replicates):
+        seed = replicate_seed(spec.root_seed, r)
+        sampled = _sampled_levels(spec, r)
+        for combo in itertools.product(*(spec.factors[n] for n in names)):
+            base = {**dict(zip(names, combo, strict=True)), **sampled}
+            for factors in expand(base) if expand else [base]:
+                cells.append(Cell(cell_key(factors, r), len(cells), r, seed, factors))
+    return cells
+
+
+def find_spec(name_or_path: str | Path) -> Path:
+    """A spec file by path, or by name in ``./studies/``.
+
+    Raises:
+        InputError: If neither exists (the message lists the specs found).
+    """
+    p = Path(name_or_path)
+    if p.is_file():
+        return p
+    if p.is_dir():
+        raise InputError(f"{p}: is a folder; give a study TOML file")
+    stem = p.name.removesuffix(".toml")
+    candidate = Path("studies") / f"{stem}.toml"
+    if p.suffix in ("", ".toml") and len(p.parts) == 1 and candidate.is_file():
+        return candidate
+    known = sorted(q.stem for q in Path("studies").glob("*.toml"))
+    hint = f" (studies here: {', '.join(known)})" if known else ""
+    raise InputError(f"{p}: study spec does not exist{hint}")
+
+
+def load_spec(path: str | Path, *, quick: bool = False) -> StudySpec:
+    """Read, validate and check a study spec against the task kinds and registries.
+
+    Raises:
+        InputError: For a missing or unreadable file or invalid TOML.
+        ConfigError: Naming the field of an unknown key, task, factor, metric,
+            solver or formulation, or an out-of-range value.
+    """
+    from armpa_opt.core.io import read_toml
+    from armpa_opt.world.config import validation_to_config_error
+
+    data = read_toml(find_spec(path))
+    try:
+        spec = StudySpec.model_validate(data)
+    except ValidationError as exc:
+        raise validation_to_config_error(exc, StudySpec, "") from None
+    check_spec(spec)
+    if quick:
+        if spec.quick is None:
+            raise ConfigError("quick", f"study {spec.name!r} has no [quick] table")
+        spec = spec.quick_version()
+        check_spec(spec)
+    return spec
+
+
+def check_spec(spec: StudySpec) -> None:
+    """Semantic checks: the task kind knows every factor, metric, solver and table column.
+
+    Raises:
+        ConfigError: Naming the field.
+    """
+    from armpa_opt.studies.tasks import TASKS
+
+    if spec.task not in TASKS:
+        raise ConfigError("task", f"unknown task kind {spec.task!r}; known: {', '.join(TASKS)}")
+    task = TASKS.get(spec.task)
+    for name in spec.factor_names:
+        if name.startswith(SET_PREFIX):
+            if not re.fullmatch(r"[a-z_][a-z0-9_]*", name[len(SET_PREFIX):]):
+                raise ConfigError(f"factors.{name}", "malformed setting name")
+            continue
+        if name not in task.factors:
+            raise ConfigError(
+                f"factors.{name}",
+                f"not a factor of task {task.name!r}; known: {', '.join(sorted(task.factors))}"
+                f" (or {SET_PREFIX}SETTING to sweep a solver setting)",
+            )
+    missing = [f for f in task.required if f not in spec.factor_names]
+    if missing:
+        raise ConfigError(f"factors.{missing[0]}", f"task {task.name!r} needs this factor")
+    for i, metric in enumerate(spec.metrics):
+        if metric not in task.metrics:
+            raise ConfigError(
+                f"metrics[{i}]",
+                f"unknown metric {metric!r} of task {task.name!r}; known: "
+                f"{', '.join(sorted(task.metrics))}",
+            )
+    columns = {*spec.factor_names, "replicate", "seed", "status"}
+    for i, table in enumerate(spec.tables):
+        for j, metric in enumerate(table.metrics):
+            if metric not in spec.metrics:
+                raise ConfigError(f"tables[{i}].metrics[{j}]",
+                                  f"{metric!r} is not among the study's metrics")
+        for j, col in enumerate(table.by):
+            if col not in columns:
+                raise ConfigError(f"tables[{i}].by[{j}]", f"{col!r} is not a factor")
+    for i, fig in enumerate(spec.figures):
+        history = fig.kind == "convergence"
+        if not history and fig.metric not in spec.metrics:
+            raise ConfigError(f"figures[{i}].metric",
+                              f"{fig.metric!r} is not among the study's metrics")
+        if fig.by not in columns:
+            raise ConfigError(f"figures[{i}].by", f"{fig.by!r} is not a factor")
+        if fig.kind == "line" and (fig.x is None or fig.x not in columns):
+            raise ConfigError(f"figures[{i}].x", f"a line figure needs x = a factor, "
+                              f"got {fig.x!r}")
+    task.check(spec)

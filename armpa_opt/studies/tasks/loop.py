@@ -1,0 +1,167 @@
+"""Closed-loop cells: one whole ARMPA mission (book ch. 7), and the performance benchmark."""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.studies.tasks.base import (
+    TASKS,
+    CellInput,
+    Task,
+    check_formulation,
+    check_options,
+    check_solver_names,
+    levels,
+)
+
+
+def _pair(cell: CellInput) -> tuple[str | None, str | None]:
+    pair = cell.param("pair")
+    if pair is not None:
+        mission, _, motion = str(pair).partition(":")
+        return mission, motion
+    return cell.param("mission_solver"), cell.param("motion_solver")
+
+
+def _read_config(path: Any) -> Any:
+    from armpa_opt.synchron.config import read_config
+
+    return read_config(path)
+
+
+@TASKS.register("mission_run")
+class MissionRun(Task):
+    """One simulated ARMPA mission from the cell seed (world, network and run).
+
+    Solver settings: ``[settings."mission:NAME"]`` and ``[settings."motion:NAME"]``
+    over the formulation's options for that solver.
+    """
+
+    name = "mission_run"
+    factors = {
+        "pair": "'MISSION:MOTION' solver pair, e.g. 'de:de'",
+        "mission_solver": "mission solver (instead of pair)",
+        "motion_solver": "motion solver (instead of pair)",
+        "concurrent": "plan the next leg while flying the current one",
+        "budget": "T_nabla, s",
+        "nodes_min": "fewest waypoints of the drawn network",
+        "nodes_max": "most waypoints of the drawn network",
+    }
+    metrics = {
+        "success": "mission ended at D within T_nabla, collision-free",
+        "route_time": "T_R, s", "budget": "T_nabla, s", "remaining": "T_nabla - T_R, s",
+        "route_ratio": "T_R / T_nabla", "nodes": "waypoints flown", "tasks": "tasks done",
+        "weight": "W_R", "mission_replans": "mission re-plans",
+        "motion_replans": "in-leg motion re-plans", "collisions": "collisions",
+        "cpu_mission": "CPU time of the mission layer, s",
+        "cpu_motion": "CPU time of the motion layer, s",
+        "cpu_total": "cpu_mission + cpu_motion, s",
+        "wall_time": "simulated mission's wall time, s",
+        "waiting_time": "time waiting for a plan, s", "total_cost": "sum of leg costs",
+    }
+
+    @classmethod
+    def check(cls, spec: Any) -> None:
+        from armpa_opt.mission.solvers import REGISTRY as MISSION
+        from armpa_opt.motion.solvers import REGISTRY as MOTION
+
+        check_options(spec, cls)
+        check_formulation(spec, _read_config, required=True)
+        check_solver_names(spec, "mission_solver", MISSION)
+        check_solver_names(spec, "motion_solver", MOTION)
+        for i, pair in enumerate(levels(spec, "pair")):
+            mission, sep, motion = str(pair).partition(":")
+            if not sep or mission not in MISSION or motion not in MOTION:
+                raise ConfigError(f"factors.pair[{i}]", f"must be 'MISSION:MOTION' with "
+                                  f"registered solvers, got {pair!r} (mission: "
+                                  f"{', '.join(MISSION)}; motion: {', '.join(MOTION)})")
+        for key, table in spec.settings.items():
+            layer, _, solver = key.partition(":")
+            registry = {"mission": MISSION, "motion": MOTION}.get(layer)
+            if registry is None or solver not in registry:
+                raise ConfigError(f"settings.{key}", "must be 'mission:NAME' or 'motion:NAME' "
+                                  "with a registered solver")
+            try:
+                registry.get(solver)(**table)
+            except ConfigError as exc:
+                raise ConfigError(f"settings.{key}.{exc.field}",
+                                  str(exc).removeprefix(f"{exc.field}: ")) from None
+
+    @classmethod
+    def run(cls, cell: CellInput) -> dict[str, Any]:
+        from armpa_opt.core.resources import formulation_path
+        from armpa_opt.synchron.config import build_mission
+
+        path = formulation_path(cell.formulation, option="formulation")
+        cfg = _read_config(path)
+        mission, motion = _pair(cell)
+        mission = mission or cfg.solvers.mission
+        motion = motion or cfg.solvers.motion
+        solvers = cfg.solvers.model_copy(update={
+            "mission": mission,
+            "motion": motion,
+            "mission_options": {
+                **(cfg.solvers.mission_options if mission == cfg.solvers.mission else {}),
+                **cell.settings.get(f"mission:{mission}", {}),
+            },
+            "motion_options": {
+                **(cfg.solvers.motion_options if motion == cfg.solvers.motion else {}),
+                **cell.settings.get(f"motion:{motion}", {}),
+            },
+        })
+        network = cfg.network.model_copy(update={
+            k: cell.param(k) for k in ("budget", "nodes_min", "nodes_max")
+            if cell.param(k) is not None})
+        loop = cfg.loop
+        if cell.param("concurrent") is not None:
+            loop = loop.model_copy(update={"concurrent": bool(cell.param("concurrent"))})
+        cfg = cfg.model_copy(update={"solvers": solvers, "network": network, "loop": loop})
+        _, _, harness = build_mission(cfg, seed=cell.seed, base_dir=path.parent)
+        result = harness.run(seed=cell.seed)
+        row = result.summary()
+        row["route_ratio"] = result.route_time / result.budget
+        row["cpu_total"] = result.cpu_mission + result.cpu_motion
+        return row
+
+
+PERF_MODULE = "armpa_opt.bench.perf"
+
+
+def _perf_module() -> Any:
+    try:
+        return importlib.import_module(PERF_MODULE)
+    except ModuleNotFoundError as exc:
+        if exc.name and PERF_MODULE.startswith(exc.name):
+            raise ConfigError("task", f"the perf task runs {PERF_MODULE} (python -m "
+                              "armpa_opt.bench perf), which this installation does not "
+                              "have") from None
+        raise
+
+
+@TASKS.register("perf")
+class Perf(Task):
+    """One case of the performance benchmark (:mod:`armpa_opt.bench.perf`).
+
+    The module provides ``run_case(name, *, seed) -> dict`` (one row) and
+    ``list_cases() -> list[str]``.
+    """
+
+    name = "perf"
+    factors = {"case": "benchmark case name (armpa_opt.bench.perf.list_cases())"}
+    required = ("case",)
+    metrics = None
+
+    @classmethod
+    def preflight(cls) -> None:
+        module = _perf_module()
+        for fn in ("run_case", "list_cases"):
+            if not callable(getattr(module, fn, None)):
+                raise ConfigError("task", f"{PERF_MODULE} has no {fn}(); the perf task calls "
+                                  "run_case(name, seed=...) -> row and list_cases()")
+
+    @classmethod
+    def run(cls, cell: CellInput) -> dict[str, Any]:
+        row = _perf_module().run_case(cell.param("case"), seed=cell.seed)
+        return dict(row)

@@ -1,0 +1,247 @@
+"""Mission-layer cells: a generated network or an orienteering instance, one solver."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields, replace
+from typing import Any
+
+import numpy as np
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.studies.tasks.base import (
+    TASKS,
+    CellInput,
+    Task,
+    check_formulation,
+    check_options,
+    check_solver_names,
+    check_solver_settings,
+    levels,
+    metric_row,
+    solver_settings,
+)
+
+SOLVE_METRICS = {
+    "solve_status": "the solver's status (optimal, feasible, ...)",
+    "objective_value": "objective the solver optimised (W_R or C_R)",
+    "bound": "proven bound (exact solvers)",
+    "gap": "the solver's own optimality gap",
+    "weight": "collected weight W_R",
+    "tasks": "tasks done",
+    "route_time": "route time T_R, s",
+    "budget": "available time T_nabla, s",
+    "remaining": "T_nabla - T_R, s",
+    "penalty": "budget penalty Lambda_R of (5-5)",
+    "cost": "mission cost C_R of (5-5)",
+    "nodes": "waypoints on the route",
+    "feasible": "route within T_nabla",
+    "wall_time": "solver wall time, s",
+    "cpu_time": "solver CPU time, s",
+    "iterations": "iterations",
+    "evaluations": "objective evaluations",
+    "history": "best objective per iteration (list)",
+}
+
+
+def _mission_problem(network: Any, objective: str, phi: Any = None) -> Any:
+    from armpa_opt.mission.problem import MissionProblem
+
+    if phi is None:
+        return MissionProblem(network, objective=objective)
+    return MissionProblem(network, objective=objective, phi=phi)
+
+
+def _solve(cell: CellInput, solver: str, problem: Any, seed: int, base: dict[str, Any],
+           instance: str, time_limit: float | None, key: str | None = None) -> dict[str, Any]:
+    """One mission solve as its ``--json`` row (:func:`solve_row`)."""
+    from armpa_opt.core.result import solve_row
+    from armpa_opt.mission.solvers import REGISTRY
+
+    cls = REGISTRY.get(solver)
+    settings = solver_settings(cell, solver, base, key=key)
+    inst = cls(**settings)
+    cls.check_available()
+    result = inst.solve(problem, seed=seed, time_limit=time_limit)
+    row = solve_row(result, layer="mission", instance=instance, seed=seed, settings=inst.config,
+                    problem={"objective": problem.objective,
+                             "budget": problem.network.budget})
+    row["route"] = list(result.solution) if result.solution is not None else None
+    row["history"] = list(result.stats.history)
+    return row
+
+
+def shortfall(objective: float, reference: float, sense: str) -> float:
+    """Relative distance of ``objective`` from ``reference`` in the worse direction."""
+    if not (math.isfinite(objective) and math.isfinite(reference)):
+        return math.nan
+    diff = reference - objective if sense == "max" else objective - reference
+    return diff / max(abs(reference), 1e-9)
+
+
+def _formulation(path: Any) -> Any:
+    from armpa_opt.mission.config import load_formulation
+
+    return load_formulation(path)
+
+
+def _formulation_of(cell: CellInput) -> Any:
+    from armpa_opt.core.resources import formulation_path
+    from armpa_opt.mission.config import MissionFormulation
+
+    if cell.formulation is None:
+        return MissionFormulation()
+    return _formulation(formulation_path(cell.formulation, option="formulation"))
+
+
+def _check_common(spec: Any, task: type[Task]) -> None:
+    from armpa_opt.mission.solvers import REGISTRY
+
+    check_options(spec, task)
+    check_formulation(spec, _formulation, required=False)
+    check_solver_names(spec, "solver", REGISTRY)
+    check_solver_names(spec, "reference", REGISTRY)
+    check_solver_settings(spec, REGISTRY)
+    for i, objective in enumerate(levels(spec, "objective")):
+        if objective not in ("orienteering", "book"):
+            raise ConfigError(f"factors.objective[{i}]",
+                              f"must be 'orienteering' or 'book', got {objective!r}")
+
+
+@TASKS.register("mission_solve")
+class MissionSolve(Task):
+    """Generate a network from the cell seed and plan a route on it (book ch. 5).
+
+    With ``reference`` (e.g. ``milp-cpsat``) the reference solver plans the same
+    network in the same cell and ``gap_to_reference`` is the solver's shortfall.
+    """
+
+    name = "mission_solve"
+    factors = {
+        "solver": "mission solver",
+        "n_nodes": "waypoints k",
+        "budget": "T_nabla, s",
+        "n_tasks": "task pool size",
+        "objective": "orienteering (max W_R) or book (min C_R)",
+        "reference": "a solver run on the same network for gap_to_reference",
+        "time_limit": "wall-clock limit per solve, s",
+        "reference_time_limit": "wall-clock limit of the reference solve, s",
+    }
+    required = ("solver",)
+    metrics = {
+        **SOLVE_METRICS,
+        "network_nodes": "waypoints k of the network",
+        "network_edges": "edges of the network",
+        "reference_objective": "the reference solver's objective",
+        "reference_status": "the reference solver's status",
+        "reference_cpu_time": "the reference solver's CPU time, s",
+        "gap_to_reference": "relative shortfall from the reference's objective",
+    }
+
+    @classmethod
+    def check(cls, spec: Any) -> None:
+        _check_common(spec, cls)
+
+    @classmethod
+    def run(cls, cell: CellInput) -> dict[str, Any]:
+        from armpa_opt.core.rng import spawn_seeds
+        from armpa_opt.mission.generate import NetworkConfig, default_mission_map
+        from armpa_opt.mission.generate import generate_network as draw
+
+        form = _formulation_of(cell)
+        net_seed, solver_seed = spawn_seeds(cell.seed, 2)
+        known = {f.name for f in fields(NetworkConfig)}
+        over = {k: cell.param(k) for k in ("n_nodes", "budget", "n_tasks")
+                if cell.param(k) is not None and k in known}
+        config = replace(form.network, **over)
+        network = draw(default_mission_map(), seed=net_seed, config=config)
+        objective = cell.param("objective", form.objective)
+        problem = _mission_problem(network, objective, form.phi)
+        instance = f"generated:k={network.n_nodes},seed={net_seed}"
+        solver = cell.param("solver")
+        row = _solve(cell, solver, problem, solver_seed, form.solvers.get(solver, {}),
+                     instance, cell.param("time_limit"))
+        row.update(network_nodes=network.n_nodes, network_edges=network.n_edges)
+        reference = cell.param("reference")
+        if reference and reference != "none":
+            ref = _solve(cell, reference, problem, solver_seed, form.solvers.get(reference, {}),
+                         instance, cell.param("reference_time_limit"), key=reference)
+            row.update(
+                reference_objective=ref["objective_value"],
+                reference_status=ref["status"],
+                reference_cpu_time=ref["cpu_time"],
+                gap_to_reference=shortfall(row["objective_value"], ref["objective_value"],
+                                           ref["sense"]),
+            )
+        return metric_row(row)
+
+
+@TASKS.register("orienteering")
+class Orienteering(Task):
+    """A built-in orienteering set (Tsiligirides, Chao) at one budget, one solver.
+
+    ``budget = ["optima"]`` expands to every budget with a published optimum.
+    """
+
+    name = "orienteering"
+    factors = {
+        "instance": "built-in set name (armpa_opt.mission.io.list_builtin_orienteering)",
+        "budget": "Tmax, or 'optima' for every budget with a known optimum",
+        "solver": "mission solver",
+        "time_limit": "wall-clock limit per solve, s",
+    }
+    required = ("instance", "solver")
+    metrics = {
+        **SOLVE_METRICS,
+        "score": "collected score",
+        "optimum": "published optimal score at this budget (null if unknown)",
+        "gap_to_optimum": "(optimum - score) / optimum",
+    }
+
+    @classmethod
+    def check(cls, spec: Any) -> None:
+        from armpa_opt.mission.io import list_builtin_orienteering
+
+        _check_common(spec, cls)
+        known = list_builtin_orienteering()
+        for i, name in enumerate(levels(spec, "instance")):
+            if name not in known:
+                raise ConfigError(f"factors.instance[{i}]", f"unknown built-in orienteering set "
+                                  f"{name!r}; built-in: {', '.join(known)}")
+        for i, b in enumerate(levels(spec, "budget")):
+            if not (b == "optima" or (isinstance(b, int | float) and not isinstance(b, bool)
+                                      and math.isfinite(b) and b > 0)):
+                raise ConfigError(f"factors.budget[{i}]",
+                                  f"must be a number of seconds > 0 or 'optima', got {b!r}")
+
+    @classmethod
+    def expander(cls, spec: Any):
+        from armpa_opt.mission.io import builtin_optima
+
+        def expand(factors: dict[str, Any]) -> list[dict[str, Any]]:
+            if factors.get("budget") != "optima":
+                return [factors]
+            return [{**factors, "budget": b} for b in sorted(builtin_optima(factors["instance"]))]
+
+        return expand
+
+    @classmethod
+    def run(cls, cell: CellInput) -> dict[str, Any]:
+        from armpa_opt.mission.io import builtin_optima, builtin_orienteering, load_orienteering
+
+        form = _formulation_of(cell)
+        name = cell.param("instance")
+        budget = cell.param("budget")
+        budget = None if budget is None else float(budget)
+        network = load_orienteering(builtin_orienteering(name), budget=budget)
+        problem = _mission_problem(network, "orienteering")
+        solver = cell.param("solver")
+        seed = int(np.random.SeedSequence(cell.seed).generate_state(1, dtype=np.uint32)[0])
+        row = _solve(cell, solver, problem, seed, form.solvers.get(solver, {}),
+                     f"orienteering:{name}", cell.param("time_limit"))
+        optimum = builtin_optima(name).get(network.budget)
+        score = row["objective_value"]
+        row.update(score=score, optimum=optimum,
+                   gap_to_optimum=math.nan if optimum is None else
+                   shortfall(score, optimum, "max"))
+        return metric_row(row)

@@ -1,0 +1,148 @@
+"""Motion-layer cells: one leg (a book scenario or a Zermelo shear leg), one solver."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.studies.tasks.base import (
+    TASKS,
+    CellInput,
+    Task,
+    check_formulation,
+    check_options,
+    check_solver_names,
+    check_solver_settings,
+    levels,
+    metric_row,
+    solver_settings,
+)
+
+SCENARIO_KINDS = ("ch6-s1", "ch6-s2", "zermelo")
+SCENARIO_OVERRIDES = ("noise_min", "noise_max", "expected_time", "speed", "current_steps",
+                      "n_static", "n_buoyant")
+ZERMELO_DEFAULTS = {"speed": 2.0, "k": 0.002, "distance": 1000.0, "depth": 50.0}
+
+
+def _load_motion_formulation(path: Any) -> Any:
+    from armpa_opt.core.io import read_toml
+    from armpa_opt.motion.scenarios import load_scenario_config
+
+    data = read_toml(path)
+    if "scenario" in data:
+        return load_scenario_config(path)
+    return data  # a leg file such as formulations/zermelo.toml
+
+
+def _scenario_problem(cell: CellInput, name: str, seed: int):
+    from armpa_opt.core.resources import formulation_path
+    from armpa_opt.motion.scenarios import DEFAULTS, ScenarioConfig, build_scenario
+
+    base = DEFAULTS[name]
+    if cell.formulation is not None:
+        loaded = _load_motion_formulation(formulation_path(cell.formulation, "formulation"))
+        if isinstance(loaded, ScenarioConfig) and loaded.name == name:
+            base = loaded
+    over = {k: cell.param(k) for k in SCENARIO_OVERRIDES if cell.param(k) is not None}
+    if "noise_max" in over and "noise_min" not in over:
+        over["noise_min"] = min(base.noise_min, over["noise_max"])
+    config = ScenarioConfig.model_validate({**base.model_dump(), **over})
+    sc = build_scenario(config, seed)
+    facts = {"scenario": name, "expected_time": sc.expected_time,
+             "scenario_noise": sc.extra.get("noise")}
+    return sc.problem(), f"scenario:{name},seed={seed}", facts
+
+
+def _zermelo_problem(cell: CellInput):
+    from armpa_opt.motion.analytic import zermelo_shear_time
+    from armpa_opt.motion.problem import make_leg_problem
+    from armpa_opt.world import ShearCurrent, Vehicle
+
+    p = {k: float(cell.param(k, v)) for k, v in ZERMELO_DEFAULTS.items()}
+    vehicle = Vehicle.point(p["speed"], 0.0, 100.0)
+    problem = make_leg_problem((0.0, 0.0, p["depth"]), (p["distance"], 0.0, p["depth"]),
+                               grid=None, current=ShearCurrent(p["k"]), vehicle=vehicle,
+                               kinematics="crab")
+    exact, _ = zermelo_shear_time(p["speed"], p["distance"], p["k"])
+    instance = f"zermelo:V={p['speed']:g},k={p['k']:g},D={p['distance']:g}"
+    return problem, instance, {"scenario": "zermelo", "zermelo_time": exact}
+
+
+@TASKS.register("motion_leg")
+class MotionLeg(Task):
+    """Plan one leg with a motion solver: a seeded book scenario or a Zermelo leg."""
+
+    name = "motion_leg"
+    factors = {
+        "scenario": "ch6-s1, ch6-s2 (drawn from the cell seed) or zermelo (closed form)",
+        "solver": "motion solver",
+        "time_limit": "wall-clock limit per solve, s",
+        **{k: f"scenario override: {k}" for k in SCENARIO_OVERRIDES},
+        "k": "Zermelo shear rate, 1/s",
+        "distance": "Zermelo leg length D, m",
+        "depth": "Zermelo leg depth, m",
+    }
+    required = ("scenario", "solver")
+    metrics = {
+        "solve_status": "the solver's status",
+        "objective_value": "the solver's objective",
+        "path_time": "path time T_p, s",
+        "length": "path length, m",
+        "cost": "cost of (6-x) with penalties",
+        "collision_free": "no coast or obstacle violation",
+        "feasible": "every constraint met",
+        "violation_depth": "depth violation", "violation_surge": "surge violation",
+        "violation_sway": "sway violation", "violation_yaw_rate": "yaw-rate violation",
+        "violation_coast": "coast violation", "violation_obstacle": "obstacle violation",
+        "violation_ground_speed": "ground-speed violation",
+        "min_clearance_coast": "m", "min_clearance_obstacles": "m",
+        "max_surge": "m/s", "max_abs_sway": "m/s", "max_abs_yaw_rate": "rad/s",
+        "wall_time": "s", "cpu_time": "s", "iterations": "iterations",
+        "evaluations": "cost evaluations", "history": "best cost per iteration (list)",
+        "expected_time": "T_eps of the scenario, s",
+        "below_expected": "path_time <= T_eps",
+        "scenario_noise": "the current's random-walk noise drawn for this leg",
+        "zermelo_time": "closed-form minimum time, s",
+        "time_ratio": "path_time / zermelo_time",
+    }
+
+    @classmethod
+    def check(cls, spec: Any) -> None:
+        from armpa_opt.motion.solvers import REGISTRY
+
+        check_options(spec, cls)
+        check_formulation(spec, _load_motion_formulation, required=False)
+        check_solver_names(spec, "solver", REGISTRY)
+        check_solver_settings(spec, REGISTRY)
+        for i, name in enumerate(levels(spec, "scenario")):
+            if name not in SCENARIO_KINDS:
+                raise ConfigError(f"factors.scenario[{i}]", f"must be one of "
+                                  f"{', '.join(SCENARIO_KINDS)}, got {name!r}")
+
+    @classmethod
+    def run(cls, cell: CellInput) -> dict[str, Any]:
+        from armpa_opt.core.result import solve_row
+        from armpa_opt.core.rng import spawn_seeds
+        from armpa_opt.motion.solvers import REGISTRY
+
+        leg_seed, solver_seed = spawn_seeds(cell.seed, 2)
+        name = cell.param("scenario")
+        if name == "zermelo":
+            problem, instance, facts = _zermelo_problem(cell)
+        else:
+            problem, instance, facts = _scenario_problem(cell, name, leg_seed)
+        solver = cell.param("solver")
+        solver_cls = REGISTRY.get(solver)
+        inst = solver_cls(**solver_settings(cell, solver))
+        solver_cls.check_available()
+        result = inst.solve(problem, seed=solver_seed, time_limit=cell.param("time_limit"))
+        row = solve_row(result, layer="motion", instance=instance, seed=solver_seed,
+                        settings=inst.config, problem={"objective": problem.objective})
+        row.update(facts)
+        row["history"] = list(result.stats.history)
+        t = row.get("path_time")
+        if t is not None and "expected_time" in facts:
+            row["below_expected"] = bool(t <= facts["expected_time"])
+        if t is not None and "zermelo_time" in facts:
+            row["time_ratio"] = t / facts["zermelo_time"]
+        return metric_row(row)
