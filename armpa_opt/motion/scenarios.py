@@ -18,7 +18,6 @@ obstacles appear as they come into view. The parameters mirror
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,6 +26,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.io import read_toml
 from armpa_opt.core.rng import spawn_seeds
 from armpa_opt.motion.problem import LegProblem, make_leg_problem
 from armpa_opt.world import ObstacleSet, Sonar, World, build_world
@@ -136,13 +136,7 @@ def load_scenario_config(path: str | Path) -> ScenarioConfig:
         InputError: Missing file or invalid TOML.
         ConfigError: Unknown key or out-of-range value.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"scenario file not found: {p}")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: not valid TOML ({exc})") from None
+    data = read_toml(path)
     try:
         return ScenarioConfig.model_validate(data.get("scenario", data))
     except ValidationError as exc:
