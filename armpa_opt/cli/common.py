@@ -146,7 +146,7 @@ def parse_set(items: Iterable[str], option: str = "--set") -> dict[str, Any]:
             raise ConfigError(option, f"malformed key {key!r} in {item!r}")
         try:
             value = tomllib.loads(f"v = {text.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
+        except (ValueError, RecursionError):  # not a TOML literal (or one past tomllib's limits)
             value = text.strip()
         if isinstance(value, float) and not math.isfinite(value):
             raise ConfigError(key, f"must be a finite number, got {text.strip()!r}")
@@ -160,17 +160,13 @@ def parse_set(items: Iterable[str], option: str = "--set") -> dict[str, Any]:
 
 
 def read_settings_file(path: Path, option: str = "--config") -> dict[str, Any]:
-    """A TOML file of settings, read with clear errors."""
-    if not path.exists():
-        raise InputError(f"{option} {path}: file does not exist")
-    if path.is_dir():
-        raise InputError(f"{option} {path}: is a folder; give a TOML file")
+    """A TOML file of settings, read with clear errors (:func:`.core.io.read_toml`)."""
+    from armpa_opt.core.io import read_toml
+
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise InputError(f"{option} {path}: not a text file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{option} {path}: not valid TOML ({exc})") from None
+        return read_toml(path)
+    except InputError as exc:
+        raise InputError(f"{option} {exc}") from None
 
 
 def merge_settings(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:

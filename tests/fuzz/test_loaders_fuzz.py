@@ -574,3 +574,23 @@ def test_missing_and_folder_inputs_name_the_file(folder):
             load(folder / "no_such.file")
         with pytest.raises(InputError, match="folder"):
             load(folder)
+
+
+# ---------------------------------------------------------------- --set KEY=VALUE
+
+SET_ITEMS = st.one_of(
+    st.text(max_size=30),
+    st.tuples(st.sampled_from(["pop_size", "vehicle.speed", "a.b.c", "", ".", "x..y", " k "]),
+              st.one_of(TOML_BITS, st.text(max_size=10))).map("=".join),
+    st.just("big=" + "9" * 5000),
+    st.just("deep=" + "[" * 3000 + "]" * 3000),
+)
+
+
+@settings(max_examples=N)
+@given(items=st.lists(SET_ITEMS, max_size=4))
+def test_cli_set_values(tally, items):
+    from armpa_opt.cli.common import parse_set
+
+    parsed = outcome(tally, "cli.parse_set", lambda: parse_set(items))
+    assert parsed is None or isinstance(parsed, dict)
