@@ -12,7 +12,7 @@ from typing import Annotated
 
 import typer
 
-from armpa_opt.cli import mission, motion, world
+from armpa_opt.cli import mission, motion, study, world
 from armpa_opt.cli.common import STATE, configure_logging, run_guarded
 from armpa_opt.cli.run import run
 
@@ -26,6 +26,8 @@ app = typer.Typer(
 app.add_typer(world.app, name="world")
 app.add_typer(mission.app, name="mission")
 app.add_typer(motion.app, name="motion")
+app.add_typer(study.app, name="study")
+app.add_typer(study.docs_app, name="docs")
 app.command("run")(run)
 
 
