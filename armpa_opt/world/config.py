@@ -17,6 +17,9 @@ from armpa_opt.world.vehicle import Vehicle
 
 MAP_KEYWORDS = ("whitsunday", "synthetic", "none", "image")
 
+MAX_SNAPSHOTS = 10_000
+"""Largest number of time snapshots of a vortex current (horizon / update period)."""
+
 
 class _Strict(BaseModel):
     # NaN and infinity are never meaningful settings; refuse them at the boundary
@@ -91,6 +94,11 @@ class CurrentConfig(_Strict):
         if self.radius_max < self.radius_min:
             raise ValueError(
                 f"radius_max ({self.radius_max}) must be >= radius_min ({self.radius_min})"
+            )
+        if self.kind == "vortices" and self.horizon / self.update_period > MAX_SNAPSHOTS:
+            raise ValueError(
+                f"horizon / update_period makes {self.horizon / self.update_period:,.0f} "
+                f"current snapshots; at most {MAX_SNAPSHOTS:,} are allowed"
             )
         return self
 
@@ -216,7 +224,7 @@ def validation_to_config_error(exc: ValidationError, model: type[BaseModel],
         loc = tuple(e["loc"])
         name = ".".join(str(p) for p in ((prefix,) if prefix else ()) + loc) or "(root)"
         first = first or name
-        msg = e["msg"]
+        msg = e["msg"].removeprefix("Value error, ")
         if e["type"] == "extra_forbidden":
             keys = _known_keys(model, loc)
             msg = "unknown key" + (f" (known keys: {keys})" if keys else "")

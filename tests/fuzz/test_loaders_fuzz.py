@@ -594,3 +594,18 @@ def test_cli_set_values(tally, items):
 
     parsed = outcome(tally, "cli.parse_set", lambda: parse_set(items))
     assert parsed is None or isinstance(parsed, dict)
+
+
+@pytest.mark.parametrize("text, field", [
+    ('[map]\nsource = "none"\nwidth_km = 200.0\nheight_km = 200.0\nresolution = 0.5\n', "map"),
+    ('[map]\nsource = "synthetic"\nresolution = 0.001\n', "map"),
+    ("[current]\nupdate_period = 0.001\n", "current"),
+])
+def test_world_sizes_that_would_exhaust_the_machine_are_refused(folder, text, field):
+    """Huge grids or current tables are refused when read, before anything is allocated."""
+    from armpa_opt.core.errors import ConfigError
+    from armpa_opt.world.world import read_world_config
+
+    with pytest.raises(ConfigError, match="at most") as info:
+        read_world_config(write(folder, "huge.toml", text))
+    assert info.value.field == field
