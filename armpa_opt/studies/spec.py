@@ -83,6 +83,7 @@ class QuickSpec(_Strict):
     """A small version of the study for tests and quick looks (``--quick``)."""
 
     replicates: int | None = Field(None, ge=1, le=100_000)
+    formulation: str | None = None
     factors: dict[str, list[Any]] = Field(default_factory=dict)
     sampled: dict[str, tuple[int, int]] = Field(default_factory=dict)
     settings: dict[str, dict[str, Any]] = Field(default_factory=dict)
@@ -160,6 +161,7 @@ class StudySpec(_Strict):
         data = self.model_dump()
         data.update(
             replicates=q.replicates or self.replicates,
+            formulation=q.formulation or self.formulation,
             factors={**self.factors, **q.factors},
             sampled={**self.sampled, **q.sampled},
             settings=settings,
@@ -292,7 +294,7 @@ def check_spec(spec: StudySpec) -> None:
     if missing:
         raise ConfigError(f"factors.{missing[0]}", f"task {task.name!r} needs this factor")
     for i, metric in enumerate(spec.metrics):
-        if metric not in task.metrics:
+        if task.metrics is not None and metric not in task.metrics:
             raise ConfigError(
                 f"metrics[{i}]",
                 f"unknown metric {metric!r} of task {task.name!r}; known: "

@@ -44,6 +44,8 @@ def _scenario_problem(cell: CellInput, name: str, seed: int):
         if isinstance(loaded, ScenarioConfig) and loaded.name == name:
             base = loaded
     over = {k: cell.param(k) for k in SCENARIO_OVERRIDES if cell.param(k) is not None}
+    if cell.param("noise") is not None:  # one noise level: the range collapses onto it
+        over["noise_min"] = over["noise_max"] = float(cell.param("noise"))
     if "noise_max" in over and "noise_min" not in over:
         over["noise_min"] = min(base.noise_min, over["noise_max"])
     config = ScenarioConfig.model_validate({**base.model_dump(), **over})
@@ -78,6 +80,7 @@ class MotionLeg(Task):
         "solver": "motion solver",
         "time_limit": "wall-clock limit per solve, s",
         **{k: f"scenario override: {k}" for k in SCENARIO_OVERRIDES},
+        "noise": "the current's random-walk noise (noise_min = noise_max)",
         "k": "Zermelo shear rate, 1/s",
         "distance": "Zermelo leg length D, m",
         "depth": "Zermelo leg depth, m",
