@@ -1,0 +1,88 @@
+"""A killed runner or worker loses at most the cells in flight; --resume runs exactly those."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import time
+
+from armpa_opt.cli.testing import installed_script, run_installed
+from armpa_opt.studies import Store, load_spec, plan_cells, run_study
+
+from .conftest import stable_rows
+
+
+def _count(path) -> int:
+    try:
+        conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=5)
+        try:
+            return conn.execute("SELECT COUNT(*) FROM cells").fetchone()[0]
+        finally:
+            conn.close()
+    except sqlite3.Error:
+        return 0
+
+
+def _slow_spec(write_spec):
+    text = write_spec().read_text().replace("[factors]", "[options]\nsleep = 0.15\n[factors]")
+    return write_spec(text.replace("{", "{{").replace("}", "}}"), name="slow.toml")
+
+
+def test_sigkill_runner_then_resume(write_spec, tmp_path):
+    spec_file = _slow_spec(write_spec)
+    spec = load_spec(spec_file)
+    store = tmp_path / "killed.sqlite"
+    proc = subprocess.Popen([str(installed_script()), "study", "run", str(spec_file),
+                             "--store", str(store)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while _count(store) < 4 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    done = _count(store)
+    assert 4 <= done < 18
+    # not resumed: a clear refusal, nothing lost
+    res = run_installed("study", "run", str(spec_file), "--store", str(store))
+    assert res.returncode == 2 and "--resume" in res.stderr
+    res = run_installed("study", "run", str(spec_file), "--store", str(store), "--resume")
+    assert res.returncode == 0, res.stderr
+    assert f"ran {18 - done} cells" in res.stdout
+    with Store.for_reading(store) as s:
+        keys = [c.key for c in s.cells()]
+    assert sorted(keys) == sorted(c.key for c in plan_cells(spec))  # each cell once
+    run_study(spec, tmp_path / "clean.sqlite")
+    assert stable_rows(store) == stable_rows(tmp_path / "clean.sqlite")
+
+
+def test_killed_pool_worker_is_replaced_and_its_cells_rerun(write_spec, tmp_path):
+    marker = tmp_path / "killed-once"
+    text = write_spec().read_text().replace(
+        "[factors]", f'[options]\nkill_marker = "{marker}"\nkill_key = 1.0\n[factors]')
+    spec = load_spec(write_spec(text.replace("{", "{{").replace("}", "}}"), name="k.toml"))
+    summary = run_study(spec, tmp_path / "k.sqlite", workers=2)
+    assert marker.exists()  # a worker really died
+    assert summary.complete and summary.run == 18 and summary.failed == 0
+    clean = load_spec(write_spec())
+    run_study(clean, tmp_path / "clean.sqlite")
+    assert stable_rows(tmp_path / "k.sqlite") == stable_rows(tmp_path / "clean.sqlite")
+
+
+def test_two_runners_on_one_store(write_spec, tmp_path):
+    spec_file = _slow_spec(write_spec)
+    store = tmp_path / "shared.sqlite"
+    proc = subprocess.Popen([str(installed_script()), "study", "run", str(spec_file),
+                             "--store", str(store)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while _count(store) < 1 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    second = run_installed("study", "run", str(spec_file), "--store", str(store), "--resume")
+    assert second.returncode == 2
+    assert f"being written by another runner (pid {proc.pid}" in second.stderr
+    assert proc.wait(timeout=120) == 0
+    with Store.for_reading(store) as s:
+        keys = [c.key for c in s.cells()]
+    assert len(keys) == len(set(keys)) == 18
