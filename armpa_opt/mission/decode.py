@@ -8,8 +8,9 @@ backtracks depth-first (in key order), so the decoded route is always a
 structurally valid S-D route whenever D is reachable. Every simple S-D path is
 the decoding of some key vector (see :func:`encode`).
 
-:func:`decode_batch` runs the depth-first walk for a whole population at once
-with numpy (one step of every walk per iteration, at most 2k iterations).
+:func:`decode_batch` runs the depth-first walk for a whole population at once:
+compiled with numba where available, otherwise with numpy (one step of every
+walk per iteration, at most 2k iterations); both give the same routes.
 """
 
 from __future__ import annotations
@@ -68,6 +69,23 @@ def decode_batch(network: OperationNetwork, keys: np.ndarray) -> tuple[np.ndarra
         ``routes[i, :lengths[i]]``; entries past the length are meaningless.
     """
     keys = _check_keys(network, np.atleast_2d(np.asarray(keys, dtype=float)))
+    from armpa_opt.world import _kernels
+
+    if _kernels.enabled():
+        from armpa_opt.mission._decode_kernel import decode_walks
+
+        adj = np.ascontiguousarray(network.adjacency, dtype=np.bool_)
+        routes, lengths, ok = decode_walks(adj, np.ascontiguousarray(keys), int(network.start),
+                                           int(network.end))
+        if not ok:
+            raise InputError("end is not reachable from start")
+        return routes, lengths
+    return _decode_batch_numpy(network, keys)
+
+
+def _decode_batch_numpy(network: OperationNetwork, keys: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """The numpy walk of :func:`decode_batch` (reference for the compiled one)."""
     n, k = keys.shape
     adj = network.adjacency
     s, d = network.start, network.end

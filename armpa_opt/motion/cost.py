@@ -144,5 +144,21 @@ def evaluate(problem: LegProblem, X: np.ndarray) -> Evaluation:
 
 
 def cost(problem: LegProblem, X: np.ndarray) -> np.ndarray:
-    """Path cost (6-14) of each row of ``X``: ``(pop, 3n)`` → ``(pop,)``."""
+    """Path cost (6-14) of each row of ``X``: ``(pop, 3n)`` → ``(pop,)``.
+
+    Uses the compiled kernel of :mod:`armpa_opt.motion._fastcost` where it applies
+    (numba installed, not switched off, a steady or vortex field, finite input);
+    otherwise, and always in :func:`reference_cost`, the numpy code of
+    :func:`evaluate`. Both give the same values to rounding.
+    """
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    from armpa_opt.motion import _fastcost
+
+    if _fastcost.supported(problem) and np.isfinite(X).all():
+        return _fastcost.path_costs(problem, X)
+    return evaluate(problem, X).cost
+
+
+def reference_cost(problem: LegProblem, X: np.ndarray) -> np.ndarray:
+    """Path cost (6-14) by the numpy reference code alone (what :func:`cost` must equal)."""
     return evaluate(problem, X).cost

@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from armpa_opt.core.errors import ConfigError, InputError
-from armpa_opt.motion.cost import CostWeights, evaluate
+from armpa_opt.motion.cost import CostWeights
+from armpa_opt.motion.cost import cost as path_cost
 from armpa_opt.motion.kinematics import MODELS
 from armpa_opt.motion.spline import SplineBasis
 from armpa_opt.world.current import CurrentField, NoCurrent
@@ -115,7 +116,7 @@ class LegProblem:
 
     def cost(self, X: np.ndarray) -> np.ndarray:
         """Path cost (6-14) of a population ``(pop, 3n)`` → ``(pop,)``."""
-        return evaluate(self, np.atleast_2d(X)).cost
+        return path_cost(self, X)
 
     def replace(self, **changes: Any) -> LegProblem:
         """A copy with some fields changed (e.g. a new start and time for re-planning)."""

@@ -327,6 +327,18 @@ class VortexCurrent(CurrentField):
 
     # ---------------------------------------------------------------- evaluation
     def _velocity(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
+        from armpa_opt.world import _kernels
+
+        if _kernels.enabled():
+            shape = pts.shape[:-1]
+            flat = np.ascontiguousarray(pts.reshape(-1, 3))
+            kk = np.atleast_1d(np.asarray(self.snapshot_index(t.reshape(-1)), dtype=np.int64))
+            tab = _kernels.cached_vortex_tables(self)
+            return _kernels.vortex_velocity(flat, kk, *tab[:6]).reshape(shape + (3,))
+        return self._velocity_numpy(pts, t)
+
+    def _velocity_numpy(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The numpy reference evaluation (what the compiled kernel must equal)."""
         shape = pts.shape[:-1]
         flat = pts.reshape(-1, 3)
         tt = t.reshape(-1)

@@ -195,9 +195,16 @@ class ObstacleSet(Sequence[Obstacle]):
             InputError: If ``points`` or ``t`` contain NaN or have incompatible shapes.
         """
         pts = as_points(points, 3, "points")
-        as_times(t, pts.shape[:-1], "t")
+        times = as_times(t, pts.shape[:-1], "t")
         if not self._obs:
             return np.full(pts.shape[:-1], np.inf)
+        from armpa_opt.world import _kernels
+
+        if _kernels.enabled() and np.isfinite(times).all():
+            tab = _kernels.cached_obstacle_tables(self)
+            flat = np.ascontiguousarray(pts.reshape(-1, 3))
+            tt = np.ascontiguousarray(np.broadcast_to(times, pts.shape[:-1]).reshape(-1))
+            return _kernels.obstacle_clearance(flat, tt, *tab).reshape(pts.shape[:-1])
         return self.distances(pts, t).min(axis=0)
 
 

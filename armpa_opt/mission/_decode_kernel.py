@@ -1,0 +1,52 @@
+"""Compiled depth-first priority decoding (private; see :mod:`armpa_opt.mission.decode`).
+
+The same walk as :func:`armpa_opt.mission.decode.decode_batch`, one key vector
+after another: step to the unvisited neighbour of highest key (the first such
+node on ties, as ``argmax``), backtrack one node at a dead end.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armpa_opt.world._kernels import jit
+
+
+@jit
+def decode_walks(adj, keys, s, d):
+    """``(routes, lengths, ok)``; ``ok`` is False when a walk ran out of nodes."""
+    n, k = keys.shape
+    stack = np.zeros((n, k), dtype=np.int64)
+    depth = np.ones(n, dtype=np.int64)
+    visited = np.zeros(k, dtype=np.bool_)
+    for i in range(n):
+        visited[:] = False
+        visited[s] = True
+        stack[i, 0] = s
+        cur = s
+        dep = 1
+        for _ in range(2 * k + 1):
+            if cur == d:
+                break
+            # argmax of the scores (key of an unvisited neighbour, -inf otherwise)
+            best = 0
+            best_score = -np.inf
+            first = True
+            for j in range(k):
+                score = keys[i, j] if (adj[cur, j] and not visited[j]) else -np.inf
+                if first or score > best_score:
+                    best = j
+                    best_score = score
+                    first = False
+            if adj[cur, best] and not visited[best]:
+                stack[i, dep] = best
+                dep += 1
+                visited[best] = True
+                cur = best
+            else:  # dead end: backtrack one node
+                dep -= 1
+                if dep == 0:
+                    return stack, depth, False
+                cur = stack[i, dep - 1]
+        depth[i] = dep
+    return stack, depth, True
