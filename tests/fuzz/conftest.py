@@ -1,20 +1,10 @@
-"""Shared pieces of the loader fuzz tests: a reproducible profile and an example tally."""
+"""The loader fuzz tests' example tally, reported at the end of the run."""
 
 from __future__ import annotations
 
 from collections import Counter
 
 import pytest
-from hypothesis import HealthCheck, settings
-
-# derandomised: CI runs the same examples every time; no deadline on a shared machine
-settings.register_profile(
-    "fuzz",
-    derandomize=True,
-    deadline=None,
-    database=None,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-)
 
 EXAMPLES: Counter[str] = Counter()
 """Examples run per fuzz test (outcome ``loaded`` / ``rejected`` per loader)."""

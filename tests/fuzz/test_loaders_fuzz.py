@@ -6,8 +6,8 @@ values replaced by wrong types, NaN/inf, negative or huge numbers, with keys
 removed or added). Whatever the input, the loader returns a value or raises
 :class:`ArmpaError`; an ``InputError`` about a file names that file.
 
-The examples are derandomised (the ``fuzz`` profile of ``conftest.py``) so that
-every run tries the same inputs.
+The examples are derandomised (:func:`fuzz`) so that every run tries the same
+inputs; ``conftest.py`` counts them and prints the total at the end of the run.
 """
 
 from __future__ import annotations
@@ -23,16 +23,20 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from armpa_opt.core.errors import ArmpaError, InputError
 
-settings.load_profile("fuzz")
-
 FORMULATIONS = Path(__file__).parents[2] / "formulations"
 N = 200
 """Examples per fuzz test."""
+
+
+def fuzz(max_examples: int = N) -> settings:
+    """Derandomised settings: every run tries the same inputs; no deadline on a shared machine."""
+    return settings(max_examples=max_examples, derandomize=True, deadline=None, database=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
 # ---------------------------------------------------------------- helpers
@@ -218,25 +222,25 @@ def test_network_base_document_loads(folder, tally):
     assert net is not None and net.n_nodes == 4 and net.n_tasks == 1
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(data=RAW)
 def test_network_raw_bytes(folder, tally, data):
     _load_network(tally, folder, data)
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(value=JSON_VALUES)
 def test_network_any_json_value(folder, tally, value):
     _load_network(tally, folder, json.dumps(value))
 
 
-@settings(max_examples=N * 2)
+@fuzz(N * 2)
 @given(doc=mutated(NETWORK))
 def test_network_mutated_document(folder, tally, doc):
     _load_network(tally, folder, json.dumps(doc))
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(cut=st.integers(0, len(json.dumps(NETWORK))))
 def test_network_truncated(folder, tally, cut):
     net = _load_network(tally, folder, json.dumps(NETWORK)[:cut])
@@ -260,7 +264,7 @@ def test_orienteering_base_document_loads(folder, tally):
     assert net is not None and net.n_nodes == 4 and net.budget == 20.0
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(data=RAW)
 def test_orienteering_raw_bytes(folder, tally, data):
     _load_op(tally, folder, data)
@@ -293,7 +297,7 @@ def orienteering_rows(draw) -> list[list[str]]:
     return rows
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(rows=st.one_of(orienteering_rows(),
                       st.lists(st.lists(NUMBER_TOKENS, max_size=4), max_size=8)),
        chao=st.booleans())
@@ -335,19 +339,19 @@ def test_world_base_document_loads(folder, tally):
     assert world is not None and world.grid.shape == (40, 40)
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(data=st.one_of(RAW, TOML_BITS.map(str.encode)))
 def test_world_raw(folder, tally, data):
     _read_world(tally, folder, data)
 
 
-@settings(max_examples=N * 2)
+@fuzz(N * 2)
 @given(doc=mutated(WORLD))
 def test_world_config_mutated(folder, tally, doc):
     _read_world(tally, folder, to_toml(doc))
 
 
-@settings(max_examples=N // 2)
+@fuzz(N // 2)
 @given(section=st.sampled_from(["current", "obstacles", "vehicle"]), data=st.data())
 def test_world_build_mutated(folder, tally, section, data):
     """Whole worlds are built from configs whose map stays small (building is the slow part)."""
@@ -376,13 +380,13 @@ def test_mission_base_document_loads(folder, tally):
     assert f is not None and f.objective == "book"
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(data=st.one_of(RAW, TOML_BITS.map(str.encode)))
 def test_mission_formulation_raw(folder, tally, data):
     _load_formulation(tally, folder, data)
 
 
-@settings(max_examples=N * 2)
+@fuzz(N * 2)
 @given(doc=mutated(MISSION))
 def test_mission_formulation_mutated(folder, tally, doc):
     _load_formulation(tally, folder, to_toml(doc))
@@ -404,13 +408,13 @@ def test_armpa_base_document_loads(folder, tally):
     assert _read_armpa(tally, folder, to_toml(ARMPA)) is not None
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(data=st.one_of(RAW, TOML_BITS.map(str.encode)))
 def test_armpa_config_raw(folder, tally, data):
     _read_armpa(tally, folder, data)
 
 
-@settings(max_examples=N * 2)
+@fuzz(N * 2)
 @given(doc=mutated(ARMPA))
 def test_armpa_config_mutated(folder, tally, doc):
     _read_armpa(tally, folder, to_toml(doc))
@@ -432,16 +436,45 @@ def test_scenario_base_document_loads(folder, tally):
     assert _load_scenario(tally, folder, to_toml(SCENARIO)) is not None
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(data=st.one_of(RAW, TOML_BITS.map(str.encode)))
 def test_scenario_raw(folder, tally, data):
     _load_scenario(tally, folder, data)
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(doc=mutated(SCENARIO))
 def test_scenario_mutated(folder, tally, doc):
     _load_scenario(tally, folder, to_toml(doc))
+
+
+# ---------------------------------------------------------------- study spec TOML
+
+STUDY = tomllib.loads((FORMULATIONS.parent / "studies" / "ch5_montecarlo.toml").read_text(
+    encoding="utf-8"))
+
+
+def _load_study(tally, folder: Path, text: str | bytes):
+    from armpa_opt.studies.spec import load_spec
+
+    p = write(folder, "study.toml", text)
+    return outcome(tally, "studies.load_spec", lambda: load_spec(p), p)
+
+
+def test_study_base_document_loads(folder, tally):
+    assert _load_study(tally, folder, to_toml(STUDY)) is not None
+
+
+@fuzz(N // 2)
+@given(data=st.one_of(RAW, TOML_BITS.map(str.encode)))
+def test_study_raw(folder, tally, data):
+    _load_study(tally, folder, data)
+
+
+@fuzz(N)
+@given(doc=mutated(STUDY))
+def test_study_mutated(folder, tally, doc):
+    _load_study(tally, folder, to_toml(doc))
 
 
 # ---------------------------------------------------------------- map files (.npz) and images
@@ -460,7 +493,7 @@ def _load_grid(tally, folder: Path, data: bytes):
     return outcome(tally, "world.GridMap.load", lambda: GridMap.load(p), p)
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(data=RAW)
 def test_grid_raw_bytes(folder, tally, data):
     _load_grid(tally, folder, data)
@@ -480,7 +513,7 @@ VALUES = st.tuples(st.integers(1, 6), st.integers(1, 6)).flatmap(
                            max_size=shape[0] * shape[1]).map(lambda v: np.reshape(v, shape)))
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(values=st.one_of(VALUES, ARRAYS),
        origin=st.one_of(st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4)).map(np.array),
                         ARRAYS),
@@ -514,13 +547,13 @@ def _read_image(tally, folder: Path, data: bytes, name: str = "map.png"):
     return outcome(tally, "world.imagemap.read_image", lambda: read_image(p), p)
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(data=RAW, name=st.sampled_from(["map.png", "map.jpg", "map.gif", "map"]))
 def test_image_raw_bytes(folder, tally, data, name):
     _read_image(tally, folder, data, name)
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(cut=st.integers(0, len(PNG)), flips=st.lists(
     st.tuples(st.integers(0, len(PNG) - 1), st.integers(0, 255)), max_size=4))
 def test_image_damaged_png(folder, tally, cut, flips):
@@ -587,7 +620,7 @@ SET_ITEMS = st.one_of(
 )
 
 
-@settings(max_examples=N)
+@fuzz(N)
 @given(items=st.lists(SET_ITEMS, max_size=4))
 def test_cli_set_values(tally, items):
     from armpa_opt.cli.common import parse_set
