@@ -1,0 +1,429 @@
+"""Performance benchmark of issue 11: every row as median and IQR over seeds.
+
+Comparisons are measured side by side in one process (A and B alternating),
+and reported as ratios. CPU times are process times (``time.process_time``);
+whole missions run as child processes whose CPU time and peak memory come
+from the operating system's accounting of the finished child.
+
+Functions ``bench_*`` return rows (dicts); :func:`render` turns rows into the
+markdown page; :func:`run_all` runs the set of the full or quick mode.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+COMMAND = "python -m armpa_opt.bench perf"
+ROWS = (
+    "path cost",
+    "motion de",
+    "motion peers",
+    "nlp-ipopt",
+    "mission solvers",
+    "priority decoding",
+    "cp-sat 50 nodes",
+    "whole mission",
+    "parallel throughput",
+    "numba cold/warm",
+)
+
+
+# ---------------------------------------------------------------- helpers
+def _stats(values: list[float]) -> dict[str, float]:
+    a = np.asarray(values, dtype=float)
+    if a.size == 0:
+        return {"median": float("nan"), "q1": float("nan"), "q3": float("nan"), "n": 0}
+    q1, med, q3 = np.percentile(a, [25, 50, 75])
+    return {"median": float(med), "q1": float(q1), "q3": float(q3), "n": int(a.size)}
+
+
+def _row(row: str, variant: str, unit: str, values: list[float], target: str = "",
+         **extra: object) -> dict:
+    return {"row": row, "variant": variant, "unit": unit, **_stats(values), "target": target,
+            **extra}
+
+
+@contextlib.contextmanager
+def _numba(enabled: bool) -> Iterator[None]:
+    from armpa_opt.world import _kernels
+
+    old = _kernels.ENABLED
+    _kernels.ENABLED = enabled and _kernels.AVAILABLE
+    try:
+        yield
+    finally:
+        _kernels.ENABLED = old
+
+
+def _cpu(fn: Callable[[], object], reps: int = 1) -> float:
+    t = time.process_time()
+    for _ in range(reps):
+        fn()
+    return (time.process_time() - t) / reps
+
+
+def _leg(seed: int):
+    from armpa_opt.motion.scenarios import build_scenario
+
+    return build_scenario("ch6-s2", seed=seed).problem()
+
+
+# ---------------------------------------------------------------- motion layer
+def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[dict]:
+    """µs per path evaluation on ch6-s2 legs: compiled kernel vs the numpy reference."""
+    from armpa_opt.motion.cost import cost, reference_cost
+
+    fast, ref, ratio, err = [], [], [], []
+    for seed in seeds:
+        p = _leg(seed)
+        rng = np.random.default_rng(seed)
+        X = p.lower + rng.random((pop, p.n_var)) * (p.upper - p.lower)
+        cost(p, X)  # compile / load
+        a, b = [], []
+        for _ in range(3):  # alternate A B A B ...
+            a.append(_cpu(lambda: cost(p, X), reps))
+            b.append(_cpu(lambda: reference_cost(p, X), max(reps // 10, 1)))
+        fa, fb = min(a) / pop * 1e6, min(b) / pop * 1e6
+        fast.append(fa)
+        ref.append(fb)
+        ratio.append(fb / fa)
+        ca, cb = cost(p, X), reference_cost(p, X)
+        fin = np.isfinite(cb)
+        err.append(float(np.max(np.abs(ca[fin] - cb[fin]) / np.abs(cb[fin]))))
+    return [
+        _row("path cost", "compiled", "µs/path", fast, "≤ 20 µs/path, ≥ 10× today"),
+        _row("path cost", "numpy reference", "µs/path", ref),
+        _row("path cost", "speed-up (numpy/compiled)", "×", ratio, "≥ 10×"),
+        _row("path cost", "max relative difference", "", err, "≤ 1e-9"),
+    ]
+
+
+def _motion(name: str, problem, seed: int, **settings):
+    from armpa_opt.motion.solvers import get_solver
+
+    solver = get_solver(name, **settings)
+    t = time.process_time()
+    res = solver.solve(problem, seed=seed)
+    return time.process_time() - t, res
+
+
+def _evals_to_reach(res, target: float, pop: int) -> float:
+    hist = list(res.stats.history)
+    for i, h in enumerate(hist):
+        if h <= target:
+            return float((i + 1) * pop)
+    return float("nan")
+
+
+def bench_motion(seeds: list[int], peers: tuple[str, ...] = ("scipy-de", "pymoo-de", "pso"),
+                 pop: int = 120, iterations: int = 100, numpy_seeds: int = 1) -> list[dict]:
+    """Motion DE at book settings per ch6-s2 leg, and its peers on the same fast cost."""
+    rows: list[dict] = []
+    de_cpu, de_np, de_ratio = [], [], []
+    per: dict[str, dict[str, list[float]]] = {
+        n: {"cpu": [], "ratio": [], "evals": [], "evals_ratio": []} for n in peers}
+    for i, seed in enumerate(seeds):
+        p = _leg(seed)
+        p.cost(p.straight()[None])
+        t_de, r_de = _motion("de", p, seed, pop_size=pop, iterations=iterations)
+        de_cpu.append(t_de)
+        if i < numpy_seeds:
+            with _numba(False):
+                t_np, r_np = _motion("de", _leg(seed), seed, pop_size=pop,
+                                     iterations=iterations)
+            de_np.append(t_np)
+            de_ratio.append(t_np / t_de)
+            if abs(r_np.objective - r_de.objective) > 1e-9 * abs(r_de.objective):
+                rows.append({"row": "motion de", "variant": "numpy and compiled outcomes differ",
+                             "unit": "", **_stats([r_np.objective - r_de.objective])})
+        results = {"de": r_de}
+        for name in peers:
+            t, r = _motion(name, p, seed, pop_size=pop, iterations=iterations)
+            per[name]["cpu"].append(t)
+            per[name]["ratio"].append(t / t_de)
+            results[name] = r
+        target = max(r.objective for r in results.values())  # all reach the worst final
+        e_de = _evals_to_reach(r_de, target, pop)
+        for name in peers:
+            e = _evals_to_reach(results[name], target, pop)
+            per[name]["evals"].append(e)
+            per[name]["evals_ratio"].append(e / e_de if e_de else float("nan"))
+    rows.append(_row("motion de", "compiled cost", "s CPU/leg", de_cpu, "≤ 0.3 s"))
+    if de_np:
+        rows.append(_row("motion de", "numpy reference cost", "s CPU/leg", de_np))
+        rows.append(_row("motion de", "speed-up (numpy/compiled)", "×", de_ratio))
+    for name in peers:
+        d = per[name]
+        rows.append(_row("motion peers", f"{name}", "s CPU/leg", d["cpu"],
+                         note=f"equal budget {pop}×{iterations}"))
+        rows.append(_row("motion peers", f"{name} / de CPU time", "×", d["ratio"]))
+        rows.append(_row("motion peers", f"{name} evaluations to reach the worst final cost",
+                         "evals", d["evals"]))
+        rows.append(_row("motion peers", f"{name} / de evaluations to that cost", "×",
+                         d["evals_ratio"]))
+    return rows
+
+
+def bench_nlp(seeds: list[int]) -> list[dict]:
+    """``nlp-ipopt`` with its default starts per ch6-s2 leg (CPU seconds)."""
+    cpu = []
+    for seed in seeds:
+        t, _ = _motion("nlp-ipopt", _leg(seed), seed)
+        cpu.append(t)
+    return [_row("nlp-ipopt", "default starts", "s CPU/leg", cpu, "≤ 2 s")]
+
+
+# ---------------------------------------------------------------- mission layer
+def _network(seed: int, n_nodes: int = 50):
+    from armpa_opt import generate_network
+
+    return generate_network(n_nodes, seed=seed)
+
+
+def bench_mission(seeds: list[int], pop: int = 70, iterations: int = 100) -> list[dict]:
+    """Mission DE/PSO/BBO at book settings on 50-node networks (CPU s per solve)."""
+    from armpa_opt import solve_mission
+
+    rows = []
+    for name in ("de", "pso", "bbo"):
+        cpu = []
+        for seed in seeds:
+            net = _network(seed)
+            t = time.process_time()
+            solve_mission(net, name, seed=seed, pop_size=pop, iterations=iterations)
+            cpu.append(time.process_time() - t)
+        rows.append(_row("mission solvers", name, "s CPU/solve", cpu, "≤ 0.1 s"))
+    return rows
+
+
+def bench_decode(seeds: list[int], n: int = 2000) -> list[dict]:
+    """Priority decoding throughput at 50 nodes: compiled vs numpy walk."""
+    from armpa_opt.mission.decode import _decode_batch_numpy, decode_batch
+
+    fast, ref, ratio = [], [], []
+    for seed in seeds:
+        net = _network(seed)
+        keys = np.random.default_rng(seed).uniform(-100, 100, (n, net.n_nodes))
+        decode_batch(net, keys[:2])
+        a = min(_cpu(lambda: decode_batch(net, keys)) for _ in range(3))
+        b = min(_cpu(lambda: _decode_batch_numpy(net, keys)) for _ in range(3))
+        fast.append(n / a)
+        ref.append(n / b)
+        ratio.append(b / a)
+    return [
+        _row("priority decoding", "compiled", "routes/s", fast, "≥ 1e5 routes/s"),
+        _row("priority decoding", "numpy walk", "routes/s", ref),
+        _row("priority decoding", "speed-up", "×", ratio),
+    ]
+
+
+def bench_cpsat(seeds: list[int], time_limit: float = 30.0) -> list[dict]:
+    """CP-SAT on 50-node networks (wall seconds to a proven optimum)."""
+    from armpa_opt import solve_mission
+
+    wall, proven = [], []
+    for seed in seeds:
+        net = _network(seed)
+        t = time.perf_counter()
+        res = solve_mission(net, "milp-cpsat", seed=seed, time_limit=time_limit)
+        wall.append(time.perf_counter() - t)
+        proven.append(float(res.status.value == "optimal"))
+    return [_row("cp-sat 50 nodes", "milp-cpsat", "s wall", wall, "≤ 2 s",
+                 note=f"proven optimal in {int(sum(proven))}/{len(proven)}")]
+
+
+# ---------------------------------------------------------------- whole missions
+def _child(args: list[str], env: dict | None = None) -> tuple[float, float, float]:
+    """Run a child; return (CPU s, wall s, peak RSS MB) from its own accounting."""
+    t = time.perf_counter()
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env=env)
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    wall = time.perf_counter() - t
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)} exited with {proc.returncode}")
+    return usage.ru_utime + usage.ru_stime, wall, usage.ru_maxrss / 1024.0
+
+
+def _run_args(seed: int, config: str, out: str) -> list[str]:
+    return [sys.executable, "-m", "armpa_opt.cli.main", "run", "--config", config, "--seed",
+            str(seed), "--json", "-o", out]
+
+
+def bench_whole_mission(seeds: list[int], config: str = "armpa_ch7") -> list[dict]:
+    """``armpa run`` (DE × DE) as a child process per seed: CPU, wall, peak RSS."""
+    cpu, wall, rss = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in seeds:
+            c, w, r = _child(_run_args(seed, config, tmp))
+            cpu.append(c)
+            wall.append(w)
+            rss.append(r)
+    return [
+        _row("whole mission", f"{config} CPU", "s CPU/mission", cpu, "≤ 10 s"),
+        _row("whole mission", f"{config} wall", "s wall/mission", wall),
+        _row("whole mission", f"{config} peak RSS", "MB", rss, "≤ 400 MB"),
+    ]
+
+
+def _mission_job(args: tuple[int, str, str]) -> float:
+    seed, config, out = args
+    return _child(_run_args(seed, config, out))[0]
+
+
+def bench_parallel(seeds: list[int], config: str = "armpa_ch7", repeats: int = 1
+                   ) -> list[dict]:
+    """A batch of missions with 1 and 2 worker processes (wall time ratio)."""
+    ratios, w1s, w2s = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        jobs = [(s, config, tmp) for s in seeds]
+        for _ in range(repeats):
+            walls = {}
+            for workers in (1, 2):
+                t = time.perf_counter()
+                with ProcessPoolExecutor(workers) as pool:
+                    list(pool.map(_mission_job, jobs))
+                walls[workers] = time.perf_counter() - t
+            w1s.append(walls[1])
+            w2s.append(walls[2])
+            ratios.append(walls[1] / walls[2])
+    return [
+        _row("parallel throughput", f"1 worker, {len(seeds)} missions", "s wall", w1s),
+        _row("parallel throughput", f"2 workers, {len(seeds)} missions", "s wall", w2s),
+        _row("parallel throughput", "speed-up (1 → 2 workers)", "×", ratios, "≥ 1.7×"),
+    ]
+
+
+_FIRST_CALL = (
+    "import time; from armpa_opt.motion.scenarios import build_scenario; "
+    "p = build_scenario('ch6-s2', seed=1).problem(); t = time.process_time(); "
+    "p.cost(p.straight()[None]); print(time.process_time() - t)"
+)
+
+
+def bench_numba_cold_warm(repeats: int = 1) -> list[dict]:
+    """First path-cost call in a fresh process: empty numba cache (cold) vs cached (warm)."""
+    cold, warm = [], []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as cache:
+            env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+            for bucket in (cold, warm):
+                out = subprocess.run([sys.executable, "-c", _FIRST_CALL], env=env,
+                                     capture_output=True, text=True, check=True)
+                bucket.append(float(out.stdout.strip().splitlines()[-1]))
+    return [
+        _row("numba cold/warm", "cold (compile)", "s CPU first call", cold),
+        _row("numba cold/warm", "warm (disk cache)", "s CPU first call", warm),
+    ]
+
+
+# ---------------------------------------------------------------- the page
+def machine() -> dict[str, str]:
+    """Machine, core count and package versions."""
+    info = {"machine": platform.machine(), "processor": platform.processor() or "?",
+            "system": f"{platform.system()} {platform.release()}",
+            "cores": str(os.cpu_count()), "python": platform.python_version()}
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                info["processor"] = line.split(":", 1)[1].strip()
+                break
+    for pkg in ("armpa_opt", "numpy", "scipy", "numba", "casadi", "pymoo", "ortools"):
+        try:
+            info[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            info[pkg] = "not installed"
+    return info
+
+
+def run_all(quick: bool = False) -> list[dict]:
+    """Every row of the issue: the full set, or a small smoke set (``quick``)."""
+    seeds = [1, 2] if quick else [1, 2, 3, 4, 5]
+    rows: list[dict] = []
+    rows += bench_path_cost(seeds[:1] if quick else seeds, reps=2 if quick else 20)
+    if quick:
+        rows += bench_motion([1], peers=("scipy-de",), pop=20, iterations=5, numpy_seeds=1)
+        rows.append(_row("nlp-ipopt", "not run in --quick", "s CPU/leg", []))
+        rows += bench_mission([1], pop=10, iterations=5)
+    else:
+        rows += bench_motion(seeds, numpy_seeds=2)
+        rows += bench_nlp(seeds[:2])
+        rows += bench_mission(seeds)
+    rows += bench_decode(seeds[:1], n=200 if quick else 5000)
+    rows += bench_cpsat(seeds[:1] if quick else seeds, time_limit=10.0 if quick else 30.0)
+    mission_seeds = [0] if quick else list(range(10))
+    config = "armpa_quick" if quick else "armpa_ch7"
+    rows += bench_whole_mission(mission_seeds, config)
+    rows += bench_parallel([0, 1] if quick else [0, 1, 2, 3], config)
+    rows += bench_numba_cold_warm()
+    return rows
+
+
+def _fmt(v: float) -> str:
+    if v != v:  # nan
+        return "–"
+    a = abs(v)
+    if a == 0:
+        return "0"
+    if a >= 1e4 or a < 1e-3:
+        return f"{v:.3g}"
+    return f"{v:.3g}" if a < 100 else f"{v:.0f}"
+
+
+def render(rows: list[dict], info: dict[str, str], command: str = COMMAND) -> str:
+    """The markdown page of ``rows``."""
+    lines = [
+        "# Performance",
+        "",
+        f"Regenerate with `{command}` (add `--quick` for a smoke run). Medians and",
+        "interquartile ranges over seeds; each comparison was measured side by side in",
+        "the same run and is given as a ratio. CPU times are process times; whole",
+        "missions run as child processes measured by the operating system.",
+        "",
+        "## Machine",
+        "",
+        ", ".join(f"{k}: {v}" for k, v in info.items()),
+        "",
+        "## Results",
+        "",
+        "| row | variant | median | IQR | unit | n | target | note |",
+        "|---|---|---:|---|---|---:|---|---|",
+    ]
+    for r in rows:
+        iqr = f"{_fmt(r['q1'])}–{_fmt(r['q3'])}" if r["n"] else "–"
+        lines.append(f"| {r['row']} | {r['variant']} | {_fmt(r['median'])} | {iqr} | "
+                     f"{r['unit']} | {r['n']} | {r.get('target', '')} | {r.get('note', '')} |")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m armpa_opt.bench")
+    parser.add_argument("benchmark", choices=["perf"])
+    parser.add_argument("--quick", action="store_true", help="small smoke run")
+    parser.add_argument("--out", default="docs/performance.md", help="markdown page to write")
+    parser.add_argument("--json", default=None, help="also write the rows as JSON")
+    args = parser.parse_args(argv)
+    rows = run_all(quick=args.quick)
+    command = COMMAND + (" --quick" if args.quick else "")
+    Path(args.out).write_text(render(rows, machine(), command), encoding="utf-8")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1), encoding="utf-8")
+    print(f"wrote {args.out}")
+    return 0
