@@ -16,7 +16,6 @@ import contextlib
 import json
 import os
 import platform
-import resource
 import subprocess
 import sys
 import tempfile
@@ -96,8 +95,8 @@ def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[di
         cost(p, X)  # compile / load
         a, b = [], []
         for _ in range(3):  # alternate A B A B ...
-            a.append(_cpu(lambda: cost(p, X), reps))
-            b.append(_cpu(lambda: reference_cost(p, X), max(reps // 10, 1)))
+            a.append(_cpu(lambda p=p, X=X: cost(p, X), reps))
+            b.append(_cpu(lambda p=p, X=X: reference_cost(p, X), max(reps // 10, 1)))
         fa, fb = min(a) / pop * 1e6, min(b) / pop * 1e6
         fast.append(fa)
         ref.append(fb)
@@ -220,8 +219,8 @@ def bench_decode(seeds: list[int], n: int = 2000) -> list[dict]:
         net = _network(seed)
         keys = np.random.default_rng(seed).uniform(-100, 100, (n, net.n_nodes))
         decode_batch(net, keys[:2])
-        a = min(_cpu(lambda: decode_batch(net, keys)) for _ in range(3))
-        b = min(_cpu(lambda: _decode_batch_numpy(net, keys)) for _ in range(3))
+        a = min(_cpu(lambda n=net, k=keys: decode_batch(n, k)) for _ in range(3))
+        b = min(_cpu(lambda n=net, k=keys: _decode_batch_numpy(n, k)) for _ in range(3))
         fast.append(n / a)
         ref.append(n / b)
         ratio.append(b / a)
@@ -409,8 +408,26 @@ def render(rows: list[dict], info: dict[str, str], command: str = COMMAND) -> st
         iqr = f"{_fmt(r['q1'])}–{_fmt(r['q3'])}" if r["n"] else "–"
         lines.append(f"| {r['row']} | {r['variant']} | {_fmt(r['median'])} | {iqr} | "
                      f"{r['unit']} | {r['n']} | {r.get('target', '')} | {r.get('note', '')} |")
+    lines += ["", "## Targets against the measured medians", ""]
+    for r in rows:
+        if r.get("target"):
+            met = _met(r)
+            mark = "" if met is None else (" — met" if met else " — **not met**")
+            lines.append(f"- {r['row']}, {r['variant']}: target {r['target']}; measured "
+                         f"{_fmt(r['median'])} {r['unit']}{mark}")
     lines.append("")
     return "\n".join(lines)
+
+
+def _met(r: dict) -> bool | None:
+    """Whether a row's median meets its target (``≤ x`` or ``≥ x`` at its start)."""
+    import re
+
+    m = re.match(r"\s*([≤≥])\s*([0-9.e+-]+)", str(r.get("target", "")))
+    if not m or r["n"] == 0:
+        return None
+    bound = float(m.group(2))
+    return r["median"] <= bound if m.group(1) == "≤" else r["median"] >= bound
 
 
 def main(argv: list[str] | None = None) -> int:

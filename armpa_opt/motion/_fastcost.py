@@ -79,7 +79,8 @@ def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
         cpre = _NO_CPRE
     basis = problem.basis
     return _cost_kernel(
-        X, basis.matrix, problem.start, problem.goal, float(problem.t0), float(problem.speed), problem.kinematics == "crab",
+        X, basis.matrix, problem.start, problem.goal, float(problem.t0), float(problem.speed),
+        problem.kinematics == "crab",
         MIN_GROUND_FRACTION * problem.speed, mode, cpre, *vortex, *obs, has_grid, *grid,
         limits, weights, float(problem.reference), problem.objective == "time",
     )
