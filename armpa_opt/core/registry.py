@@ -26,11 +26,20 @@ class Registry(Generic[T]):
         self._entries: dict[str, T] = {}
 
     def register(self, name: str) -> Callable[[T], T]:
-        """Class decorator that adds the class under ``name``."""
+        """Class decorator that adds the class under ``name`` and sets its ``name``.
+
+        The name is written once, here; a class that already carries another
+        name of its own (not inherited) is refused.
+        """
 
         def decorator(obj: T) -> T:
             if name in self._entries:
                 raise ValueError(f"{self.kind} {name!r} is already registered")
+            own = vars(obj).get("name") if isinstance(obj, type) else None
+            if own not in (None, "", name):
+                raise ValueError(f"{self.kind} {obj!r} is named {own!r}, not {name!r}")
+            if isinstance(obj, type):
+                obj.name = name  # type: ignore[attr-defined]
             self._entries[name] = obj
             return obj
 

@@ -35,7 +35,7 @@ class EngineConfig:
 
     def __post_init__(self) -> None:
         _check_int(self, "pop_size", 4)
-        _check_int(self, "iterations", 0)
+        _check_int(self, "iterations", 1)
 
     def build(
         self,
@@ -46,6 +46,18 @@ class EngineConfig:
     ) -> Engine:
         """Create the running engine for a box and a generator."""
         raise NotImplementedError
+
+
+def check_choice(cfg: object, name: str, choices: tuple[str, ...]) -> None:
+    """Raise :class:`ConfigError` unless ``cfg.name`` is one of ``choices``."""
+    value = getattr(cfg, name)
+    if value not in choices:
+        raise ConfigError(name, f"must be one of {', '.join(choices)}, got {value!r}")
+
+
+def check_int(cfg: object, name: str, minimum: int) -> None:
+    """Raise :class:`ConfigError` unless ``cfg.name`` is an integer >= ``minimum``."""
+    _check_int(cfg, name, minimum)
 
 
 def _check_int(cfg: object, name: str, minimum: int) -> None:

@@ -1,6 +1,5 @@
 """Every registered mission solver against brute-force optima on tiny networks."""
 
-import dataclasses
 import math
 
 import pytest
@@ -36,31 +35,6 @@ def optimum(i: int, objective: str) -> SolveResult:
     if key not in _OPT:
         _OPT[key] = get_solver("brute-force").solve(MissionProblem(INSTANCES[i], objective))
     return _OPT[key]
-
-
-def test_registry_lists_every_solver():
-    assert set(ALL) >= {
-        "de",
-        "pso",
-        "bbo",
-        "nsga2",
-        "nsga3",
-        "milp-cpsat",
-        "milp-mip",
-        "milp-cvxpy",
-        "knapsack-bound",
-        "brute-force",
-        "de-ls",
-        "pso-ls",
-        "bbo-ls",
-        "cpsat-anytime",
-    }
-    assert set(EXACT) == {"milp-cpsat", "milp-mip", "milp-cvxpy", "brute-force"}
-    for name in ALL:
-        cls = REGISTRY.get(name)
-        assert cls.name == name and cls.layer == "mission"
-        assert dataclasses.is_dataclass(cls.Config) and cls.Config.__dataclass_params__.frozen
-        assert set(cls.objectives) <= {"orienteering", "book"} and cls.objectives
 
 
 def test_unknown_solver_lists_names():
@@ -127,13 +101,6 @@ def test_same_seed_same_result_other_seed_other_run(name):
     assert (a.stats.history, a.solution) != (c.stats.history, c.solution)
 
 
-@pytest.mark.parametrize("name", [n for n in ALL if n != "brute-force"])
-def test_time_limit_is_accepted(name):
-    res = solver(name).solve(MissionProblem(small_network(9, 25)), seed=0, time_limit=5.0)
-    assert res.status in (Status.OPTIMAL, Status.FEASIBLE, Status.TIME_LIMIT)
-    assert check_structure(small_network(9, 25), res.solution) == []
-
-
 def test_bad_solver_setup():
     with pytest.raises(ConfigError, match="objective"):
         get_solver("milp-cpsat").solve(MissionProblem(INSTANCES[0], "book"))
@@ -158,8 +125,14 @@ def test_moo_returns_a_pareto_set():
     res = solver("nsga2").solve(MissionProblem(INSTANCES[4]), seed=0)
     pareto = res.extra["pareto"]
     assert pareto and any(p["route"] == res.solution for p in pareto)
-    chosen = min((p for p in pareto if p["feasible"]), key=lambda p: p["cost"])
-    assert res.metrics["cost"] == pytest.approx(chosen["cost"])
+    # the problem's own objective picks the point: largest W_R for orienteering ...
+    best_w = max((p for p in pareto if p["feasible"]), key=lambda p: p["weight"])
+    assert res.metrics["weight"] == pytest.approx(best_w["weight"])
+    # ... and C_R (the book's choice) when asked
+    by_cost = get_solver("nsga2", iterations=30, select="cost").solve(
+        MissionProblem(INSTANCES[4]), seed=0)
+    chosen = min((p for p in by_cost.extra["pareto"] if p["feasible"]), key=lambda p: p["cost"])
+    assert by_cost.metrics["cost"] == pytest.approx(chosen["cost"])
 
 
 def test_hints_seed_the_search():

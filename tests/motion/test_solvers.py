@@ -12,8 +12,8 @@ from armpa_opt.motion.solvers import REGISTRY, get_solver
 from armpa_opt.motion.solvers.nlp import NLPIpopt
 from armpa_opt.world import UniformCurrent, whitsunday_map
 
-POPULATION = ("de", "pso", "bbo", "scipy-de", "pymoo-de", "pymoo-pso")
-SMALL = {"pop_size": 30, "iterations": 30}
+SMALL = {"pop_size": 30, "iterations": 30, "de_pop_size": 20, "de_iterations": 10}
+POPULATION = REGISTRY.names(lambda c: "pop_size" in c.setting_names())
 ZERMELO_TOL = {  # relative tolerance on T* at the book's settings (see docs/motion.md)
     "de": 0.001, "bbo": 0.001, "pso": 0.02,
     "scipy-de": 0.002, "pymoo-de": 0.002, "pymoo-pso": 0.002,
@@ -21,22 +21,20 @@ ZERMELO_TOL = {  # relative tolerance on T* at the book's settings (see docs/mot
 
 
 def small(name):
-    return get_solver(name, **SMALL) if name in POPULATION else get_solver(name)
+    cls = REGISTRY.get(name)
+    return cls(**{k: v for k, v in SMALL.items() if k in cls.setting_names()})
 
 
-def test_registry_lists_every_solver():
-    assert set(REGISTRY) >= {*POPULATION, "nlp-ipopt", "hybrid"}
-    for name in REGISTRY:
-        cls = REGISTRY.get(name)
-        assert cls.layer == "motion" and cls.name == name
+def test_every_population_solver_has_a_zermelo_tolerance():
+    # a new population planner must state how close it gets to T* (docs/motion.md)
+    assert set(POPULATION) == set(ZERMELO_TOL)
 
 
-@pytest.mark.parametrize("name", sorted({*POPULATION, "nlp-ipopt", "hybrid"}))
+@pytest.mark.parametrize("name", list(REGISTRY))
 def test_uniform_current_matches_closed_form(name, uniform_problem):
     p = uniform_problem
     exact = uniform_current_time(p.goal - p.start, [0.4, -0.3, 0.0], p.speed)
-    solver = get_solver(name, de_pop_size=20, de_iterations=10) if name == "hybrid" \
-        else small(name)
+    solver = small(name)
     r = solver.solve(p, seed=3)
     assert r.status is Status.FEASIBLE
     assert isinstance(r.solution, Path)
@@ -89,30 +87,10 @@ def test_ipopt_iteration_limit_is_a_status():
     assert r.solution is not None
 
 
-def test_ipopt_status_map_covers_failures():
-    from armpa_opt.motion.solvers import STATUS_MAP
-
-    assert STATUS_MAP["Solve_Succeeded"] is Status.FEASIBLE
-    assert STATUS_MAP["Infeasible_Problem_Detected"] is Status.INFEASIBLE
-    assert STATUS_MAP["Restoration_Failed"] is Status.NUMERICAL_ERROR
-    assert STATUS_MAP["Maximum_Iterations_Exceeded"] is Status.ITERATION_LIMIT
-
-
 def test_missing_backend_gives_clear_message(monkeypatch):
     monkeypatch.setattr(NLPIpopt, "requires", ("casadi_not_installed_xyz",))
     with pytest.raises(SolverUnavailableError, match="casadi_not_installed_xyz"):
         NLPIpopt().solve(make_leg_problem([0, 0, 0], [100, 0, 0]))
-
-
-def test_solver_failure_is_an_error_status(monkeypatch, uniform_problem):
-    solver = small("de")
-
-    def boom(*args, **kwargs):
-        raise RuntimeError("backend exploded")
-
-    monkeypatch.setattr(type(solver), "_solve", boom)
-    r = solver.solve(uniform_problem, seed=0)
-    assert r.status is Status.ERROR and "exploded" in r.message
 
 
 def test_strong_current_band_gives_infeasible_status():

@@ -50,9 +50,9 @@ class AnytimeConfig(SolverConfig):
 class AnytimeCPSAT(MissionSolver):
     """A heuristic route, then CP-SAT hinted with it for the rest of the time limit."""
 
-    name = "cpsat-anytime"
     exact = False  # proves optimality only when the time suffices
     stochastic = True
+    supports_warm_start = True
     objectives = ("orienteering",)
     requires = ("ortools",)
     Config = AnytimeConfig

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
-from armpa_opt.core.errors import ConfigError
+import numpy as np
+
+from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.core.registry import Registry
 from armpa_opt.core.result import SolveResult, SolverStats, Status, relative_gap
 from armpa_opt.core.solver import Solver, Timer
-from armpa_opt.mission.evaluate import route_metrics
+from armpa_opt.mission.evaluate import check_structure, route_metrics
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.mission.problem import MissionProblem
 
@@ -19,38 +22,18 @@ REGISTRY: Registry[type[MissionSolver]] = Registry("mission solver")
 
 
 class MissionSolver(Solver):
-    """Base of the mission solvers: problem coercion, objective check, timing.
+    """Base of the mission solvers: problem coercion, objective check, warm starts.
 
-    Subclasses implement :meth:`_solve`; :meth:`solve` wraps it with the checks
-    and the timer every solver needs.
+    A warm start is a route (or a sequence of routes) from S to D, e.g. the
+    previous plan; solvers that use one (:attr:`supports_warm_start`) seed
+    their search with it. Subclasses implement :meth:`_solve`.
     """
 
     layer: ClassVar[str] = "mission"
     objectives: ClassVar[tuple[str, ...]] = ("orienteering", "book")
 
-    def solve(
-        self,
-        problem: MissionProblem | OperationNetwork,
-        *,
-        seed: int | None = None,
-        time_limit: float | None = None,
-    ) -> SolveResult:
-        """Plan a route.
-
-        Args:
-            problem: A :class:`MissionProblem` (a bare network means the orienteering
-                objective).
-            seed: Seed of every random choice (stochastic solvers).
-            time_limit: Wall-clock limit in seconds, or ``None``.
-
-        Returns:
-            The result; ``solution`` is the route as a tuple of node ids.
-
-        Raises:
-            ConfigError: If the solver does not support the problem's objective or the
-                time limit is not positive.
-            SolverUnavailableError: If a required backend is missing.
-        """
+    def prepare(self, problem: MissionProblem | OperationNetwork) -> MissionProblem:
+        """A :class:`MissionProblem` (a bare network means orienteering) this solver supports."""
         problem = as_problem(problem)
         if problem.objective not in self.objectives:
             raise ConfigError(
@@ -58,20 +41,44 @@ class MissionSolver(Solver):
                 f"solver {self.name!r} supports {', '.join(self.objectives)}, "
                 f"not {problem.objective!r}",
             )
-        if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
-            raise ConfigError("time_limit", f"must be > 0 seconds, got {time_limit!r}")
-        self.check_available()
-        with Timer() as timer:
-            result = self._solve(problem, seed=seed, time_limit=time_limit, timer=timer)
-        stats = result.stats
-        fixed = SolverStats(
-            wall_time=timer.wall,
-            cpu_time=timer.cpu,
-            iterations=stats.iterations,
-            evaluations=stats.evaluations,
-            history=stats.history,
-        )
-        return _replace(result, stats=fixed)
+        return problem
+
+    def prepare_warm_start(
+        self, problem: MissionProblem, warm_start: Sequence[int] | Sequence[Sequence[int]]
+    ) -> tuple[tuple[int, ...], ...]:
+        """Routes of a warm start, each checked to be a structurally valid S-D route."""
+        try:
+            items = list(warm_start)
+            single = all(isinstance(n, int | np.integer) for n in items)
+            routes = [items] if single else [list(r) for r in items]
+            routes = [tuple(int(n) for n in r) for r in routes]
+        except (TypeError, ValueError):
+            raise InputError(
+                "warm_start: expected a route (node ids) or a list of routes"
+            ) from None
+        for r in routes:
+            problems = check_structure(problem.network, r)
+            if problems:
+                raise InputError(f"warm_start: route {list(r)} is not valid: {problems[0]}")
+        return tuple(routes)
+
+    def run(
+        self,
+        problem: MissionProblem,
+        *,
+        seed: int | None,
+        time_limit: float | None,
+        warm_start: tuple[tuple[int, ...], ...] | None,
+        timer: Timer,
+    ) -> SolveResult:
+        """Hand the problem, with the warm start as hints, to :meth:`_solve`."""
+        if warm_start:
+            problem = dataclasses.replace(problem, hints=(*warm_start, *problem.hints))
+        return self._solve(problem, seed=seed, time_limit=time_limit, timer=timer)
+
+    def error_result(self, problem: MissionProblem, message: str) -> SolveResult:
+        """An ERROR result carrying the backend's message."""
+        return route_result(self.name, problem, None, status=Status.ERROR, message=message)
 
     def _solve(
         self,
@@ -153,9 +160,3 @@ def route_result(
         message=message,
         extra=extra or {},
     )
-
-
-def _replace(result: SolveResult, **changes: Any) -> SolveResult:
-    from dataclasses import replace
-
-    return replace(result, **changes)

@@ -87,7 +87,6 @@ def knapsack_bound(problem: MissionProblem, time_limit: float | None = None) -> 
 class KnapsackBoundSolver(MissionSolver):
     """Upper bound by a 0/1 knapsack over edges (routing ignored), with a simple route."""
 
-    name = "knapsack-bound"
     exact = False
     stochastic = False
     objectives = ("orienteering",)

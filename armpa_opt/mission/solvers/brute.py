@@ -38,17 +38,28 @@ class BruteForceConfig(SolverConfig):
             )
 
 
-def all_routes(problem: MissionProblem) -> list[list[int]]:
-    """Every simple S-D path of the network."""
+def all_routes(
+    problem: MissionProblem, timer: Timer | None = None, time_limit: float | None = None
+) -> tuple[list[list[int]], bool]:
+    """Every simple S-D path of the network, and whether the enumeration finished.
+
+    With a time limit the enumeration stops when it is reached; the routes
+    found so far are returned with ``False``.
+    """
     net = problem.network
-    return [list(p) for p in nx.all_simple_paths(net.graph, net.start, net.end)]
+    routes: list[list[int]] = []
+    for i, p in enumerate(nx.all_simple_paths(net.graph, net.start, net.end)):
+        routes.append(list(p))
+        if timer is not None and time_limit is not None and i % 512 == 511:
+            if timer.elapsed() >= time_limit:
+                return routes, False
+    return routes, True
 
 
 @REGISTRY.register("brute-force")
 class BruteForceSolver(MissionSolver):
     """Enumerates all simple S-D routes (networkx); exact for C_R and W_R."""
 
-    name = "brute-force"
     exact = True
     stochastic = False
     objectives = ("orienteering", "book")
@@ -71,7 +82,10 @@ class BruteForceSolver(MissionSolver):
                 f"brute-force enumerates all routes and accepts at most {cfg.max_nodes} "
                 f"connected nodes; this network has {active} (use an exact MILP solver)"
             )
-        routes = all_routes(problem)
+        routes, complete = all_routes(problem, timer, time_limit)
+        if not routes:
+            return route_result(self.name, problem, None, status=Status.INFEASIBLE,
+                                message="no route joins S and D")
         width = max(len(r) for r in routes)
         arr = np.zeros((len(routes), width), dtype=np.int64)
         lengths = np.array([len(r) for r in routes])
@@ -84,9 +98,10 @@ class BruteForceSolver(MissionSolver):
                 self.name,
                 problem,
                 None,
-                status=Status.INFEASIBLE,
+                status=Status.INFEASIBLE if complete else Status.TIME_LIMIT,
                 evaluations=len(routes),
-                message="no route fits the budget",
+                message="no route fits the budget" if complete
+                else f"time limit after {len(routes)} routes, none within the budget",
             )
         idx = np.flatnonzero(ok)
         if problem.objective == "orienteering":
@@ -97,13 +112,14 @@ class BruteForceSolver(MissionSolver):
             best = int(idx[np.argmin(m["cost"][idx])])
         key = "weight" if problem.objective == "orienteering" else "cost"
         value = float(m[key][best])
-        bound = value if math.isfinite(value) else math.nan
+        bound = value if math.isfinite(value) and complete else math.nan
         return route_result(
             self.name,
             problem,
             routes[best],
-            status=Status.OPTIMAL,
+            status=Status.OPTIMAL if complete else Status.TIME_LIMIT,
             bound=bound,
             evaluations=len(routes),
-            message=f"{len(routes)} routes enumerated",
+            message=f"{len(routes)} routes enumerated"
+            + ("" if complete else " before the time limit"),
         )

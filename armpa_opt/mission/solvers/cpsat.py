@@ -77,9 +77,9 @@ def _status_map() -> dict[int, Status]:
 class CPSATSolver(MissionSolver):
     """OR-Tools CP-SAT with ``AddCircuit`` and optional nodes (proves optimality)."""
 
-    name = "milp-cpsat"
     exact = True
     stochastic = False
+    supports_warm_start = True
     objectives = ("orienteering",)
     requires = ("ortools",)
     Config = CPSATConfig

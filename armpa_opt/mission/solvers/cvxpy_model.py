@@ -91,7 +91,6 @@ def _quiet_stdout() -> Iterator[None]:
 class CvxpySolver(MissionSolver):
     """Single-commodity-flow MILP written in cvxpy (HiGHS or SciPy backend)."""
 
-    name = "milp-cvxpy"
     exact = True
     stochastic = False
     objectives = ("orienteering",)

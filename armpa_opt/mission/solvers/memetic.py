@@ -158,18 +158,15 @@ def _route_fitness(problem: MissionProblem, route: tuple[int, ...]) -> float:
 class DEMemetic(_Memetic, DESolver):
     """Memetic DE: the book's DE (5-6 ... 5-9) with a route local search."""
 
-    name = "de-ls"
 
 
 @REGISTRY.register("pso-ls")
 class PSOMemetic(_Memetic, PSOSolver):
     """Memetic PSO: the book's PSO (5-10) with a route local search."""
 
-    name = "pso-ls"
 
 
 @REGISTRY.register("bbo-ls")
 class BBOMemetic(_Memetic, BBOSolver):
     """Memetic BBO: the book's BBO (5-11 ... 5-14) with a route local search."""
 
-    name = "bbo-ls"

@@ -48,8 +48,14 @@ class _Metaheuristic(MissionSolver):
 
     exact: ClassVar[bool] = False
     stochastic: ClassVar[bool] = True
+    supports_warm_start: ClassVar[bool] = True
     engine_config: ClassVar[type[EngineConfig]] = DEConfig
     Config = MetaheuristicConfig
+
+    @classmethod
+    def setting_names(cls) -> set[str]:
+        """The planner's settings and its engine's (``pop_size``, ``iterations``, ...)."""
+        return super().setting_names() | {f.name for f in dataclasses.fields(cls.engine_config)}
 
     def __init__(self, config: MetaheuristicConfig | None = None, **overrides: Any):
         # engine fields (pop_size, iterations, cr, ...) may be given directly
@@ -128,7 +134,6 @@ def _objective_history(problem: MissionProblem, history: tuple[float, ...]) -> l
 class DESolver(_Metaheuristic):
     """Differential evolution (5-6 ... 5-9) over priority keys."""
 
-    name = "de"
     engine_config = DEConfig
 
 
@@ -136,7 +141,6 @@ class DESolver(_Metaheuristic):
 class PSOSolver(_Metaheuristic):
     """Particle swarm optimisation (5-10) over priority keys."""
 
-    name = "pso"
     engine_config = PSOConfig
 
 
@@ -144,5 +148,4 @@ class PSOSolver(_Metaheuristic):
 class BBOSolver(_Metaheuristic):
     """Biogeography-based optimisation (5-11 ... 5-14) over priority keys."""
 
-    name = "bbo"
     engine_config = BBOConfig

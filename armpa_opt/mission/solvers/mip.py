@@ -71,7 +71,6 @@ def _status_map() -> dict[int, Status]:
 class MIPSolver(MissionSolver):
     """MIP with MTZ subtour elimination via OR-Tools ``pywraplp`` (SCIP/HiGHS/CBC)."""
 
-    name = "milp-mip"
     exact = True
     stochastic = False
     objectives = ("orienteering",)

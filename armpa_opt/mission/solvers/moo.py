@@ -37,24 +37,27 @@ class MOOConfig(SolverConfig):
         pop_size: Population size (book: 70).
         iterations: Generations after the initial one (book: 100).
         feasible_init: Start from routes within T_nabla where possible.
-        select: Which Pareto point becomes ``solution``: ``"cost"`` (least C_R) or
-            ``"weight"`` (largest W_R).
+        select: Which Pareto point becomes ``solution``: ``"objective"`` (the
+            problem's own: largest W_R for orienteering, least C_R for the book
+            objective), ``"cost"`` (least C_R) or ``"weight"`` (largest W_R).
         partitions: NSGA-III reference-direction partitions (Das-Dennis, 2 objectives).
     """
 
     pop_size: int = 70
     iterations: int = 100
     feasible_init: bool = True
-    select: str = "cost"
+    select: str = "objective"
     partitions: int = 12
 
     def __post_init__(self) -> None:
-        for name, low in (("pop_size", 4), ("iterations", 0), ("partitions", 1)):
+        for name, low in (("pop_size", 4), ("iterations", 1), ("partitions", 1)):
             v = getattr(self, name)
             if not isinstance(v, int) or v < low:
                 raise ConfigError(name, f"must be an integer >= {low}, got {v!r}")
-        if self.select not in ("cost", "weight"):
-            raise ConfigError("select", f"must be 'cost' or 'weight', got {self.select!r}")
+        if self.select not in ("objective", "cost", "weight"):
+            raise ConfigError(
+                "select", f"must be 'objective', 'cost' or 'weight', got {self.select!r}"
+            )
 
 
 def _pymoo_problem(problem: MissionProblem):
@@ -84,6 +87,7 @@ def _pymoo_problem(problem: MissionProblem):
 
 class _PymooSolver(MissionSolver):
     exact: ClassVar[bool] = False
+    supports_warm_start: ClassVar[bool] = True
     stochastic: ClassVar[bool] = True
     requires: ClassVar[tuple[str, ...]] = ("pymoo",)
     Config = MOOConfig
@@ -132,7 +136,10 @@ class _PymooSolver(MissionSolver):
                 {"route": r, **{k: m[k] for k in ("weight", "route_time", "cost", "feasible")}}
             )
         feasible = [p for p in pareto if p["feasible"]] or pareto
-        if cfg.select == "cost":
+        select = cfg.select
+        if select == "objective":
+            select = "weight" if problem.objective == "orienteering" else "cost"
+        if select == "cost":
             chosen = min(feasible, key=lambda p: (p["cost"], -p["weight"]))
         else:
             chosen = max(feasible, key=lambda p: (p["weight"], p["route_time"]))
@@ -157,7 +164,6 @@ class _PymooSolver(MissionSolver):
 class NSGA2Solver(_PymooSolver):
     """pymoo NSGA-II on (max W_R, use of T_nabla) with T_R <= T_nabla as a constraint."""
 
-    name = "nsga2"
 
     def _algorithm(self, sampling: np.ndarray | None):
         from pymoo.algorithms.moo.nsga2 import NSGA2
@@ -171,7 +177,6 @@ class NSGA2Solver(_PymooSolver):
 class NSGA3Solver(_PymooSolver):
     """pymoo NSGA-III (Das-Dennis reference directions) on the same two objectives."""
 
-    name = "nsga3"
 
     def _algorithm(self, sampling: np.ndarray | None):
         from pymoo.algorithms.moo.nsga3 import NSGA3

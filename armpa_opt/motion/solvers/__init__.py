@@ -5,17 +5,10 @@ multistart) and ``hybrid`` (DE result polished by IPOPT), and the peers
 ``scipy-de``, ``pymoo-de``, ``pymoo-pso``.
 """
 
-from armpa_opt.core.registry import Registry
-from armpa_opt.motion.solvers.base import MotionSolver, RunOutcome
-from armpa_opt.motion.solvers.metaheuristics import BBOMotion, DEMotion, PSOMotion
-from armpa_opt.motion.solvers.nlp import STATUS_MAP, HybridNLP, NLPIpopt
-from armpa_opt.motion.solvers.peers import PymooDE, PymooPSO, ScipyDE
-
-REGISTRY: Registry[type[MotionSolver]] = Registry("motion solver")
-"""Motion solvers by name."""
-
-for _cls in (DEMotion, PSOMotion, BBOMotion, NLPIpopt, HybridNLP, ScipyDE, PymooDE, PymooPSO):
-    REGISTRY.register(_cls.name)(_cls)
+# importing the solver modules registers their classes
+from armpa_opt.motion.solvers import metaheuristics, nlp, peers  # noqa: F401
+from armpa_opt.motion.solvers.base import REGISTRY, MotionSolver, RunOutcome
+from armpa_opt.motion.solvers.nlp import STATUS_MAP
 
 
 def get_solver(name: str, **overrides) -> MotionSolver:

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
 import numpy as np
 
-from armpa_opt.core.errors import InputError
+from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.registry import Registry
 from armpa_opt.core.result import SolveResult, SolverStats, Status
 from armpa_opt.core.solver import Solver, SolverConfig, Timer
 from armpa_opt.motion.metrics import Path, make_path, path_metrics
@@ -21,9 +21,15 @@ class MotionSolverConfig(SolverConfig):
     """Settings common to the motion solvers."""
 
 
-class MotionSolver(Solver):
-    """Base of the motion-layer solvers: ``solve`` never raises on solver outcomes.
+REGISTRY: Registry[type[MotionSolver]] = Registry("motion solver")
+"""All motion solvers by name (``armpa motion solve --solver NAME``)."""
 
+
+class MotionSolver(Solver):
+    """Base of the motion-layer solvers: warm starts, path metrics and status.
+
+    A warm start is a decision vector or a :class:`Path` of the same leg
+    (re-project an older path with :func:`armpa_opt.motion.replan.reproject`).
     Subclasses implement :meth:`_solve`, returning the best decision vector and
     effort counters; this class evaluates the path with the common metrics and
     picks the status.
@@ -31,6 +37,7 @@ class MotionSolver(Solver):
 
     layer: ClassVar[str] = "motion"
     objectives: ClassVar[tuple[str, ...]] = ("time", "length")
+    supports_warm_start: ClassVar[bool] = True
     budget_field: ClassVar[str] = "iterations"
     """Config field that :meth:`with_budget` overrides."""
 
@@ -40,54 +47,31 @@ class MotionSolver(Solver):
             return self
         return type(self)(replace(self.config, **{self.budget_field: int(budget)}))
 
-    def solve(
-        self,
-        problem: LegProblem,
-        *,
-        seed: int | None = None,
-        time_limit: float | None = None,
-        warm_start: np.ndarray | Path | None = None,
-    ) -> SolveResult:
-        """Plan a path for ``problem``.
+    def prepare(self, problem: LegProblem) -> LegProblem:
+        """The leg problem, checked to be one."""
+        if not isinstance(problem, LegProblem):
+            raise InputError(f"problem: expected a LegProblem, got {type(problem).__name__}")
+        if problem.objective not in self.objectives:
+            raise ConfigError("objective", f"solver {self.name!r} supports "
+                              f"{', '.join(self.objectives)}, not {problem.objective!r}")
+        return problem
 
-        Args:
-            problem: The leg problem.
-            seed: Seed of every random choice of the run.
-            time_limit: Wall-clock limit in seconds (checked between iterations).
-            warm_start: A decision vector or :class:`Path` to start from (its
-                control points must belong to ``problem``'s leg; see
-                :func:`armpa_opt.motion.replan.reproject`).
+    def prepare_warm_start(self, problem: LegProblem, warm_start: np.ndarray | Path
+                           ) -> np.ndarray:
+        """The warm start as a decision vector inside the leg's box."""
+        x0 = warm_start.x if isinstance(warm_start, Path) else np.asarray(warm_start, float)
+        x0 = x0.reshape(-1)
+        if x0.size != problem.n_var:
+            raise InputError(f"warm_start: expected {problem.n_var} values, got {x0.size}")
+        if not np.all(np.isfinite(x0)):
+            raise InputError("warm_start: values must be finite")
+        return np.clip(x0, problem.lower, problem.upper)
 
-        Returns:
-            A :class:`SolveResult` whose ``solution`` is a :class:`Path` (or ``None``
-            on error) and whose ``metrics`` come from :func:`path_metrics`.
-        """
-        self.check_available()
-        rng = np.random.default_rng(seed)
-        x0 = None
-        if warm_start is not None:
-            x0 = warm_start.x if isinstance(warm_start, Path) else np.asarray(warm_start, float)
-            x0 = np.clip(x0.reshape(-1), problem.lower, problem.upper)
-            if x0.size != problem.n_var:
-                raise InputError(
-                    f"warm_start: expected {problem.n_var} values, got {x0.size}"
-                )
-        with Timer() as timer:
-            try:
-                out = self._solve(problem, rng, time_limit, x0)
-            except Exception as exc:  # failures are data: report, do not raise
-                out = None
-                err = f"{type(exc).__name__}: {exc}"
-                tb = traceback.format_exc(limit=3)
-        if out is None:
-            return SolveResult(
-                solver=self.name,
-                status=Status.ERROR,
-                message=err,
-                stats=SolverStats(wall_time=timer.wall, cpu_time=timer.cpu),
-                extra={"traceback": tb},
-            )
-        return self._result(problem, out, timer)
+    def run(self, problem: LegProblem, *, seed: int | None, time_limit: float | None,
+            warm_start: np.ndarray | None, timer: Timer) -> SolveResult:
+        """Run :meth:`_solve` with the seed's generator and assemble the result."""
+        out = self._solve(problem, np.random.default_rng(seed), time_limit, warm_start)
+        return self._result(problem, out)
 
     def _solve(
         self,
@@ -98,7 +82,7 @@ class MotionSolver(Solver):
     ) -> RunOutcome:
         raise NotImplementedError
 
-    def _result(self, problem: LegProblem, out: RunOutcome, timer: Timer) -> SolveResult:
+    def _result(self, problem: LegProblem, out: RunOutcome) -> SolveResult:
         path = make_path(problem, out.x)
         metrics = path_metrics(problem, path.x)
         if out.status is not None:
@@ -119,8 +103,6 @@ class MotionSolver(Solver):
             solution=path,
             metrics=metrics,
             stats=SolverStats(
-                wall_time=timer.wall,
-                cpu_time=timer.cpu,
                 iterations=out.iterations,
                 evaluations=out.evaluations,
                 history=tuple(float(h) for h in out.history),

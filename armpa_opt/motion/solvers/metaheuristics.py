@@ -23,6 +23,7 @@ from typing import ClassVar
 
 from armpa_opt.motion.problem import LegProblem
 from armpa_opt.motion.solvers.base import (
+    REGISTRY,
     MotionSolver,
     MotionSolverConfig,
     RunOutcome,
@@ -30,6 +31,7 @@ from armpa_opt.motion.solvers.base import (
     initial_population,
 )
 from armpa_opt.optim import BBOConfig, DEConfig, EngineConfig, PSOConfig, minimize
+from armpa_opt.optim.base import check_range
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -49,6 +51,14 @@ class MetaheuristicConfig(MotionSolverConfig):
     seed_straight: bool = True
     warm_spread: float = 0.03
     warm_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        # the engine checks population, iterations and its operators' settings now,
+        # so a bad setting is a ConfigError at construction, not a failed run
+        if type(self).engine is not MetaheuristicConfig.engine:
+            self.engine()
+        check_range(self, "warm_spread", 0.0, 1.0)
+        check_range(self, "warm_fraction", 0.0, 1.0)
 
     def engine(self) -> EngineConfig:
         """The engine configuration of :mod:`armpa_opt.optim`."""
@@ -136,24 +146,24 @@ class BBOMotionConfig(MetaheuristicConfig):
         )
 
 
+@REGISTRY.register("de")
 class DEMotion(MetaheuristicSolver):
     """Differential evolution motion planner (book 6.3)."""
 
-    name = "de"
     Config = DEMotionConfig
 
 
+@REGISTRY.register("pso")
 class PSOMotion(MetaheuristicSolver):
     """Particle swarm motion planner (book 6.3)."""
 
-    name = "pso"
     Config = PSOMotionConfig
 
 
+@REGISTRY.register("bbo")
 class BBOMotion(MetaheuristicSolver):
     """Biogeography-based motion planner (book 6.3)."""
 
-    name = "bbo"
     Config = BBOMotionConfig
 
 

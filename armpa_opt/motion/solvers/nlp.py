@@ -41,7 +41,8 @@ from armpa_opt.core.result import Status
 from armpa_opt.motion.cost import evaluate
 from armpa_opt.motion.metrics import path_metrics
 from armpa_opt.motion.problem import LegProblem
-from armpa_opt.motion.solvers.base import MotionSolver, MotionSolverConfig, RunOutcome
+from armpa_opt.motion.solvers.base import REGISTRY, MotionSolver, MotionSolverConfig, RunOutcome
+from armpa_opt.optim.base import check_choice, check_int, check_range
 
 logger = logging.getLogger(__name__)
 
@@ -94,6 +95,16 @@ class NLPConfig(MotionSolverConfig):
     coast_interpolant: str = "linear"
     min_speed_fraction: float = 0.1
     current_mode: str = "piecewise"
+
+    def __post_init__(self) -> None:
+        check_int(self, "n_starts", 1)
+        check_int(self, "max_iter", 1)
+        check_range(self, "start_spread", 0.0, 10.0)
+        check_range(self, "tol", 1e-14, 1.0)
+        check_range(self, "min_speed_fraction", 1e-3, 1.0)
+        check_choice(self, "hessian", ("exact", "limited-memory"))
+        check_choice(self, "coast_interpolant", ("bspline", "linear"))
+        check_choice(self, "current_mode", ("piecewise", "start"))
 
 
 class _Model:
@@ -321,12 +332,14 @@ def perturbed_starts(
     return out
 
 
+@REGISTRY.register("nlp-ipopt")
 class NLPIpopt(MotionSolver):
     """Seeded IPOPT multistart over the control points."""
 
-    name = "nlp-ipopt"
     stochastic: ClassVar[bool] = True  # the multistart's perturbed starts are seeded
     requires: ClassVar[tuple[str, ...]] = ("casadi",)
+    # CasADi reports a failed function evaluation or solver set-up as RuntimeError
+    backend_errors: ClassVar[tuple[type[Exception], ...]] = (RuntimeError,)
     budget_field: ClassVar[str] = "max_iter"
     Config = NLPConfig
 
@@ -354,13 +367,19 @@ class HybridConfig(NLPConfig):
     de_pop_size: int = 60
     de_iterations: int = 60
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_int(self, "de_pop_size", 4)
+        check_int(self, "de_iterations", 1)
 
+
+@REGISTRY.register("hybrid")
 class HybridNLP(MotionSolver):
     """``hybrid``: the book's DE result as warm start of the IPOPT planner."""
 
-    name = "hybrid"
     stochastic: ClassVar[bool] = True
     requires: ClassVar[tuple[str, ...]] = ("casadi",)
+    backend_errors: ClassVar[tuple[type[Exception], ...]] = (RuntimeError,)
     budget_field: ClassVar[str] = "de_iterations"
     Config = HybridConfig
 

@@ -19,12 +19,14 @@ import numpy as np
 
 from armpa_opt.motion.problem import LegProblem
 from armpa_opt.motion.solvers.base import (
+    REGISTRY,
     MotionSolver,
     MotionSolverConfig,
     RunOutcome,
     counted,
     initial_population,
 )
+from armpa_opt.optim.base import check_int
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -35,6 +37,10 @@ class PeerConfig(MotionSolverConfig):
     iterations: int = 100
     seed_straight: bool = True
 
+    def __post_init__(self) -> None:
+        check_int(self, "pop_size", 4)
+        check_int(self, "iterations", 1)
+
 
 def _init(problem: LegProblem, rng: np.random.Generator, cfg: PeerConfig, x0) -> np.ndarray:
     seeds = initial_population(problem, rng, cfg.pop_size, x0, straight=cfg.seed_straight)
@@ -43,10 +49,10 @@ def _init(problem: LegProblem, rng: np.random.Generator, cfg: PeerConfig, x0) ->
     return np.vstack([seeds, rand])
 
 
+@REGISTRY.register("scipy-de")
 class ScipyDE(MotionSolver):
     """``scipy.optimize.differential_evolution`` (vectorised, deferred updating)."""
 
-    name = "scipy-de"
     requires: ClassVar[tuple[str, ...]] = ("scipy",)
     Config = PeerConfig
 
@@ -127,10 +133,10 @@ class _PymooPeer(MotionSolver):
         return RunOutcome(x=x, evaluations=count[0], iterations=n_gen, stopped=stopped)
 
 
+@REGISTRY.register("pymoo-de")
 class PymooDE(_PymooPeer):
     """pymoo's DE (``DE/rand/1/bin``) on the same cost."""
 
-    name = "pymoo-de"
 
     def _algorithm(self, pop_size, sampling):
         from pymoo.algorithms.soo.nonconvex.de import DE
@@ -138,10 +144,10 @@ class PymooDE(_PymooPeer):
         return DE(pop_size=pop_size, sampling=sampling)
 
 
+@REGISTRY.register("pymoo-pso")
 class PymooPSO(_PymooPeer):
     """pymoo's PSO on the same cost."""
 
-    name = "pymoo-pso"
 
     def _algorithm(self, pop_size, sampling):
         from pymoo.algorithms.soo.nonconvex.pso import PSO
