@@ -155,13 +155,19 @@ def build_mission(
         samples=loop.samples,
         concurrent=loop.concurrent,
     )
+    # the options of the file belong to the file's solvers; another solver named
+    # on top of the file runs with its own defaults
+    mission_name = mission_solver or cfg.solvers.mission
+    motion_name = motion_solver or cfg.solvers.motion
     harness = Synchron(
         world,
         net,
-        mission_solver=mission_solver or cfg.solvers.mission,
-        motion_solver=motion_solver or cfg.solvers.motion,
+        mission_solver=mission_name,
+        motion_solver=motion_name,
         config=sync_cfg,
-        mission_options=cfg.solvers.mission_options,
-        motion_options=cfg.solvers.motion_options,
+        mission_options=(
+            cfg.solvers.mission_options if mission_name == cfg.solvers.mission else {}
+        ),
+        motion_options=cfg.solvers.motion_options if motion_name == cfg.solvers.motion else {},
     )
     return world, net, harness

@@ -86,26 +86,26 @@ class World:
         info: dict[str, Any] = {
             "map_source": self.config.map.source,
             "cells": list(self.grid.shape),
-            "resolution_m": self.grid.resolution,
-            "extent_m": [xmin, xmax, ymin, ymax],
+            "resolution": self.grid.resolution,
+            "extent": [xmin, xmax, ymin, ymax],
             "land_fraction": round(self.grid.land_fraction, 4),
             "uncertain_fraction": round(self.grid.uncertain_fraction, 4),
             "water_fraction": round(self.grid.water_fraction, 4),
             "current": self.config.current.kind,
-            "current_speed_max_m_s": round(self.current.speed_max_estimate(
+            "current_speed_max": round(self.current.speed_max_estimate(
                 self.grid.extent, n=60), 3),
             "obstacles_fixed": len(self.obstacles),
             "obstacles_per_leg": [self.config.obstacles.n_static,
                                   self.config.obstacles.n_buoyant],
             "vehicle": self.vehicle.name,
-            "vehicle_speed_m_s": self.vehicle.speed,
+            "vehicle_speed": self.vehicle.speed,
             "seed": self.config.seed,
         }
         if isinstance(self.current, VortexCurrent):
             info["vortices"] = self.current.n_vortices
             info["layers"] = self.current.n_layers
             info["snapshots"] = self.current.n_snapshots
-            info["update_period_s"] = self.current.update_period
+            info["update_period"] = self.current.update_period
         return info
 
 
