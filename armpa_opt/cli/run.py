@@ -122,7 +122,8 @@ def run(
     (out / "table_7_1.md").write_text(markdown_table(result) + "\n")
     if plot:
         plot_mission(result, world, network, out / "mission.png", three_d=three_d)
-    _report(result, out, console, json_out, plot)
+    instance = f"formulation:{path.stem if path else 'armpa_ch7'},seed={run_seed}"
+    _report(result, out, console, json_out, plot, instance=instance, config=cfg)
     if not result.success:
         raise typer.Exit(1)
 
@@ -139,14 +140,16 @@ def _run_with_progress(harness, seed: int, console, *, live: bool):
         return harness.run(seed=seed, on_event=_Progress(progress, task))
 
 
-def _report(result, out: Path, console, json_out: bool, plot: bool) -> None:
+def _report(result, out: Path, console, json_out: bool, plot: bool, *, instance: str,
+            config) -> None:
     from armpa_opt.synchron.report import rich_table
+    from armpa_opt.synchron.result import mission_row
 
     if json_out:
-        summary = result.summary()
-        summary["events"] = [e.to_dict() for e in result.events]
-        summary["output"] = str(out)
-        print_json(summary)
+        row = mission_row(result, instance=instance, config=config)
+        row["events"] = [e.to_dict() for e in result.events]
+        row["output"] = str(out)
+        print_json(row)
         return
     console.print(rich_table(result))
     console.print(

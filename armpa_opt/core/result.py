@@ -108,6 +108,8 @@ def settings_dict(config: Any) -> dict[str, Any]:
 
     if config is None:
         return {}
+    if hasattr(config, "model_dump"):  # a pydantic model (e.g. a whole ARMPA configuration)
+        return config.model_dump(mode="json")
     if dataclasses.is_dataclass(config):
         return {f.name: settings_dict(getattr(config, f.name)) if dataclasses.is_dataclass(
             getattr(config, f.name)) else getattr(config, f.name)
@@ -123,6 +125,20 @@ def settings_hash(config: Any) -> str:
 
     text = dumps({"type": type(config).__name__, "settings": settings_dict(config)})
     return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def row_header(
+    *, layer: str, solver: str, instance: str, seed: int | None, settings: Any = None
+) -> dict[str, Any]:
+    """The keys every row kind starts with (solve, leg and mission rows)."""
+    return {
+        "layer": layer,
+        "solver": solver,
+        "instance": instance,
+        "seed": seed,
+        "settings_hash": settings_hash(settings) if settings is not None else None,
+        "settings": settings_dict(settings),
+    }
 
 
 def solve_row(
@@ -146,14 +162,8 @@ def solve_row(
     """
     from armpa_opt import __version__
 
-    row: dict[str, Any] = {
-        "layer": layer,
-        "solver": result.solver,
-        "instance": instance,
-        "seed": seed,
-        "settings_hash": settings_hash(settings) if settings is not None else None,
-        "settings": settings_dict(settings),
-    }
+    row = row_header(layer=layer, solver=result.solver, instance=instance, seed=seed,
+                     settings=settings)
     row.update(problem or {})
     row.update(result.to_row())
     row["version"] = __version__

@@ -324,3 +324,36 @@ def evaluations_to_reach(result: SolveResult, target: float) -> float:
         if best <= target:
             return float(evals)
     return math.inf
+
+
+def leg_row(execution: LegExecution, *, solver: Any, instance: str, seed: int | None
+            ) -> dict[str, Any]:
+    """The flat row of one leg flown with online re-planning (a study's leg cell).
+
+    The common header (``layer = "leg"``, ``solver``, ``instance``, ``seed``,
+    ``settings_hash``), the executed leg's outcome (``reached``, ``path_time``,
+    ``collision_free``, clearances, ``replans``), the initial plan's status and
+    cost, the effort over all plans and the package ``version``.
+    """
+    from armpa_opt import __version__
+    from armpa_opt.core.result import row_header
+
+    row = row_header(layer="leg", solver=solver.name, instance=instance, seed=seed,
+                     settings=solver.config)
+    first = execution.initial
+    row.update(
+        status="reached" if execution.reached else "not_reached",
+        reached=execution.reached,
+        path_time=execution.path_time,
+        collision_free=execution.collision_free,
+        min_clearance_coast=execution.min_clearance_coast,
+        min_clearance_obstacles=execution.min_clearance_obstacles,
+        replans=execution.n_replans,
+        replan_attempts=sum(e.reason != "initial" for e in execution.events),
+        initial_status=first.status.value,
+        initial_cost=first.objective,
+        cpu_time=execution.cpu_time,
+        evaluations=execution.evaluations,
+        version=__version__,
+    )
+    return row

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from armpa_opt.core.jsonio import dumps
 from armpa_opt.synchron.events import Event
 
 
@@ -189,7 +189,7 @@ class MissionResult:
     def save_json(self, path: str | Path) -> Path:
         """Write :meth:`to_dict` as JSON."""
         path = Path(path)
-        path.write_text(json.dumps(_jsonable(self.to_dict()), indent=1))
+        path.write_text(dumps(self.to_dict(), indent=1))
         return path
 
 
@@ -201,17 +201,19 @@ def _leg_dict(leg: LegRecord) -> dict[str, Any]:
     return d
 
 
-def _jsonable(obj: Any) -> Any:
-    import math
+def mission_row(result: MissionResult, *, instance: str, config: Any = None) -> dict[str, Any]:
+    """The flat row of one closed-loop mission (``armpa run --json`` and the study store).
 
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return _jsonable(obj.item())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
+    The common header (``layer = "mission"``, the solver pair as ``solver``,
+    ``instance``, ``seed``, ``settings_hash`` of the whole configuration), then
+    :meth:`MissionResult.summary` and the package ``version``.
+    """
+    from armpa_opt import __version__
+    from armpa_opt.core.result import row_header
+
+    row = row_header(layer="mission", solver=f"{result.mission_solver}+{result.motion_solver}",
+                     instance=instance, seed=result.seed, settings=config)
+    row.pop("settings")  # the configuration is long; its hash identifies it
+    row.update(result.summary())
+    row["version"] = __version__
+    return row

@@ -88,3 +88,32 @@ def test_each_plan_is_costed_with_its_own_legs():
     # no leg flown under the second plan: f = 1, its own CPU only
     assert second.total_cost == pytest.approx(0.5 + 2 * 3 / 1000, rel=1e-12)
     assert second.legs_flown == 0
+
+
+def test_mission_row_has_the_common_header_and_strict_json():
+    import json
+
+    from armpa_opt.core.jsonio import dumps
+    from armpa_opt.synchron.config import ArmpaConfig, build_mission
+    from armpa_opt.synchron.result import mission_row
+
+    cfg = ArmpaConfig.model_validate({
+        "seed": 2,
+        "network": {"nodes_min": 8, "nodes_max": 9, "n_tasks": 6, "budget": 6000.0},
+        "loop": {"samples": 30},
+        "solvers": {"mission_options": {"pop_size": 10, "iterations": 5},
+                    "motion_options": {"pop_size": 10, "iterations": 5}},
+        "world": {"map": {"source": "synthetic", "width_km": 4.0, "height_km": 4.0,
+                          "land_fraction": 0.05},
+                  "current": {"kind": "uniform", "u": 0.1},
+                  "obstacles": {"n_static": 0, "n_buoyant": 0}},
+    })
+    _, _, harness = build_mission(cfg)
+    result = harness.run(seed=2)
+    row = mission_row(result, instance="test", config=cfg)
+    assert list(row)[:5] == ["layer", "solver", "instance", "seed", "settings_hash"]
+    assert row["layer"] == "mission" and row["solver"] == "de+de" and row["seed"] == 2
+    other = cfg.model_copy(update={"seed": 3})
+    assert mission_row(result, instance="test", config=other)["settings_hash"] != \
+        row["settings_hash"]
+    json.loads(dumps(row))  # strict JSON: no NaN

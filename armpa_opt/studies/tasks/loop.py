@@ -120,7 +120,10 @@ class MissionRun(Task):
         cfg = cfg.model_copy(update={"solvers": solvers, "network": network, "loop": loop})
         _, _, harness = build_mission(cfg, seed=cell.seed, base_dir=path.parent)
         result = harness.run(seed=cell.seed)
-        row = result.summary()
+        from armpa_opt.synchron.result import mission_row
+
+        row = mission_row(result, instance=f"formulation:{path.stem},seed={cell.seed}",
+                          config=cfg)
         row["route_ratio"] = result.route_time / result.budget
         row["cpu_total"] = result.cpu_mission + result.cpu_motion
         return row
