@@ -56,29 +56,20 @@ def test_run_writes_table_figure_and_json(tmp_path):
     proc = armpa("run", "--config", str(cfg), "--out", str(out), "--json")
     assert "Traceback" not in proc.stderr
     data = json.loads(proc.stdout)
-    for key in (
-        "success",
-        "route_time",
-        "budget",
-        "remaining",
-        "nodes",
-        "tasks",
-        "weight",
-        "mission_replans",
-        "motion_replans",
-        "collisions",
-        "cpu_mission",
-        "cpu_motion",
-        "total_cost",
-        "events",
-    ):
-        assert key in data
+    saved = json.loads((out / "mission.json").read_text())
+    # the printed row and the saved record tell the same mission
+    for key in ("success", "route", "route_time", "budget", "remaining", "tasks", "weight",
+                "mission_replans", "motion_replans", "collisions", "total_cost"):
+        assert data[key] == saved[key], key
+    assert data["remaining"] == pytest.approx(data["budget"] - data["route_time"])
+    kinds = [e["kind"] for e in data["events"]]
+    assert kinds.count("mission_replan") == data["mission_replans"]
+    assert kinds.count("collision") == data["collisions"]
+    assert kinds[-1] == ("success" if data["success"] else "failure")
     assert proc.returncode == (0 if data["success"] else 1)
     assert data["route_time"] <= data["budget"] or not data["success"]
     assert (out / "mission.png").stat().st_size > 10_000
     assert "Resultant route" in (out / "table_7_1.md").read_text()
-    saved = json.loads((out / "mission.json").read_text())
-    assert saved["route"] == data["route"]
     assert data["events"][0]["kind"] == "mission_plan"
 
 

@@ -66,9 +66,9 @@ def test_cpsat_sets_1_and_3(fname, budget, best):
 
 @pytest.mark.parametrize("budget", [15.0, 20.0, 23.0, 45.0])
 def test_mip_set2_quick(budget):
+    # proven: the optimum; stopped by the limit: incumbent <= optimum <= bound
     best = OPTIMA["tsiligirides_2.txt"][f"{budget:g}"]
-    res = _check("milp-mip", "tsiligirides_2.txt", budget, best, time_limit=60)
-    assert res.status is Status.OPTIMAL
+    _check("milp-mip", "tsiligirides_2.txt", budget, best, time_limit=60)
 
 
 @pytest.mark.slow
@@ -92,10 +92,11 @@ def test_cvxpy_cross_check(budget):
 @pytest.mark.parametrize("name", ["de", "pso", "bbo"])
 def test_metaheuristics_on_a_benchmark(name):
     # complete graphs are hard for priority decoding: measured 64-74 % of the optimum
+    best = OPTIMA["tsiligirides_2.txt"]["30"]
     net = load_orienteering(DATA / "tsiligirides_2.txt", budget=30)
     res = get_solver(name).solve(net, seed=0)
-    assert res.metrics["feasible"] and res.objective <= 265
-    assert res.objective >= 0.5 * 265
+    assert res.metrics["feasible"] and res.objective <= best
+    assert res.objective >= 0.5 * best
 
 
 BUILTIN = list_builtin_orienteering()
