@@ -17,7 +17,7 @@ They are imported on first use, so ``import armpa_opt`` stays light.
 
 from typing import Any
 
-__version__ = "0.1.0"
+from armpa_opt.core.version import __version__
 __all__ = [
     "__version__",
     "generate_network",

@@ -33,7 +33,7 @@ app.command("run")(run)
 
 def _version(value: bool) -> None:
     if value:
-        from armpa_opt import __version__
+        from armpa_opt.core.version import __version__
 
         typer.echo(f"armpa_opt {__version__}")
         raise typer.Exit(0)

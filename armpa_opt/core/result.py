@@ -160,7 +160,7 @@ def solve_row(
     ``message``) and the package ``version``. Units are SI (seconds, metres)
     and are listed once in ``docs/cli.md``.
     """
-    from armpa_opt import __version__
+    from armpa_opt.core.version import __version__
 
     row = row_header(layer=layer, solver=result.solver, instance=instance, seed=seed,
                      settings=settings)

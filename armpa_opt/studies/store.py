@@ -242,7 +242,7 @@ class Store:
             self.conn.execute("COMMIT")
             meta = {}
         if not meta:
-            from armpa_opt import __version__
+            from armpa_opt.core.version import __version__
 
             values = {"schema": SCHEMA_VERSION, "study": spec.name, "spec_hash": digest,
                       "spec": spec.model_dump_json(), "quick": "true" if quick else "false",
@@ -268,7 +268,7 @@ class Store:
         Raises:
             StoreBusyError: If a live runner holds the lease.
         """
-        from armpa_opt import __version__
+        from armpa_opt.core.version import __version__
 
         token = uuid.uuid4().hex
         pid = os.getpid()
@@ -338,7 +338,7 @@ class Store:
     def write(self, cell: Any, outcome: dict[str, Any], metrics: list[str],
               spec_hash: str) -> None:
         """Commit one finished cell (replacing an earlier row of the same cell)."""
-        from armpa_opt import __version__
+        from armpa_opt.core.version import __version__
         from armpa_opt.core.jsonio import dumps
 
         row = outcome["row"]

@@ -208,7 +208,7 @@ def mission_row(result: MissionResult, *, instance: str, config: Any = None) -> 
     ``instance``, ``seed``, ``settings_hash`` of the whole configuration), then
     :meth:`MissionResult.summary` and the package ``version``.
     """
-    from armpa_opt import __version__
+    from armpa_opt.core.version import __version__
     from armpa_opt.core.result import row_header
 
     row = row_header(layer="mission", solver=f"{result.mission_solver}+{result.motion_solver}",

@@ -1,0 +1,43 @@
+"""The root command as a new user meets it: version, usage errors, help."""
+
+import importlib.metadata
+
+import pytest
+
+from armpa_opt.cli.testing import run_installed
+
+
+def test_version_is_the_installed_one():
+    p = run_installed("--version")
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == f"armpa_opt {importlib.metadata.version('armpa_opt')}"
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["mission", "solve", "--budget", "abc"], "'--budget'"),
+        (["mission", "solve", "--no-such-option"], "--no-such-option"),
+        (["mission", "solve", "--budget"], "--budget"),
+        (["no-such-command"], "no-such-command"),
+        (["motion", "solve", "--kinematics", "warp"], "--kinematics"),
+        (["run", "--seed", "1.5"], "--seed"),
+    ],
+)
+def test_usage_error_is_one_line_exit_2(args, needle):
+    p = run_installed(*args)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], p.stderr
+    assert "Traceback" not in p.stderr and p.stdout == ""
+
+
+def test_every_group_has_help():
+    for group in ("world", "mission", "motion", "study"):
+        p = run_installed(group, "--help")
+        assert p.returncode == 0 and "Usage" in p.stdout, p.stderr
+
+
+def test_debug_shows_the_traceback_of_a_user_error():
+    p = run_installed("--debug", "mission", "solve", "--budget", "-1")
+    assert p.returncode != 0 and "Traceback" in p.stderr and "ConfigError" in p.stderr
