@@ -269,13 +269,19 @@ def bench_whole_mission(seeds: list[int], config: str = "armpa_ch7") -> list[dic
     """``armpa run`` (DE × DE) as a child process per seed: CPU, wall, peak RSS."""
     cpu, wall, rss = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
+        failed = []
         for seed in seeds:
-            c, w, r = _child(_run_args(seed, config, tmp))
+            try:
+                c, w, r = _child(_run_args(seed, config, tmp))
+            except RuntimeError:  # a failed mission is reported, the benchmark goes on
+                failed.append(seed)
+                continue
             cpu.append(c)
             wall.append(w)
             rss.append(r)
+    note = f"failed seeds: {failed}" if failed else ""
     return [
-        _row("whole mission", f"{config} CPU", "s CPU/mission", cpu, "≤ 10 s"),
+        _row("whole mission", f"{config} CPU", "s CPU/mission", cpu, "≤ 10 s", note=note),
         _row("whole mission", f"{config} wall", "s wall/mission", wall),
         _row("whole mission", f"{config} peak RSS", "MB", rss, "≤ 400 MB"),
     ]
