@@ -17,9 +17,10 @@ route fits 25 % of ``T_full`` with a margin, the optimum of every budget beats
 the fastest route (there is a choice to make) and CP-SAT proves every budget
 optimal. The corpus file stores what regenerates each network (size, seed, S,
 D), a fingerprint to detect a changed generator, and the proven optimum of
-each budget::
+each budget. The corpus ships with the package (:data:`DEFAULT_CORPUS`) and is
+rebuilt in place by::
 
-    python -m armpa_opt.mission.corpus --out tests/mission/data/binding_corpus.json
+    python -m armpa_opt.mission.corpus
 """
 
 from __future__ import annotations
@@ -57,6 +58,9 @@ DEFAULT_ROOT = 9
 
 MARGIN = 1.25
 """The fastest S-D route must fit ``min(FRACTIONS) * T_full / MARGIN``."""
+
+DEFAULT_CORPUS = Path(__file__).parent / "data" / "binding_corpus.json"
+"""The corpus file shipped with the package."""
 
 
 def group_name(fraction: float | None) -> str:
@@ -126,8 +130,8 @@ def _base_network(n_nodes: int, seed: int) -> OperationNetwork:
     return generate_network(GridMap.all_water(), n_nodes=n_nodes, seed=seed)
 
 
-def load_corpus(path: str | Path) -> list[CorpusInstance]:
-    """Read a corpus file written by :func:`build_corpus`.
+def load_corpus(path: str | Path = DEFAULT_CORPUS) -> list[CorpusInstance]:
+    """Read a corpus file written by :func:`build_corpus` (default: the shipped one).
 
     Raises:
         InputError: If the file is not a corpus.
@@ -248,7 +252,9 @@ def build_corpus(
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=Path("binding_corpus.json"))
+    ap.add_argument(
+        "--out", type=Path, default=DEFAULT_CORPUS, help="corpus file (default: the shipped one)"
+    )
     ap.add_argument("--root", type=int, default=DEFAULT_ROOT, help="root seed")
     ap.add_argument(
         "--sizes", default=",".join(map(str, SIZES)), help="comma-separated network sizes"

@@ -12,6 +12,10 @@ the Markdown tables into the page between the ``<!-- gaptable:start -->`` and
 ``<!-- gaptable:end -->`` markers (or prints them without ``--write``)::
 
     python -m armpa_opt.mission.gaptable --write docs/mission.md
+
+``--solvers de-ls,pso-ls`` measures only those rows (with ``--write`` the page's
+other rows are kept); ``--quick`` measures the corpus only and prints one line
+per solver, a check that takes about a minute.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from armpa_opt.mission.corpus import GROUPS, load_corpus
+from armpa_opt.mission.corpus import DEFAULT_CORPUS, GROUPS, load_corpus
 from armpa_opt.mission.io import builtin_optima, builtin_orienteering, load_orienteering
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.mission.solvers import get_solver
@@ -42,9 +46,6 @@ BENCHMARKS = (
     "chao_square_66",
 )
 """Built-in orienteering sets of the second table."""
-
-DEFAULT_CORPUS = Path("tests/mission/data/binding_corpus.json")
-"""The corpus file, relative to the repository root."""
 
 START, END = "<!-- gaptable:start -->", "<!-- gaptable:end -->"
 
@@ -122,15 +123,39 @@ def _cell(runs: Sequence[Run]) -> str:
     return f"{100 * mean:.2f} / {100 * worst:.1f}"
 
 
-def _rows(corpus: list[Instance], bench: list[Instance], progress: bool) -> list[tuple]:
+def entries(names: Sequence[str] | None = None) -> list[tuple[str, str, dict]]:
+    """Rows to measure as ``(label, solver, settings)``: all, or those labelled ``names``.
+
+    Raises:
+        SystemExit: For a label that is not a row of the table.
+    """
+    every = [(s, s, {}) for s in SOLVERS] + [(k, s, c) for k, (s, c) in VARIANTS.items()]
+    if names is None:
+        return every
+    labels = [e[0] for e in every]
+    unknown = [n for n in names if n not in labels]
+    if unknown:
+        raise SystemExit(f"unknown solver row(s) {', '.join(unknown)}; rows: {', '.join(labels)}")
+    return [e for e in every if e[0] in names]
+
+
+def _rows(
+    corpus: list[Instance],
+    bench: list[Instance],
+    chosen: list[tuple[str, str, dict]],
+    progress: bool,
+) -> list[tuple]:
     rows = []
-    entries = [(s, s, {}) for s in SOLVERS] + [(k, s, c) for k, (s, c) in VARIANTS.items()]
-    for label, solver, settings in entries:
+    for label, solver, settings in chosen:
         c_runs = measure(solver, corpus, settings)
-        b_runs = measure(solver, bench, settings)
+        b_runs = measure(solver, bench, settings) if bench else []
         rows.append((label, c_runs, b_runs))
         if progress:
-            print(f"{label}: corpus {_cell(c_runs)}, benchmarks {_cell(b_runs)}", flush=True)
+            mean, worst, cpu = summary(c_runs)
+            line = f"{label}: corpus {_cell(c_runs)} % (CPU {cpu:.3f} s)"
+            if b_runs:
+                line += f", benchmarks {_cell(b_runs)}"
+            print(line, flush=True)
     return rows
 
 
@@ -174,6 +199,55 @@ def tables(rows: list[tuple], corpus: list[Instance], bench: list[Instance]) -> 
     return "\n".join(out)
 
 
+def merge(old: str, new: str) -> str:
+    """``new`` table text with the rows it lacks taken from ``old``, in table order.
+
+    Both are the text of :func:`tables`; a row is a line ``| label | ...`` under a
+    ``| solver |`` header. Rows of ``new`` replace the rows of ``old`` with the same
+    label in the same table; everything else is taken from ``new``.
+    """
+
+    def label(line: str) -> str | None:
+        if not line.startswith("| ") or line.startswith("| solver |"):
+            return None
+        return line.split("|")[1].strip()
+
+    def rows(text: str) -> list[dict[str, str]]:
+        tabs: list[dict[str, str]] = []
+        for line in text.splitlines():
+            if line.startswith("| solver |"):
+                tabs.append({})
+            elif (lab := label(line)) is not None and tabs:
+                tabs[-1][lab] = line
+        return tabs
+
+    old_rows, new_rows = rows(old), rows(new)
+    if len(old_rows) != len(new_rows):
+        raise SystemExit("the page's gap tables have another layout; regenerate them in full")
+    order = [e[0] for e in entries()]
+    out: list[str] = []
+    table, emitted = -1, False
+    for line in new.splitlines():
+        if line.startswith("| solver |"):
+            table, emitted = table + 1, False
+        if label(line) is None:
+            out.append(line)
+        elif not emitted:
+            merged = {**old_rows[table], **new_rows[table]}
+            out += [merged[lab] for lab in order if lab in merged]
+            emitted = True
+    return "\n".join(out)
+
+
+def read_block(page: Path) -> str:
+    """The text between the markers of ``page``."""
+    src = page.read_text()
+    m = re.search(re.escape(START) + r"\n(.*?)\n?" + re.escape(END), src, re.S)
+    if m is None:
+        raise SystemExit(f"{page}: no {START} ... {END} block")
+    return m.group(1)
+
+
 def write_into(page: Path, text: str) -> None:
     """Replace the marked block of ``page`` by ``text``."""
     src = page.read_text()
@@ -188,15 +262,34 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--corpus", type=Path, default=DEFAULT_CORPUS, help="corpus JSON file")
     ap.add_argument("--write", type=Path, help="page whose marked block receives the tables")
+    ap.add_argument(
+        "--solvers",
+        help="comma-separated rows to measure (default: all); with --write the other "
+        "rows of the page are kept",
+    )
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="corpus only, one summary line per solver (a check, not the page's table)",
+    )
     args = ap.parse_args(argv)
+    names = None if args.solvers is None else [n.strip() for n in args.solvers.split(",")]
+    chosen = entries(names)
     corpus = corpus_instances(args.corpus)
+    if args.quick:
+        if args.write is not None:
+            raise SystemExit("--quick measures the corpus only and cannot --write the page")
+        _rows(corpus, [], chosen, progress=True)
+        return
     bench = benchmark_instances()
-    text = tables(_rows(corpus, bench, progress=args.write is not None), corpus, bench)
+    text = tables(_rows(corpus, bench, chosen, progress=args.write is not None), corpus, bench)
     if args.write is None:
         print(text)
-    else:
-        write_into(args.write, text)
-        print(f"wrote the gap tables into {args.write}")
+        return
+    if names is not None:
+        text = merge(read_block(args.write), text)
+    write_into(args.write, text)
+    print(f"wrote the gap tables into {args.write}")
 
 
 if __name__ == "__main__":

@@ -14,9 +14,7 @@ from armpa_opt.mission.corpus import (
 )
 from armpa_opt.mission.solvers import get_solver
 
-from .conftest import DATA
-
-CORPUS = load_corpus(DATA / "binding_corpus.json")
+CORPUS = load_corpus()
 SMALL = [c for c in CORPUS if c.n_nodes <= 30]
 LARGE = [c for c in CORPUS if c.n_nodes > 30]
 

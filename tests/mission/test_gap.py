@@ -1,6 +1,6 @@
 """Mission heuristics against CP-SAT-proven optima on the binding-budget corpus.
 
-The corpus (``data/binding_corpus.json``, built by ``python -m
+The corpus (``armpa_opt/mission/data/binding_corpus.json``, built by ``python -m
 armpa_opt.mission.corpus``) holds 32 instances: 8 seeded networks of 15-50
 nodes on open water with budgets at 25 / 50 / 75 % of T_full and T_nabla =
 14 400 s. Each solver runs once per instance with the book settings and seed =
@@ -15,12 +15,7 @@ import pytest
 from armpa_opt.mission.corpus import load_corpus
 from armpa_opt.mission.gaptable import Instance, measure
 
-from .conftest import DATA
-
-CORPUS = [
-    Instance(c.name, c.group, c.network, c.optimum)
-    for c in load_corpus(DATA / "binding_corpus.json")
-]
+CORPUS = [Instance(c.name, c.group, c.network, c.optimum) for c in load_corpus()]
 # measured mean / worst relative gap (seed = instance index, book settings)
 MEASURED = {
     "de": (0.0509, 0.669),

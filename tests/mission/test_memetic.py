@@ -13,9 +13,9 @@ from armpa_opt.mission import (
 from armpa_opt.mission.corpus import load_corpus
 from armpa_opt.mission.solvers import get_solver
 
-from .conftest import DATA, small_network
+from .conftest import small_network
 
-CORPUS = {c.name: c for c in load_corpus(DATA / "binding_corpus.json")}
+CORPUS = {c.name: c for c in load_corpus()}
 
 
 def test_book_solvers_are_untouched_by_the_memetic_variants():
