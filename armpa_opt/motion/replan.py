@@ -185,6 +185,132 @@ def _snapshot(current: CurrentField, t: float) -> int:
     return int(current.snapshot_index(t))
 
 
+@dataclass(frozen=True)
+class _Leg:
+    """What stays fixed while a leg is flown: the world, the sensing, the re-planner."""
+
+    world: Any
+    sonar: Sonar
+    truth: ObstacleSet
+    goal: np.ndarray
+    gen: np.random.Generator
+    options: dict[str, Any]
+    replanner: MotionSolver
+    budget: int | None
+    update_period: float
+    stop_distance: float
+
+    def problem_at(self, pos: np.ndarray, t: float) -> LegProblem:
+        """The leg from ``pos`` at ``t`` to the goal, with the obstacles sensed now."""
+        sensed = self.sonar.sense(self.truth, pos, t, self.gen)
+        return make_leg_problem(
+            pos, self.goal, t0=t, grid=self.world.grid, current=self.world.current,
+            obstacles=sensed, vehicle=self.world.vehicle, **self.options,
+        )
+
+
+@dataclass
+class _LegState:
+    """The running state of a leg: where the vehicle is, what it follows, what happened."""
+
+    path: Path
+    pos: np.ndarray
+    t: float
+    snap: int
+    n_sensed: int
+    cpu: float
+    evals: int
+    plans: list[Path]
+    events: list[ReplanEvent]
+    traj: list[np.ndarray]
+    times: list[float]
+    reached: bool = False
+
+
+def _start_state(leg: _Leg, first: SolveResult, a: np.ndarray, t0: float,
+                 n_sensed: int) -> _LegState:
+    """The state at the leg's start, following the initial plan ``first``."""
+    path: Path = first.solution  # type: ignore[assignment]
+    event = ReplanEvent(t0, tuple(a), "initial", True, math.nan, float(first.objective),
+                        first.stats.evaluations, first.stats.cpu_time, first.status.value)
+    return _LegState(
+        path=path, pos=a.copy(), t=float(t0), snap=_snapshot(leg.world.current, t0),
+        n_sensed=n_sensed, cpu=first.stats.cpu_time, evals=first.stats.evaluations,
+        plans=[path], events=[event], traj=[a.copy()], times=[float(t0)],
+    )
+
+
+def _advance(leg: _Leg, state: _LegState) -> bool:
+    """Follow the path in the true current up to the next update; ``True`` at the goal."""
+    ahead = remaining_points(state.path, state.pos)
+    model = leg.options.get("kinematics", "crab")
+    world = leg.world
+    tt = march(ahead[None], world.current, state.t, world.vehicle.speed, model).times[0]
+    horizon = state.t + leg.update_period
+    # advance to the last sample reached before the next update (at least one)
+    j = max(int(np.searchsorted(tt, horizon, side="right")) - 1, 1)
+    if j >= len(ahead) - 1:
+        state.traj.extend(ahead[1:])
+        state.times.extend(tt[1:])
+        state.reached = True
+        return True
+    state.traj.extend(ahead[1 : j + 1])
+    state.times.extend(tt[1 : j + 1])
+    state.pos, state.t = ahead[j].copy(), float(tt[j])
+    return False
+
+
+def _sense_and_replan(leg: _Leg, state: _LegState) -> None:
+    """Sense at the vehicle's position; re-plan after a current step or with obstacles in view."""
+    if np.linalg.norm(leg.goal - state.pos) < leg.stop_distance:
+        return
+    new_snap = _snapshot(leg.world.current, state.t)
+    try:
+        problem_now = leg.problem_at(state.pos, state.t)
+    except ArmpaError as exc:  # e.g. the vehicle was pushed onto a non-water cell
+        state.events.append(ReplanEvent(state.t, tuple(state.pos), f"skipped: {exc}", False))
+        return
+    reasons = []
+    if new_snap != state.snap:
+        reasons.append("current step")
+    if len(problem_now.obstacles) > 0 or state.n_sensed > 0:
+        reasons.append("obstacle measurement")
+    if not reasons:
+        return
+    out = replan(problem_now, state.path, leg.replanner, seed=int(leg.gen.integers(2**31 - 1)),
+                 budget=leg.budget)
+    state.snap, state.n_sensed = new_snap, len(problem_now.obstacles)
+    _record_replan(state, out, " + ".join(reasons))
+
+
+def _record_replan(state: _LegState, out: ReplanOutcome, reason: str) -> None:
+    """Book a re-plan's effort and event; follow its path if it was adopted."""
+    stats = out.result.stats
+    state.cpu += stats.cpu_time
+    state.evals += stats.evaluations
+    state.events.append(ReplanEvent(state.t, tuple(state.pos), reason, out.adopted,
+                                    out.previous_cost, out.new_cost, stats.evaluations,
+                                    stats.cpu_time, out.result.status.value))
+    if out.adopted:
+        state.path = out.path
+        state.plans.append(state.path)
+
+
+def _execution(leg: _Leg, state: _LegState, first: SolveResult, t0: float) -> LegExecution:
+    """The executed leg, with its clearances to the coast and to the true obstacles."""
+    traj, times = np.array(state.traj), np.array(state.times)
+    grid, truth = leg.world.grid, leg.truth
+    clr_c = grid.clearance_at(traj[:, :2]) if grid is not None else np.full(len(traj), np.inf)
+    clr_o = truth.clearance(traj, times) if len(truth) else np.full(len(traj), np.inf)
+    return LegExecution(
+        trajectory=traj, times=times, path_time=float(times[-1] - t0),
+        reached=state.reached, events=tuple(state.events), plans=tuple(state.plans),
+        initial=first, collision_free=bool(clr_c.min() >= 0 and clr_o.min() >= 0),
+        min_clearance_coast=float(clr_c.min()), min_clearance_obstacles=float(clr_o.min()),
+        truth=truth, cpu_time=state.cpu, evaluations=state.evals,
+    )
+
+
 def simulate_leg(
     world: Any,
     start: object,
@@ -232,86 +358,21 @@ def simulate_leg(
     a, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     if truth is None:
         truth = world.leg_obstacles(a, b, gen, t0)
-    replanner = replan_solver or solver
-
-    def problem_at(pos: np.ndarray, t: float) -> LegProblem:
-        sensed = sonar.sense(truth, pos, t, gen)
-        return make_leg_problem(
-            pos, b, t0=t, grid=world.grid, current=world.current, obstacles=sensed,
-            vehicle=world.vehicle, **opts,
-        )
-
-    problem = problem_at(a, t0)
+    leg = _Leg(world=world, sonar=sonar, truth=truth, goal=b, gen=gen,
+               options=opts, replanner=replan_solver or solver,
+               budget=budget, update_period=update_period, stop_distance=stop_distance)
+    problem = leg.problem_at(a, t0)
     seed0 = int(gen.integers(2**31 - 1))
     # a path planned ahead (e.g. by a concurrent worker) replaces the initial solve
     first = initial if initial is not None else solver.solve(problem, seed=seed0)
     if first.solution is None:
         raise ArmpaError(f"initial plan failed: {first.status.value} {first.message}")
-    path: Path = first.solution
-    plans = [path]
-    events = [ReplanEvent(t0, tuple(a), "initial", True, math.nan, float(first.objective),
-                          first.stats.evaluations, first.stats.cpu_time, first.status.value)]
-    traj, times = [a.copy()], [float(t0)]
-    pos, t = a.copy(), float(t0)
-    n_sensed = len(problem.obstacles)
-    snap = _snapshot(world.current, t0)
-    cpu, evals = first.stats.cpu_time, first.stats.evaluations
-    reached = False
-    model = opts.get("kinematics", "crab")
+    state = _start_state(leg, first, a, t0, len(problem.obstacles))
     for _ in range(max_steps):
-        ahead = remaining_points(path, pos)
-        # the vehicle follows its path in the true current
-        tt = march(ahead[None], world.current, t, world.vehicle.speed, model).times[0]
-        horizon = t + update_period
-        # advance to the last sample reached before the next update (at least one)
-        j = max(int(np.searchsorted(tt, horizon, side="right")) - 1, 1)
-        if j >= len(ahead) - 1:
-            traj.extend(ahead[1:])
-            times.extend(tt[1:])
-            reached = True
+        if _advance(leg, state):
             break
-        traj.extend(ahead[1 : j + 1])
-        times.extend(tt[1 : j + 1])
-        pos, t = ahead[j].copy(), float(tt[j])
-        if np.linalg.norm(b - pos) < stop_distance:
-            continue
-        new_snap = _snapshot(world.current, t)
-        try:
-            problem_now = problem_at(pos, t)
-        except ArmpaError as exc:  # e.g. the vehicle was pushed onto a non-water cell
-            events.append(ReplanEvent(t, tuple(pos), f"skipped: {exc}", False))
-            continue
-        reasons = []
-        if new_snap != snap:
-            reasons.append("current step")
-        if len(problem_now.obstacles) > 0 or n_sensed > 0:
-            reasons.append("obstacle measurement")
-        if not reasons:
-            continue
-        out = replan(problem_now, path, replanner, seed=int(gen.integers(2**31 - 1)),
-                     budget=budget)
-        snap, n_sensed = new_snap, len(problem_now.obstacles)
-        cpu += out.result.stats.cpu_time
-        evals += out.result.stats.evaluations
-        events.append(ReplanEvent(t, tuple(pos), " + ".join(reasons), out.adopted,
-                                  out.previous_cost, out.new_cost,
-                                  out.result.stats.evaluations, out.result.stats.cpu_time,
-                                  out.result.status.value))
-        if out.adopted:
-            path = out.path
-            plans.append(path)
-    traj_arr, times_arr = np.array(traj), np.array(times)
-    clr_c = (world.grid.clearance_at(traj_arr[:, :2]) if world.grid is not None
-             else np.full(len(traj_arr), np.inf))
-    clr_o = truth.clearance(traj_arr, times_arr) if len(truth) else np.full(len(traj_arr),
-                                                                            np.inf)
-    return LegExecution(
-        trajectory=traj_arr, times=times_arr, path_time=float(times_arr[-1] - t0),
-        reached=reached, events=tuple(events), plans=tuple(plans), initial=first,
-        collision_free=bool(clr_c.min() >= 0 and clr_o.min() >= 0),
-        min_clearance_coast=float(clr_c.min()), min_clearance_obstacles=float(clr_o.min()),
-        truth=truth, cpu_time=cpu, evaluations=evals,
-    )
+        _sense_and_replan(leg, state)
+    return _execution(leg, state, first, t0)
 
 
 def evaluations_to_reach(result: SolveResult, target: float) -> float:
