@@ -12,63 +12,100 @@
 For a one-shot solve (:meth:`Scenario.problem`) the planner knows every
 obstacle as a noisy survey estimate (range unlimited, the sonar's noise);
 :meth:`Scenario.simulate` runs the leg online with the real sonar range, so
-obstacles appear as they come into view. The parameters mirror
-``formulations/motion_ch6_s1.toml`` and ``formulations/motion_ch6_s2.toml``.
+obstacles appear as they come into view. The parameters are read from the
+shipped ``formulations/motion_ch6_s1.toml`` and ``motion_ch6_s2.toml``
+(:data:`DEFAULTS`); nothing here repeats them.
+
+* ``zermelo`` — the classic shear benchmark (SPEC 3.6) from
+  ``formulations/zermelo.toml`` (:func:`load_zermelo`): a leg of length ``D``
+  along x in the shear ``u = k·y`` at speed ``V``, whose optimal time is the
+  closed form of :func:`armpa_opt.motion.analytic.zermelo_shear_time`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field, model_validator
 
+from armpa_opt.core.config import StrictModel, merge_defaults, read_model, shipped_table, validate
 from armpa_opt.core.errors import ConfigError, InputError
-from armpa_opt.core.io import read_toml
+from armpa_opt.core.resources import formulation_path
 from armpa_opt.core.rng import spawn_seeds
 from armpa_opt.motion.problem import LegProblem, make_leg_problem
-from armpa_opt.world import ObstacleSet, Sonar, World, build_world
-from armpa_opt.world.config import validation_to_config_error
+from armpa_opt.world import ObstacleSet, ShearCurrent, Sonar, Vehicle, World, build_world
 
 SCENARIOS = ("ch6-s1", "ch6-s2")
 
+SCENARIO_FILES = {"ch6-s1": "motion_ch6_s1", "ch6-s2": "motion_ch6_s2"}
+"""The shipped formulation of each built-in scenario."""
 
-class ScenarioConfig(BaseModel):
-    """Parameters of a scenario (the ``[scenario]`` table of a formulation)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+def _scenario_table(name: str) -> dict[str, Any]:
+    return shipped_table(SCENARIO_FILES[name], "scenario")
+
+
+class ScenarioConfig(StrictModel):
+    """Parameters of a scenario (the ``[scenario]`` table of a formulation).
+
+    Keys left out take the values of the shipped file of the same ``name``
+    (``ch6-s1``, ``ch6-s2``); a scenario of another name starts from ``ch6-s1``.
+    """
 
     name: str
-    map: str = Field("none", description="'none' (open water) or 'whitsunday'")
-    window_km: float = Field(3.5, gt=0.0, le=10.0)
-    speed: float = Field(2.5, gt=0.0, le=10.0)
-    expected_time: float = Field(1800.0, gt=0.0)
-    current_steps: int = Field(4, ge=1, le=100)
-    current_speed_max: float = Field(0.8, gt=0.0, le=5.0)
-    noise_min: float = Field(0.15, ge=0.0, le=5.0)
-    noise_max: float = Field(0.7, ge=0.0, le=5.0)
-    vortices_min: int = Field(5, ge=1, le=50)
-    vortices_max: int = Field(8, ge=1, le=50)
-    update_period: float = Field(600.0, gt=0.0)
-    n_static: int = Field(0, ge=0, le=50)
-    n_buoyant: int = Field(0, ge=0, le=50)
-    leg_min: float = Field(2800.0, gt=0.0)
-    leg_max: float = Field(3800.0, gt=0.0)
-    depth: float = Field(30.0, ge=0.0, le=100.0)
-    sonar_range: float = Field(400.0, gt=0.0)
-    sonar_noise: float = Field(5.0, ge=0.0)
+    map: Literal["none", "whitsunday"] = Field(
+        description="'none' (open water) or 'whitsunday'")
+    window_km: float = Field(gt=0.0, le=10.0)
+    speed: float = Field(gt=0.0, le=10.0)
+    expected_time: float = Field(gt=0.0)
+    current_steps: int = Field(ge=1, le=100)
+    current_speed_max: float = Field(gt=0.0, le=5.0)
+    noise_min: float = Field(ge=0.0, le=5.0)
+    noise_max: float = Field(ge=0.0, le=5.0)
+    vortices_min: int = Field(ge=1, le=50)
+    vortices_max: int = Field(ge=1, le=50)
+    update_period: float = Field(gt=0.0)
+    n_static: int = Field(ge=0, le=50)
+    n_buoyant: int = Field(ge=0, le=50)
+    leg_min: float = Field(gt=0.0)
+    leg_max: float = Field(gt=0.0)
+    depth: float = Field(ge=0.0, le=100.0)
+    sonar_range: float = Field(gt=0.0)
+    sonar_noise: float = Field(ge=0.0)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _shipped_defaults(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        name = data.get("name")
+        base = name if isinstance(name, str) and name in SCENARIO_FILES else SCENARIOS[0]
+        table = _scenario_table(base)
+        table.pop("name")  # a scenario's name is its own, never a default
+        return merge_defaults(table, data)
 
 
-DEFAULTS: dict[str, ScenarioConfig] = {
-    "ch6-s1": ScenarioConfig(name="ch6-s1", map="none", current_steps=4),
-    "ch6-s2": ScenarioConfig(
-        name="ch6-s2", map="whitsunday", current_steps=3, n_static=3, n_buoyant=2,
-        update_period=600.0,
-    ),
-}
-"""Built-in scenario parameters (identical to the shipped formulation files)."""
+class _ShippedScenarios(Mapping[str, ScenarioConfig]):
+    """The built-in scenarios, each read from its shipped formulation file."""
+
+    def __getitem__(self, name: str) -> ScenarioConfig:
+        if name not in SCENARIO_FILES:
+            raise KeyError(name)
+        return validate(ScenarioConfig, _scenario_table(name), "scenario")
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(SCENARIO_FILES)
+
+    def __len__(self) -> int:
+        return len(SCENARIO_FILES)
+
+
+DEFAULTS: Mapping[str, ScenarioConfig] = _ShippedScenarios()
+"""Built-in scenario parameters, read from ``motion_ch6_s1.toml`` / ``motion_ch6_s2.toml``."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,11 +173,7 @@ def load_scenario_config(path: str | Path) -> ScenarioConfig:
         InputError: Missing file or invalid TOML.
         ConfigError: Unknown key or out-of-range value.
     """
-    data = read_toml(path)
-    try:
-        return ScenarioConfig.model_validate(data.get("scenario", data))
-    except ValidationError as exc:
-        raise validation_to_config_error(exc, ScenarioConfig, "scenario") from None
+    return read_model(path, ScenarioConfig, table="scenario")
 
 
 def _pick_leg(world: World, cfg: ScenarioConfig, rng: np.random.Generator):
@@ -194,11 +227,9 @@ def build_scenario(name_or_config: str | ScenarioConfig, seed: int = 0) -> Scena
         map_cfg = {"source": "none", "width_km": side, "height_km": side}
         # the leg spans the configured number of current steps
         period = leg_time / cfg.current_steps
-    elif cfg.map == "whitsunday":
+    else:  # "whitsunday"
         map_cfg = {"source": "whitsunday"}
         period = cfg.update_period
-    else:
-        raise ConfigError("scenario.map", f"must be 'none' or 'whitsunday', got {cfg.map!r}")
     world = build_world({
         "seed": s_world,
         "map": map_cfg,
@@ -225,3 +256,94 @@ def build_scenario(name_or_config: str | ScenarioConfig, seed: int = 0) -> Scena
     survey = Sonar(range_m=1e9, noise_std=cfg.sonar_noise).sense(truth, start, 0.0, obs_rng)
     return Scenario(cfg, seed, world, start, goal, 0.0, truth, survey,
                     {"noise": noise, "vortices": n_vort, "update_period": period})
+
+
+# ---------------------------------------------------------------- the Zermelo shear leg
+
+
+class ZermeloLegSection(StrictModel):
+    """The ``[leg]`` table of ``zermelo.toml``: a leg along x in open water."""
+
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float]
+    speed: float = Field(gt=0.0, le=10.0)
+    kinematics: Literal["crab"] = "crab"
+    map: Literal["none"] = "none"
+
+    @model_validator(mode="after")
+    def _along_x(self) -> ZermeloLegSection:
+        # the closed form is that of a leg (0, 0) -> (D, 0) relative to the zero-current line
+        if self.goal[1] != self.start[1] or self.goal[2] != self.start[2]:
+            raise ValueError("start and goal must share y and z (a leg along x)")
+        if not self.goal[0] > self.start[0]:
+            raise ValueError("goal must lie east of start (x increasing)")
+        if not 0.0 <= self.start[2] <= 100.0:
+            raise ValueError(f"depth {self.start[2]:g} m must lie in [0, 100]")
+        return self
+
+
+class ShearSection(StrictModel):
+    """The ``[current]`` table of ``zermelo.toml``: the linear shear ``u = k·(y − y_start)``."""
+
+    kind: Literal["shear"] = "shear"
+    k: float = Field(gt=0.0, le=0.1)
+
+
+class ZermeloConfig(StrictModel):
+    """The Zermelo validation leg (SPEC 3.6); the keys of ``formulations/zermelo.toml``."""
+
+    leg: ZermeloLegSection
+    current: ShearSection
+
+
+@dataclass(frozen=True)
+class ZermeloLeg:
+    """A Zermelo shear leg, its leg problem and its closed-form optimal time.
+
+    Attributes:
+        config: The validated file.
+    """
+
+    config: ZermeloConfig
+
+    @property
+    def speed(self) -> float:
+        """Water-referenced speed ``V`` (m/s)."""
+        return self.config.leg.speed
+
+    @property
+    def distance(self) -> float:
+        """Leg length ``D`` along x (m)."""
+        return self.config.leg.goal[0] - self.config.leg.start[0]
+
+    @property
+    def k(self) -> float:
+        """Shear rate ``k`` (1/s)."""
+        return self.config.current.k
+
+    @property
+    def reference_time(self) -> float:
+        """The optimal time ``T*`` of the closed form (:func:`.analytic.zermelo_shear_time`)."""
+        from armpa_opt.motion.analytic import zermelo_shear_time
+
+        return zermelo_shear_time(self.speed, self.distance, self.k)[0]
+
+    def problem(self, **options: Any) -> LegProblem:
+        """The leg problem: shear current, a point vehicle at ``V``, no map."""
+        leg = self.config.leg
+        options.setdefault("vehicle", Vehicle.point(leg.speed, 0.0, 100.0))
+        options.setdefault("name", "zermelo")
+        return make_leg_problem(
+            leg.start, leg.goal, grid=None, current=ShearCurrent(self.k, y0=leg.start[1]),
+            kinematics=leg.kinematics, **options,
+        )
+
+
+def load_zermelo(path: str | Path = "zermelo") -> ZermeloLeg:
+    """Read a Zermelo leg file (default: the shipped ``formulations/zermelo.toml``).
+
+    Raises:
+        InputError: If the file is missing or not valid TOML.
+        ConfigError: Unknown key or out-of-range value, named by its dotted path.
+    """
+    return ZermeloLeg(read_model(formulation_path(path, "zermelo file"), ZermeloConfig))

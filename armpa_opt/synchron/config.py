@@ -1,4 +1,13 @@
-"""The ARMPA mission configuration (``formulations/armpa_ch7.toml``) and its validation."""
+"""The ARMPA mission configuration (``formulations/armpa_ch7.toml``) and its validation.
+
+The shipped ``armpa_ch7.toml`` is the one place the chapter-7 defaults are
+written: keys a file (or a caller) leaves out of ``[network]``, ``[loop]`` and
+``[solvers]`` take its values, and a file without ``[world]`` flies its world
+(:func:`chapter7_world`). A ``[world]`` table that is given is a whole world:
+its own omitted keys take the world schema's defaults (``whitsunday.toml``).
+The solver option tables are checked when the file is read, by building each
+named solver with them.
+"""
 
 from __future__ import annotations
 
@@ -6,30 +15,42 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
+from armpa_opt.core.config import FromFormulation, StrictModel, read_model, shipped_table, validate
 from armpa_opt.core.errors import ConfigError
-from armpa_opt.core.io import read_toml
 from armpa_opt.mission.generate import generate_network
 from armpa_opt.mission.network import OperationNetwork
-from armpa_opt.synchron.harness import Synchron, SynchronConfig
-from armpa_opt.world.config import WorldConfig, validation_to_config_error
+from armpa_opt.synchron.harness import Synchron
+from armpa_opt.synchron.settings import LoopSection, SynchronConfig
+from armpa_opt.world.config import WorldConfig
 from armpa_opt.world.world import World, build_world
 
+__all__ = [
+    "ArmpaConfig",
+    "LoopSection",
+    "NetworkSection",
+    "SolverSection",
+    "build_mission",
+    "chapter7_world",
+    "read_config",
+]
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+BOOK = "armpa_ch7"
+"""The shipped formulation holding the chapter-7 defaults."""
 
 
-class NetworkSection(_Strict):
+class NetworkSection(FromFormulation):
     """How the operation network of a mission is drawn (book 7.3.1)."""
 
-    nodes_min: int = Field(30, ge=3, le=300)
-    nodes_max: int = Field(50, ge=3, le=300)
-    n_tasks: int = Field(30, ge=0, le=1000)
-    neighbours_mean: float = Field(3.0, gt=0, le=50)
-    neighbours_sd: float = Field(1.0, ge=0, le=50)
-    budget: float = Field(14_400.0, gt=0, description="T_nabla, seconds")
+    defaults_from = (BOOK, "network")
+
+    nodes_min: int = Field(ge=3, le=300)
+    nodes_max: int = Field(ge=3, le=300)
+    n_tasks: int = Field(ge=0, le=1000)
+    neighbours_mean: float = Field(gt=0, le=50)
+    neighbours_sd: float = Field(ge=0, le=50)
+    budget: float = Field(gt=0, description="T_nabla, seconds")
 
     @model_validator(mode="after")
     def _range(self) -> NetworkSection:
@@ -40,71 +61,90 @@ class NetworkSection(_Strict):
         return self
 
 
-class LoopSection(_Strict):
-    """Settings of the Synchron loop (see :class:`SynchronConfig`)."""
+def _check_options(layer: str, name: str, options: dict[str, Any]) -> None:
+    """Build solver ``name`` of ``layer`` with ``options``, so a bad setting fails now."""
+    if layer == "mission":
+        from armpa_opt.mission.solvers import REGISTRY
+    else:
+        from armpa_opt.motion.solvers import REGISTRY
+    if name not in REGISTRY:
+        known = ", ".join(REGISTRY.names())
+        raise ConfigError(layer, f"not a {layer} solver (registered: {known})")
+    try:
+        REGISTRY.get(name)(**options)
+    except ConfigError as exc:
+        message = str(exc).removeprefix(f"{exc.field}: ")
+        raise ConfigError(f"{layer}_options.{exc.field}", message) from None
+    except TypeError as exc:
+        # a value of a type the solver's own checks do not expect
+        raise ConfigError(f"{layer}_options", f"invalid settings ({exc})") from None
 
-    objective: str = Field("book", pattern="^(book|orienteering)$")
-    late_tolerance: float = Field(0.0, ge=0)
-    time_reserve: float = Field(0.03, ge=0, lt=1)
-    adapt_speed: bool = True
-    obstacle_margin: float = Field(20.0, ge=0, le=1000)
-    update_period: float = Field(120.0, gt=0)
-    replan_iterations: int = Field(40, ge=1, le=10_000)
-    mission_time_limit: float = Field(20.0, gt=0)
-    kinematics: str = Field("crab", pattern="^(crab|book)$")
-    samples: int = Field(80, ge=10, le=2000)
-    concurrent: bool = False
 
+class SolverSection(StrictModel):
+    """Solvers by registry name, with configuration overrides.
 
-class SolverSection(_Strict):
-    """Solvers by registry name, with configuration overrides."""
+    The shipped file's option tables belong to its solvers: a file naming
+    another solver and no options runs that solver with its own defaults.
+    """
 
-    mission: str = "de"
-    motion: str = "de"
+    mission: str
+    motion: str
     mission_options: dict[str, Any] = Field(default_factory=dict)
     motion_options: dict[str, Any] = Field(default_factory=dict)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _book_defaults(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        book = shipped_table(BOOK, "solvers")
+        out = dict(data)
+        for layer in ("mission", "motion"):
+            out.setdefault(layer, book[layer])
+            if out[layer] == book[layer]:
+                out.setdefault(f"{layer}_options", book.get(f"{layer}_options", {}))
+        return out
+
+    @model_validator(mode="after")
+    def _solvers_accept_their_options(self) -> SolverSection:
+        _check_options("mission", self.mission, self.mission_options)
+        _check_options("motion", self.motion, self.motion_options)
+        return self
+
 
 def chapter7_world() -> WorldConfig:
-    """The world of the book's chapter-7 missions (``formulations/armpa_ch7.toml``)."""
-    return WorldConfig.model_validate(
-        {
-            "obstacles": {
-                "n_static": 1,
-                "n_buoyant": 1,
-                "radius_min": 40.0,
-                "radius_max": 100.0,
-                "sonar_range": 600.0,
-                "sonar_noise": 5.0,
-            },
-        }
-    )
+    """The world of the book's chapter-7 missions (``[world]`` of ``armpa_ch7.toml``)."""
+    return validate(WorldConfig, shipped_table(BOOK, "world"), "world")
 
 
-class ArmpaConfig(_Strict):
-    """A whole ARMPA mission: world, network, loop and solvers (defaults: chapter 7)."""
+class ArmpaConfig(StrictModel):
+    """A whole ARMPA mission: world, network, loop and solvers (defaults: ``armpa_ch7.toml``)."""
 
-    seed: int = Field(0, ge=0, lt=2**32)
+    seed: int = Field(ge=0, lt=2**32)
     world: WorldConfig = Field(default_factory=chapter7_world)
     network: NetworkSection = Field(default_factory=NetworkSection)
     loop: LoopSection = Field(default_factory=LoopSection)
     solvers: SolverSection = Field(default_factory=SolverSection)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _book_seed(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "seed" not in data:
+            return {"seed": shipped_table(BOOK)["seed"], **data}
+        return data
+
 
 def read_config(path: str | Path | None) -> ArmpaConfig:
-    """Read and validate an ARMPA TOML file (``None``: the built-in defaults).
+    """Read and validate an ARMPA TOML file (``None``: the shipped ``armpa_ch7.toml``).
 
     Raises:
         InputError: If the file is missing, unreadable, empty or not valid TOML.
-        ConfigError: Naming the dotted field of an unknown key or a wrong value.
+        ConfigError: Naming the dotted field of an unknown key or a wrong value,
+            e.g. ``solvers.motion_options.pop_siz``.
     """
     if path is None:
         return ArmpaConfig()
-    data = read_toml(path)
-    try:
-        return ArmpaConfig.model_validate(data)
-    except ValidationError as exc:
-        raise validation_to_config_error(exc, ArmpaConfig, "") from None
+    return read_model(path, ArmpaConfig)
 
 
 def _child(root: int, index: int) -> int:
@@ -141,20 +181,7 @@ def build_mission(
         neighbours_mean=cfg.network.neighbours_mean,
         neighbours_sd=cfg.network.neighbours_sd,
     )
-    loop = cfg.loop
-    sync_cfg = SynchronConfig(
-        objective=loop.objective,
-        late_tolerance=loop.late_tolerance,
-        time_reserve=loop.time_reserve,
-        adapt_speed=loop.adapt_speed,
-        obstacle_margin=loop.obstacle_margin,
-        update_period=loop.update_period,
-        replan_iterations=loop.replan_iterations,
-        mission_time_limit=loop.mission_time_limit,
-        kinematics=loop.kinematics,
-        samples=loop.samples,
-        concurrent=loop.concurrent,
-    )
+    sync_cfg = SynchronConfig.from_section(cfg.loop)
     # the options of the file belong to the file's solvers; another solver named
     # on top of the file runs with its own defaults
     mission_name = mission_solver or cfg.solvers.mission

@@ -1,17 +1,60 @@
-"""Settings of the Synchron closed loop."""
+"""Settings of the Synchron closed loop.
+
+The ``[loop]`` table of ``formulations/armpa_ch7.toml`` declares the defaults
+(it is the one place they are written): :class:`LoopSection` validates a
+``[loop]`` table and fills the keys it leaves out from the shipped file, and
+:class:`SynchronConfig`, the harness's runtime settings, takes its defaults
+and its checks from :class:`LoopSection`.
+"""
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from typing import Any, Literal
 
-from armpa_opt.core.errors import ConfigError
+from pydantic import Field
+
+from armpa_opt.core.config import FromFormulation, validate
 from armpa_opt.mission.evaluate import CostWeights
+
+__all__ = ["LoopSection", "SynchronConfig"]
+
+
+class LoopSection(FromFormulation):
+    """The ``[loop]`` table of an ARMPA formulation (see :class:`SynchronConfig`).
+
+    Keys left out take the values of ``[loop]`` in the shipped ``armpa_ch7.toml``.
+    """
+
+    defaults_from = ("armpa_ch7", "loop")
+
+    objective: Literal["book", "orienteering"]
+    late_tolerance: float = Field(ge=0)
+    time_reserve: float = Field(ge=0, lt=1)
+    adapt_speed: bool
+    obstacle_margin: float = Field(ge=0, le=1000)
+    update_period: float = Field(gt=0)
+    replan_iterations: int | None = Field(ge=1, le=10_000)
+    mission_time_limit: float | None = Field(gt=0)
+    max_mission_plans: int = Field(ge=1, le=10_000)
+    kinematics: Literal["crab", "book"]
+    samples: int = Field(ge=10, le=2000)
+    concurrent: bool
+    cpu_weight: float = Field(ge=0)
+    phi: CostWeights
+
+
+def _loop_default(name: str) -> Any:
+    return field(default_factory=lambda: getattr(LoopSection(), name))
 
 
 @dataclass(frozen=True, kw_only=True)
 class SynchronConfig:
     """Settings of the closed loop (solver settings live with the solvers).
+
+    Every default is the value of ``[loop]`` in the shipped ``armpa_ch7.toml``;
+    the checks are those of :class:`LoopSection` (a bad value raises
+    :class:`~armpa_opt.core.errors.ConfigError` naming the field).
 
     Attributes:
         objective: Mission objective handed to the mission planner ("book" or "orienteering").
@@ -35,33 +78,27 @@ class SynchronConfig:
         cpu_weight: Weight of CPU seconds (relative to T_nabla) in C_nabla (7-3).
     """
 
-    objective: str = "book"
-    late_tolerance: float = 0.0
-    time_reserve: float = 0.03
-    adapt_speed: bool = True
-    obstacle_margin: float = 20.0
-    update_period: float = 120.0
-    replan_iterations: int | None = 40
-    mission_time_limit: float | None = 20.0
-    max_mission_plans: int = 25
-    kinematics: str = "crab"
-    samples: int = 80
-    concurrent: bool = False
-    phi: CostWeights = field(default_factory=lambda: CostWeights(phi5=1000.0))
-    cpu_weight: float = 1.0
+    objective: str = _loop_default("objective")
+    late_tolerance: float = _loop_default("late_tolerance")
+    time_reserve: float = _loop_default("time_reserve")
+    adapt_speed: bool = _loop_default("adapt_speed")
+    obstacle_margin: float = _loop_default("obstacle_margin")
+    update_period: float = _loop_default("update_period")
+    replan_iterations: int | None = _loop_default("replan_iterations")
+    mission_time_limit: float | None = _loop_default("mission_time_limit")
+    max_mission_plans: int = _loop_default("max_mission_plans")
+    kinematics: str = _loop_default("kinematics")
+    samples: int = _loop_default("samples")
+    concurrent: bool = _loop_default("concurrent")
+    phi: CostWeights = _loop_default("phi")
+    cpu_weight: float = _loop_default("cpu_weight")
 
     def __post_init__(self) -> None:
-        if self.objective not in ("book", "orienteering"):
-            raise ConfigError(
-                "objective", f"must be 'book' or 'orienteering', got {self.objective!r}"
-            )
-        if not 0.0 <= self.time_reserve < 1.0:
-            raise ConfigError("time_reserve", f"must lie in [0, 1), got {self.time_reserve!r}")
-        for name in ("late_tolerance", "cpu_weight", "obstacle_margin"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ConfigError(name, f"must be a finite number >= 0, got {v!r}")
-        if not (math.isfinite(self.update_period) and self.update_period > 0):
-            raise ConfigError("update_period", f"must be > 0 seconds, got {self.update_period!r}")
-        if self.max_mission_plans < 1:
-            raise ConfigError("max_mission_plans", "must be >= 1")
+        section = validate(LoopSection, {f.name: getattr(self, f.name) for f in fields(self)})
+        for f in fields(self):  # the validated values (e.g. 60 -> 60.0 for a float field)
+            object.__setattr__(self, f.name, getattr(section, f.name))
+
+    @classmethod
+    def from_section(cls, section: LoopSection) -> SynchronConfig:
+        """The runtime settings of a validated ``[loop]`` table."""
+        return cls(**{f.name: getattr(section, f.name) for f in fields(cls)})

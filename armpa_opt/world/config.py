@@ -2,16 +2,18 @@
 
 Every model forbids unknown keys and bounds its numbers, so a misspelt key
 or an out-of-range value fails with the field's dotted path and its allowed
-range (:func:`validation_to_config_error`).
+range (:func:`armpa_opt.core.config.validation_to_config_error`). The
+world schema's defaults are the book's Whitsunday world, written out in
+``formulations/whitsunday.toml``.
 """
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
-from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.config import StrictModel, validation_to_config_error
 from armpa_opt.world.grid import MAX_CELLS
 from armpa_opt.world.vehicle import Vehicle
 
@@ -21,9 +23,16 @@ MAX_SNAPSHOTS = 10_000
 """Largest number of time snapshots of a vortex current (horizon / update period)."""
 
 
-class _Strict(BaseModel):
-    # NaN and infinity are never meaningful settings; refuse them at the boundary
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+__all__ = [
+    "CurrentConfig",
+    "FixedObstacle",
+    "MapConfig",
+    "ObstacleConfig",
+    "WorldConfig",
+    "validation_to_config_error",  # the one loader's error conversion, re-exported
+]
+
+_Strict = StrictModel
 
 
 class MapConfig(_Strict):
@@ -150,88 +159,3 @@ class WorldConfig(_Strict):
     current: CurrentConfig = Field(default_factory=CurrentConfig)
     obstacles: ObstacleConfig = Field(default_factory=ObstacleConfig)
     vehicle: Vehicle = Field(default_factory=Vehicle)
-
-
-def _field_range(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
-    """Human-readable bounds of the field at ``loc`` (empty if unknown)."""
-    cls: Any = model
-    info = None
-    for part in loc:
-        if not (isinstance(cls, type) and issubclass(cls, BaseModel)):
-            if isinstance(part, int):
-                continue
-            return ""
-        if isinstance(part, int):
-            continue
-        info = cls.model_fields.get(str(part))
-        if info is None:
-            return ""
-        ann = info.annotation
-        args = getattr(ann, "__args__", ())
-        nested = next((a for a in (ann, *args) if isinstance(a, type)
-                       and issubclass(a, BaseModel)), None)
-        cls = nested if nested is not None else ann
-    if info is None:
-        return ""
-    lo = hi = None
-    lo_op = hi_op = ""
-    for m in info.metadata:
-        if getattr(m, "gt", None) is not None:
-            lo, lo_op = m.gt, "<"
-        if getattr(m, "ge", None) is not None:
-            lo, lo_op = m.ge, "<="
-        if getattr(m, "lt", None) is not None:
-            hi, hi_op = m.lt, "<"
-        if getattr(m, "le", None) is not None:
-            hi, hi_op = m.le, "<="
-    if lo is None and hi is None:
-        return ""
-    left = f"{lo:g} {lo_op} " if lo is not None else ""
-    right = f" {hi_op} {hi:g}" if hi is not None else ""
-    return f"allowed {left}value{right}"
-
-
-def _known_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
-    """Comma-separated keys of the model holding ``loc``'s last part."""
-    cls: Any = model
-    for part in loc[:-1]:
-        if isinstance(part, int):
-            continue
-        info = cls.model_fields.get(str(part)) if isinstance(cls, type) else None
-        if info is None:
-            return ""
-        ann = info.annotation
-        args = getattr(ann, "__args__", ())
-        cls = next((a for a in (ann, *args) if isinstance(a, type)
-                    and issubclass(a, BaseModel)), None)
-        if cls is None:
-            return ""
-    return ", ".join(cls.model_fields)
-
-
-def validation_to_config_error(exc: ValidationError, model: type[BaseModel],
-                               prefix: str = "") -> ConfigError:
-    """Turn a pydantic error into a :class:`ConfigError` naming fields and ranges.
-
-    Args:
-        exc: The validation error.
-        model: The model that was validated (to look up bounds and known keys).
-        prefix: Dotted path prepended to every field (e.g. ``"world"``).
-    """
-    parts = []
-    first = ""
-    for e in exc.errors():
-        loc = tuple(e["loc"])
-        name = ".".join(str(p) for p in ((prefix,) if prefix else ()) + loc) or "(root)"
-        first = first or name
-        msg = e["msg"].removeprefix("Value error, ")
-        if e["type"] == "extra_forbidden":
-            keys = _known_keys(model, loc)
-            msg = "unknown key" + (f" (known keys: {keys})" if keys else "")
-        else:
-            rng = _field_range(model, loc)
-            if rng:
-                msg = f"{msg} ({rng}, got {e.get('input')!r})"
-        parts.append(f"{name}: {msg}" if name != first or len(parts) else msg)
-    message = "; ".join(parts)
-    return ConfigError(first, message)

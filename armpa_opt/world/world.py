@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from armpa_opt.core.io import read_toml
+from armpa_opt.core.config import read_model
 from armpa_opt.core.rng import as_generator, spawn_seeds
 from armpa_opt.world.coastline import whitsunday_map
 from armpa_opt.world.config import WorldConfig, validation_to_config_error
@@ -201,14 +201,7 @@ def read_world_config(path: str | Path) -> WorldConfig:
         InputError: If the file is missing or not valid TOML.
         ConfigError: If a key is unknown or a value out of range.
     """
-    data = read_toml(path)
-    prefix = ""
-    if "world" in data and isinstance(data["world"], dict):
-        data, prefix = data["world"], "world"
-    try:
-        return WorldConfig.model_validate(data)
-    except ValidationError as exc:
-        raise validation_to_config_error(exc, WorldConfig, prefix) from None
+    return read_model(path, WorldConfig, table="world")
 
 
 def load_world(path: str | Path, seed: int | None = None) -> World:

@@ -21,17 +21,18 @@ from armpa_opt.studies.tasks.base import (
 SCENARIO_KINDS = ("ch6-s1", "ch6-s2", "zermelo")
 SCENARIO_OVERRIDES = ("noise_min", "noise_max", "expected_time", "speed", "current_steps",
                       "n_static", "n_buoyant")
-ZERMELO_DEFAULTS = {"speed": 2.0, "k": 0.002, "distance": 1000.0, "depth": 50.0}
 
 
 def _load_motion_formulation(path: Any) -> Any:
     from armpa_opt.core.io import read_toml
-    from armpa_opt.motion.scenarios import load_scenario_config
+    from armpa_opt.motion.scenarios import load_scenario_config, load_zermelo
 
     data = read_toml(path)
     if "scenario" in data:
         return load_scenario_config(path)
-    return data  # a leg file such as formulations/zermelo.toml
+    if "leg" in data:  # a Zermelo leg file such as formulations/zermelo.toml
+        return load_zermelo(path)
+    return data
 
 
 def _scenario_problem(cell: CellInput, name: str, seed: int):
@@ -56,18 +57,29 @@ def _scenario_problem(cell: CellInput, name: str, seed: int):
 
 
 def _zermelo_problem(cell: CellInput):
-    from armpa_opt.motion.analytic import zermelo_shear_time
-    from armpa_opt.motion.problem import make_leg_problem
-    from armpa_opt.world import ShearCurrent, Vehicle
+    from armpa_opt.core.config import validate
+    from armpa_opt.core.resources import formulation_path
+    from armpa_opt.motion.scenarios import ZermeloConfig, ZermeloLeg, load_zermelo
 
-    p = {k: float(cell.param(k, v)) for k, v in ZERMELO_DEFAULTS.items()}
-    vehicle = Vehicle.point(p["speed"], 0.0, 100.0)
-    problem = make_leg_problem((0.0, 0.0, p["depth"]), (p["distance"], 0.0, p["depth"]),
-                               grid=None, current=ShearCurrent(p["k"]), vehicle=vehicle,
-                               kinematics="crab")
-    exact, _ = zermelo_shear_time(p["speed"], p["distance"], p["k"])
+    base = load_zermelo()  # the shipped formulations/zermelo.toml
+    if cell.formulation is not None:
+        loaded = _load_motion_formulation(formulation_path(cell.formulation, "formulation"))
+        if isinstance(loaded, ZermeloLeg):
+            base = loaded
+    leg = base.config.leg
+    p = {"speed": cell.param("speed", leg.speed), "k": cell.param("k", base.k),
+         "distance": cell.param("distance", base.distance),
+         "depth": cell.param("depth", leg.start[2])}
+    p = {k: float(v) for k, v in p.items()}
+    x0, y0 = leg.start[0], leg.start[1]
+    zermelo = ZermeloLeg(validate(ZermeloConfig, {
+        "leg": {"start": (x0, y0, p["depth"]), "goal": (x0 + p["distance"], y0, p["depth"]),
+                "speed": p["speed"], "kinematics": leg.kinematics, "map": leg.map},
+        "current": {"kind": "shear", "k": p["k"]},
+    }, "zermelo"))
+    problem = zermelo.problem(name="leg")
     instance = f"zermelo:V={p['speed']:g},k={p['k']:g},D={p['distance']:g}"
-    return problem, instance, {"scenario": "zermelo", "zermelo_time": exact}
+    return problem, instance, {"scenario": "zermelo", "zermelo_time": zermelo.reference_time}
 
 
 @TASKS.register("motion_leg")
