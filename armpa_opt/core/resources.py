@@ -45,3 +45,18 @@ def formulation_path(name_or_path: str | Path, option: str = "--config") -> Path
         f"{option} {text}: file does not exist and is not a built-in formulation "
         f"(built-in: {', '.join(list_formulations())})"
     )
+
+
+def list_study_specs() -> list[str]:
+    """Names of the built-in study specs (``studies/NAME.toml``)."""
+    folder = _folder("study_specs")
+    return sorted(p.stem for p in folder.glob("*.toml")) if folder.is_dir() else []
+
+
+def builtin_study_spec(name: str) -> Path | None:
+    """The shipped study spec called ``name`` (``None`` if there is none)."""
+    stem = name[:-5] if name.endswith(".toml") else name
+    if "/" in stem or "\\" in stem:
+        return None
+    path = _folder("study_specs") / f"{stem}.toml"
+    return path if path.is_file() else None

@@ -224,11 +224,13 @@ def expand_cells(spec: StudySpec, expand: Any = None) -> list[Cell]:
 
 
 def find_spec(name_or_path: str | Path) -> Path:
-    """A spec file by path, or by name in ``./studies/``.
+    """A spec file by path, or by name: in ``./studies/``, then the shipped specs.
 
     Raises:
         InputError: If neither exists (the message lists the specs found).
     """
+    from armpa_opt.core.resources import builtin_study_spec, list_study_specs
+
     p = Path(name_or_path)
     if p.is_file():
         return p
@@ -236,10 +238,14 @@ def find_spec(name_or_path: str | Path) -> Path:
         raise InputError(f"{p}: is a folder; give a study TOML file")
     stem = p.name.removesuffix(".toml")
     candidate = Path("studies") / f"{stem}.toml"
-    if p.suffix in ("", ".toml") and len(p.parts) == 1 and candidate.is_file():
-        return candidate
-    known = sorted(q.stem for q in Path("studies").glob("*.toml"))
-    hint = f" (studies here: {', '.join(known)})" if known else ""
+    if p.suffix in ("", ".toml") and len(p.parts) == 1:
+        if candidate.is_file():
+            return candidate
+        shipped = builtin_study_spec(stem)
+        if shipped is not None:
+            return shipped
+    known = sorted({q.stem for q in Path("studies").glob("*.toml")} | set(list_study_specs()))
+    hint = f" (known studies: {', '.join(known)})" if known else ""
     raise InputError(f"{p}: study spec does not exist{hint}")
 
 
