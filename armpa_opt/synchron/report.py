@@ -96,6 +96,7 @@ def rich_table(result: MissionResult) -> Any:
 
 
 ROUTE_COLOURS = ("#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
+_KM = 1e-3
 
 
 def plot_mission(
@@ -117,19 +118,8 @@ def plot_mission(
     Returns the :class:`matplotlib.figure.Figure` (no pyplot, no backend switch);
     saves it as PNG when ``path`` is given.
     """
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle
+    from armpa_opt.world.plot import map_handles, new_figure, obstacle_handles, plot_world
 
-    from armpa_opt.mission.plot import number_route
-    from armpa_opt.world.plot import (
-        OBSTACLE_COLOURS,
-        map_handles,
-        new_figure,
-        obstacle_handles,
-        plot_world,
-    )
-
-    km = 1e-3
     fig = new_figure((13 if three_d else 8.5, 9.0))
     ax = fig.add_subplot(1, 2 if three_d else 1, 1)
     plot_world(
@@ -144,102 +134,14 @@ def plot_mission(
             f"T_R = {result.route_time:.0f} / {result.budget:.0f} s"
         ),
     )
-    handles: list[Any] = map_handles(world.grid)
     P = network.positions
-    for u, v in network.edges:
-        ax.plot(P[[u, v], 0] * km, P[[u, v], 1] * km, color="0.6", lw=0.5, zorder=2)
-    ax.scatter(P[:, 0] * km, P[:, 1] * km, s=10, color="k", zorder=3)
-    handles += [
-        Line2D([], [], color="0.6", lw=0.5, label="network edge"),
-        Line2D([], [], ls="none", marker="o", ms=3, color="k", label="waypoint"),
-    ]
-    for p in result.plans:
-        r = np.asarray(p.route)
-        c = ROUTE_COLOURS[p.index % len(ROUTE_COLOURS)]
-        ax.plot(P[r, 0] * km, P[r, 1] * km, ls="--", lw=1.2, color=c, zorder=4)
-        handles.append(
-            Line2D(
-                [],
-                [],
-                ls="--",
-                lw=1.2,
-                color=c,
-                label=f"mission plan {p.index + 1} ({p.reason.split(' (')[0]})",
-            )
-        )
-    kinds: set[str] = set()
-    for lg in result.legs:
-        for pp in lg.planned_paths[:-1]:
-            ax.plot(pp[:, 0] * km, pp[:, 1] * km, color="0.2", lw=0.6, alpha=0.6, zorder=5)
-        ax.plot(lg.path[:, 0] * km, lg.path[:, 1] * km, color="red", lw=1.8, zorder=6)
-        for o in lg.obstacles:
-            colour = OBSTACLE_COLOURS.get(o["kind"], "black")
-            kinds.add(o["kind"])
-            for centre, radius, lw, ls in (
-                (o["centre_start"], o["radius_start"], 0.8, "-"),
-                (o["centre_end"], o["radius_end"], 1.2, "--"),
-            ):
-                ax.add_patch(
-                    Circle(
-                        (centre[0] * km, centre[1] * km),
-                        radius * km,
-                        fill=False,
-                        color=colour,
-                        lw=lw,
-                        ls=ls,
-                        zorder=5,
-                    )
-                )
-            if o["kind"] == "buoyant":
-                a, b = np.asarray(o["centre_start"]), np.asarray(o["centre_end"])
-                ax.plot(
-                    [a[0] * km, b[0] * km],
-                    [a[1] * km, b[1] * km],
-                    color=colour,
-                    lw=0.8,
-                    ls=":",
-                    zorder=5,
-                )
-    flown = list(result.route)
-    number_route(ax, P[:, :2] * km, flown, colour="red")
-    handles += [
-        Line2D(
-            [],
-            [],
-            color="red",
-            lw=1.8,
-            label=f"executed path, {max(len(flown) - 2, 0)} waypoints in visit order",
-        ),
-        Line2D([], [], color="0.2", lw=0.6, label="replaced local paths"),
-    ]
+    handles: list[Any] = map_handles(world.grid)
+    handles += _draw_network(ax, P, network.edges)
+    handles += _draw_plans(ax, result, P)
+    kinds = _draw_legs(ax, result)
+    handles += _draw_flown_route(ax, result, P)
     handles += obstacle_handles(kinds, grown="same obstacle at its leg's end (grown)", drift=True)
-    s, d = P[result.start], P[result.end]
-    ax.plot(s[0] * km, s[1] * km, "o", ms=9, mfc="white", mec="red", mew=2, zorder=7)
-    ax.plot(d[0] * km, d[1] * km, "s", ms=9, mfc="white", mec="red", mew=2, zorder=7)
-    handles += [
-        Line2D(
-            [],
-            [],
-            ls="none",
-            marker="o",
-            ms=8,
-            mfc="white",
-            mec="red",
-            mew=2,
-            label=f"start S ({result.start})",
-        ),
-        Line2D(
-            [],
-            [],
-            ls="none",
-            marker="s",
-            ms=8,
-            mfc="white",
-            mec="red",
-            mew=2,
-            label=f"destination D ({result.end})",
-        ),
-    ]
+    handles += _draw_start_and_end(ax, result, P)
     # below the map, so that it hides nothing
     ax.legend(
         handles=handles,
@@ -250,20 +152,141 @@ def plot_mission(
         frameon=False,
     )
     if three_d:
-        ax3 = fig.add_subplot(1, 2, 2, projection="3d")
-        for lg in result.legs:
-            ax3.plot(lg.path[:, 0] * km, lg.path[:, 1] * km, lg.path[:, 2], color="red")
-        ax3.scatter(
-            P[flown, 0] * km,
-            P[flown, 1] * km,
-            P[flown, 2],
-            color="k",
-            s=12,
-        )
-        ax3.set_xlabel("x east (km)")
-        ax3.set_ylabel("y north (km)")
-        ax3.set_zlabel("depth (m)")
-        ax3.invert_zaxis()
+        _draw_3d(fig.add_subplot(1, 2, 2, projection="3d"), result, P)
     if path is not None:
         fig.savefig(path, dpi=130, bbox_inches="tight")
     return fig
+
+
+def _draw_network(ax: Any, P: np.ndarray, edges: Any) -> list[Any]:
+    """The operation network's edges and waypoints; their legend entries."""
+    from matplotlib.lines import Line2D
+
+    for u, v in edges:
+        ax.plot(P[[u, v], 0] * _KM, P[[u, v], 1] * _KM, color="0.6", lw=0.5, zorder=2)
+    ax.scatter(P[:, 0] * _KM, P[:, 1] * _KM, s=10, color="k", zorder=3)
+    return [
+        Line2D([], [], color="0.6", lw=0.5, label="network edge"),
+        Line2D([], [], ls="none", marker="o", ms=3, color="k", label="waypoint"),
+    ]
+
+
+def _draw_plans(ax: Any, result: MissionResult, P: np.ndarray) -> list[Any]:
+    """Every mission plan as a dashed route; one legend entry per plan."""
+    from matplotlib.lines import Line2D
+
+    handles = []
+    for p in result.plans:
+        r = np.asarray(p.route)
+        c = ROUTE_COLOURS[p.index % len(ROUTE_COLOURS)]
+        ax.plot(P[r, 0] * _KM, P[r, 1] * _KM, ls="--", lw=1.2, color=c, zorder=4)
+        handles.append(
+            Line2D(
+                [],
+                [],
+                ls="--",
+                lw=1.2,
+                color=c,
+                label=f"mission plan {p.index + 1} ({p.reason.split(' (')[0]})",
+            )
+        )
+    return handles
+
+
+def _draw_legs(ax: Any, result: MissionResult) -> set[str]:
+    """Each leg's replaced local paths, its flown path and its obstacles; the kinds drawn."""
+    kinds: set[str] = set()
+    for lg in result.legs:
+        for pp in lg.planned_paths[:-1]:
+            ax.plot(pp[:, 0] * _KM, pp[:, 1] * _KM, color="0.2", lw=0.6, alpha=0.6, zorder=5)
+        ax.plot(lg.path[:, 0] * _KM, lg.path[:, 1] * _KM, color="red", lw=1.8, zorder=6)
+        for o in lg.obstacles:
+            kinds.add(o["kind"])
+            _draw_obstacle(ax, o)
+    return kinds
+
+
+def _draw_obstacle(ax: Any, o: dict[str, Any]) -> None:
+    """An obstacle at its leg's start (thin) and end (dashed, grown), and a buoyant one's drift."""
+    from matplotlib.patches import Circle
+
+    from armpa_opt.world.plot import OBSTACLE_COLOURS
+
+    colour = OBSTACLE_COLOURS.get(o["kind"], "black")
+    for centre, radius, lw, ls in (
+        (o["centre_start"], o["radius_start"], 0.8, "-"),
+        (o["centre_end"], o["radius_end"], 1.2, "--"),
+    ):
+        ax.add_patch(
+            Circle(
+                (centre[0] * _KM, centre[1] * _KM),
+                radius * _KM,
+                fill=False,
+                color=colour,
+                lw=lw,
+                ls=ls,
+                zorder=5,
+            )
+        )
+    if o["kind"] == "buoyant":
+        a, b = np.asarray(o["centre_start"]), np.asarray(o["centre_end"])
+        ax.plot(
+            [a[0] * _KM, b[0] * _KM],
+            [a[1] * _KM, b[1] * _KM],
+            color=colour,
+            lw=0.8,
+            ls=":",
+            zorder=5,
+        )
+
+
+def _draw_flown_route(ax: Any, result: MissionResult, P: np.ndarray) -> list[Any]:
+    """The visit order of the flown route's waypoints; legend entries of the leg paths."""
+    from matplotlib.lines import Line2D
+
+    from armpa_opt.mission.plot import number_route
+
+    flown = list(result.route)
+    number_route(ax, P[:, :2] * _KM, flown, colour="red")
+    return [
+        Line2D(
+            [],
+            [],
+            color="red",
+            lw=1.8,
+            label=f"executed path, {max(len(flown) - 2, 0)} waypoints in visit order",
+        ),
+        Line2D([], [], color="0.2", lw=0.6, label="replaced local paths"),
+    ]
+
+
+def _draw_start_and_end(ax: Any, result: MissionResult, P: np.ndarray) -> list[Any]:
+    """The start S (circle) and destination D (square); their legend entries."""
+    from matplotlib.lines import Line2D
+
+    s, d = P[result.start], P[result.end]
+    ax.plot(s[0] * _KM, s[1] * _KM, "o", ms=9, mfc="white", mec="red", mew=2, zorder=7)
+    ax.plot(d[0] * _KM, d[1] * _KM, "s", ms=9, mfc="white", mec="red", mew=2, zorder=7)
+    marker = {"ls": "none", "ms": 8, "mfc": "white", "mec": "red", "mew": 2}
+    return [
+        Line2D([], [], marker="o", label=f"start S ({result.start})", **marker),
+        Line2D([], [], marker="s", label=f"destination D ({result.end})", **marker),
+    ]
+
+
+def _draw_3d(ax3: Any, result: MissionResult, P: np.ndarray) -> None:
+    """The flown leg paths and the route's waypoints in 3-D (depth downwards)."""
+    flown = list(result.route)
+    for lg in result.legs:
+        ax3.plot(lg.path[:, 0] * _KM, lg.path[:, 1] * _KM, lg.path[:, 2], color="red")
+    ax3.scatter(
+        P[flown, 0] * _KM,
+        P[flown, 1] * _KM,
+        P[flown, 2],
+        color="k",
+        s=12,
+    )
+    ax3.set_xlabel("x east (km)")
+    ax3.set_ylabel("y north (km)")
+    ax3.set_zlabel("depth (m)")
+    ax3.invert_zaxis()
