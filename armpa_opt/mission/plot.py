@@ -63,9 +63,6 @@ def plot_route(
     Returns:
         The axes.
     """
-    from matplotlib.collections import LineCollection
-    from matplotlib.lines import Line2D
-
     if ax is None:
         from matplotlib.figure import Figure
 
@@ -77,18 +74,53 @@ def plot_route(
         draw_map(ax, map_)
         handles += map_handles(map_)
     xy = network.positions[:, :2] * KM
+    handles += _draw_edges(ax, network, xy)
+    handles += _draw_waypoints(ax, network, xy)
+    if route is not None and len(route) > 1:
+        handles += _draw_visit_order(ax, route, xy)
+    handles += _draw_start_and_end(ax, network, xy)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel("x east (km)")
+    ax.set_ylabel("y north (km)")
+    # below the map, so that it hides nothing
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.08),
+        ncol=3,
+        fontsize=7,
+        frameon=False,
+    )
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def _draw_edges(ax: Any, network: OperationNetwork, xy: np.ndarray) -> list[Any]:
+    """Every edge, those with a task thick; their legend entries."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.lines import Line2D
+
     segs = xy[network.edges]
     plain = ~network.has_task
     ax.add_collection(LineCollection(segs[plain], colors="0.6", linewidths=0.8, zorder=2))
-    handles.append(Line2D([], [], color="0.6", lw=0.8, label="edge"))
+    handles = [Line2D([], [], color="0.6", lw=0.8, label="edge")]
     if network.has_task.any():
         ax.add_collection(
             LineCollection(segs[network.has_task], colors=TASK_COLOUR, linewidths=2.0, zorder=3)
         )
         handles.append(Line2D([], [], color=TASK_COLOUR, lw=2.0, label="edge with a task"))
+    return handles
+
+
+def _draw_waypoints(ax: Any, network: OperationNetwork, xy: np.ndarray) -> list[Any]:
+    """The waypoints, scored ones sized by their score; their legend entries."""
+    from matplotlib.lines import Line2D
+
     scored = network.scores > 0
     ax.scatter(xy[~scored, 0], xy[~scored, 1], s=12, c="k", zorder=4)
-    handles.append(Line2D([], [], ls="none", marker="o", ms=4, color="k", label="waypoint"))
+    handles = [Line2D([], [], ls="none", marker="o", ms=4, color="k", label="waypoint")]
     if scored.any():
         ax.scatter(
             xy[scored, 0],
@@ -110,44 +142,40 @@ def plot_route(
                 label="scored waypoint (size = score)",
             )
         )
-    if route is not None and len(route) > 1:
-        r = np.asarray(route)
-        ax.plot(xy[r, 0], xy[r, 1], "-", color=ROUTE_COLOUR, lw=2.5, zorder=5)
-        number_route(ax, xy, route, colour=ROUTE_COLOUR)
-        handles.append(
-            Line2D(
-                [],
-                [],
-                color=ROUTE_COLOUR,
-                lw=2.5,
-                label=f"route, {len(r) - 2} waypoints in visit order 1, 2, ...",
-            )
+    return handles
+
+
+def _draw_visit_order(ax: Any, route: Sequence[int], xy: np.ndarray) -> list[Any]:
+    """The route with its waypoints numbered in visit order; its legend entry."""
+    from matplotlib.lines import Line2D
+
+    r = np.asarray(route)
+    ax.plot(xy[r, 0], xy[r, 1], "-", color=ROUTE_COLOUR, lw=2.5, zorder=5)
+    number_route(ax, xy, route, colour=ROUTE_COLOUR)
+    return [
+        Line2D(
+            [],
+            [],
+            color=ROUTE_COLOUR,
+            lw=2.5,
+            label=f"route, {len(r) - 2} waypoints in visit order 1, 2, ...",
         )
+    ]
+
+
+def _draw_start_and_end(ax: Any, network: OperationNetwork, xy: np.ndarray) -> list[Any]:
+    """The start S (circle) and destination D (square); their legend entries."""
+    from matplotlib.lines import Line2D
+
     s, d = network.start, network.end
     ax.scatter(*xy[s], marker="o", s=90, c="white", edgecolors="k", linewidths=1.5, zorder=6)
     ax.scatter(*xy[d], marker="s", s=90, c="white", edgecolors="k", linewidths=1.5, zorder=6)
-    handles += [
+    return [
         Line2D([], [], ls="none", marker="o", ms=8, mfc="white", mec="k", label=f"start S ({s})"),
         Line2D(
             [], [], ls="none", marker="s", ms=8, mfc="white", mec="k", label=f"destination D ({d})"
         ),
     ]
-    ax.set_aspect("equal")
-    ax.autoscale_view()
-    ax.set_xlabel("x east (km)")
-    ax.set_ylabel("y north (km)")
-    # below the map, so that it hides nothing
-    ax.legend(
-        handles=handles,
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.08),
-        ncol=3,
-        fontsize=7,
-        frameon=False,
-    )
-    if title:
-        ax.set_title(title)
-    return ax
 
 
 def save_route_plot(
