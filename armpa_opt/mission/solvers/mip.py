@@ -11,12 +11,13 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from armpa_opt.core.errors import ConfigError, SolverUnavailableError
 from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
-from armpa_opt.mission.solvers.arcs import arc_data, route_from_arcs
+from armpa_opt.mission.solvers.arcs import ArcData, arc_data, route_from_arcs
 from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
 
 logger = logging.getLogger(__name__)
@@ -67,6 +68,116 @@ def _status_map() -> dict[int, Status]:
     }
 
 
+@dataclass(frozen=True)
+class _ArcModel:
+    """The MIP's decision variables, and the arcs leaving and entering each node."""
+
+    x: list[Any]
+    y: dict[int, Any]
+    lit: dict[tuple[int, int], Any]
+    out_arcs: dict[int, list[Any]]
+    in_arcs: dict[int, list[Any]]
+
+
+def _new_solver(backend: str) -> Any:
+    """A ``pywraplp`` solver of ``backend``, silenced."""
+    from ortools.linear_solver import pywraplp
+
+    solver = pywraplp.Solver.CreateSolver(backend)
+    if solver is None:
+        raise SolverUnavailableError(f"OR-Tools was built without the {backend} backend")
+    if backend == "HIGHS":
+        # HiGHS prints its banner on stdout even with output suppressed
+        solver.SetSolverSpecificParametersAsString("output_flag=false")
+    return solver
+
+
+def _variables(solver: Any, data: ArcData) -> _ArcModel:
+    """x_ab per kept arc and y_i per node."""
+    x = [solver.BoolVar(f"x_{a}_{b}") for a, b in data.arcs]
+    y = {i: solver.BoolVar(f"y_{i}") for i in data.nodes}
+    out_arcs: dict[int, list] = {i: [] for i in data.nodes}
+    in_arcs: dict[int, list] = {i: [] for i in data.nodes}
+    for (a, b), var in zip(data.arcs, x, strict=True):
+        out_arcs[a].append(var)
+        in_arcs[b].append(var)
+    lit = dict(zip(data.arcs, x, strict=True))
+    return _ArcModel(x=x, y=y, lit=lit, out_arcs=out_arcs, in_arcs=in_arcs)
+
+
+def _add_routing(solver: Any, data: ArcData, m: _ArcModel) -> None:
+    """The route is one path from S to D through the visited nodes."""
+    s, d = data.start, data.end
+    # route leaves S once and enters D once
+    solver.Add(m.y[s] == 1)
+    solver.Add(m.y[d] == 1)
+    solver.Add(sum(m.out_arcs[s]) == 1)
+    solver.Add(sum(m.in_arcs[d]) == 1)
+    # flow conservation: a visited interior node is entered and left once
+    for i in data.interior:
+        solver.Add(sum(m.in_arcs[i]) == m.y[i])
+        solver.Add(sum(m.out_arcs[i]) == m.y[i])
+    # each undirected edge in at most one direction
+    for (a, b), var in m.lit.items():
+        if a < b and (b, a) in m.lit:
+            solver.Add(var + m.lit[(b, a)] <= 1)
+
+
+def _add_subtour_elimination(solver: Any, data: ArcData, m: _ArcModel, formulation: str) -> None:
+    """MTZ potentials on arrival times (``"time"``) or visit positions (``"order"``)."""
+    s = data.start
+    # MTZ subtour elimination on arrival times a_i (time-indexed MTZ): times grow
+    # along used arcs, which also bounds T_R = a_D by the budget (5-4)/(5-5)
+    if formulation == "time":
+        arr = {i: solver.NumVar(0.0, data.budget, f"a_{i}") for i in data.nodes}
+        solver.Add(arr[s] == 0)
+        for ((a, b), var), t in zip(m.lit.items(), data.arc_time, strict=True):
+            big = data.budget + float(t)
+            solver.Add(arr[b] >= arr[a] + float(t) - big * (1 - var))
+    else:
+        n = len(data.nodes)
+        u = {i: solver.NumVar(0.0, n - 1, f"u_{i}") for i in data.nodes}
+        solver.Add(u[s] == 0)
+        for (a, b), var in m.lit.items():
+            solver.Add(u[b] >= u[a] + 1 - n * (1 - var))
+
+
+def _add_budget_and_objective(solver: Any, data: ArcData, m: _ArcModel) -> None:
+    """The time budget, and W_R to maximise."""
+    x, y = m.x, m.y
+    # (5-4)/(5-5) budget
+    solver.Add(sum(float(t) * v for t, v in zip(data.arc_time, x, strict=True)) <= data.budget)
+    # W_R: edge weights and node scores
+    solver.Maximize(
+        sum(float(w) * v for w, v in zip(data.arc_weight, x, strict=True))
+        + sum(float(sc) * y[i] for i, sc in zip(data.nodes, data.node_score, strict=True))
+    )
+
+
+def _solution(solver: Any, data: ArcData, m: _ArcModel, code: int) -> tuple[list | None, float]:
+    """The route of the chosen arcs and the best bound (``None``, NaN without a solution)."""
+    from ortools.linear_solver import pywraplp
+
+    if code not in (pywraplp.Solver.OPTIMAL, pywraplp.Solver.FEASIBLE):
+        return None, math.nan
+    chosen = [arc for arc, var in m.lit.items() if var.solution_value() > 0.5]
+    return route_from_arcs(data, chosen), float(solver.Objective().BestBound())
+
+
+def _status(code: int, route: list | None, limited: bool) -> Status:
+    """The result status of a backend code, given whether the time limit was reached."""
+    from ortools.linear_solver import pywraplp
+
+    status = _status_map().get(code, Status.ERROR)
+    if status is Status.FEASIBLE and limited:
+        status = Status.TIME_LIMIT
+    if code == pywraplp.Solver.NOT_SOLVED and not limited:
+        status = Status.ERROR
+    if route is None and status.has_solution:
+        status = Status.TIME_LIMIT if limited else Status.ERROR
+    return status
+
+
 @REGISTRY.register("milp-mip")
 class MIPSolver(MissionSolver):
     """MIP with MTZ subtour elimination via OR-Tools ``pywraplp`` (SCIP/HiGHS/CBC)."""
@@ -85,86 +196,27 @@ class MIPSolver(MissionSolver):
         time_limit: float | None,
         timer: Timer,
     ) -> SolveResult:
-        from ortools.linear_solver import pywraplp
-
         cfg: MIPConfig = self.config  # type: ignore[assignment]
         data = arc_data(problem.network)
         if not data.reachable:
             return over_budget(self.name, problem)
-        solver = pywraplp.Solver.CreateSolver(cfg.backend)
-        if solver is None:
-            raise SolverUnavailableError(f"OR-Tools was built without the {cfg.backend} backend")
-        if cfg.backend == "HIGHS":
-            # HiGHS prints its banner on stdout even with output suppressed
-            solver.SetSolverSpecificParametersAsString("output_flag=false")
-        s, d = data.start, data.end
-        n = len(data.nodes)
-        x = [solver.BoolVar(f"x_{a}_{b}") for a, b in data.arcs]
-        y = {i: solver.BoolVar(f"y_{i}") for i in data.nodes}
-        out_arcs: dict[int, list] = {i: [] for i in data.nodes}
-        in_arcs: dict[int, list] = {i: [] for i in data.nodes}
-        for (a, b), var in zip(data.arcs, x, strict=True):
-            out_arcs[a].append(var)
-            in_arcs[b].append(var)
-        # route leaves S once and enters D once
-        solver.Add(y[s] == 1)
-        solver.Add(y[d] == 1)
-        solver.Add(sum(out_arcs[s]) == 1)
-        solver.Add(sum(in_arcs[d]) == 1)
-        # flow conservation: a visited interior node is entered and left once
-        for i in data.interior:
-            solver.Add(sum(in_arcs[i]) == y[i])
-            solver.Add(sum(out_arcs[i]) == y[i])
-        # each undirected edge in at most one direction
-        lit = dict(zip(data.arcs, x, strict=True))
-        for (a, b), var in lit.items():
-            if a < b and (b, a) in lit:
-                solver.Add(var + lit[(b, a)] <= 1)
-        # MTZ subtour elimination on arrival times a_i (time-indexed MTZ): times grow
-        # along used arcs, which also bounds T_R = a_D by the budget (5-4)/(5-5)
-        if cfg.formulation == "time":
-            arr = {i: solver.NumVar(0.0, data.budget, f"a_{i}") for i in data.nodes}
-            solver.Add(arr[s] == 0)
-            for ((a, b), var), t in zip(lit.items(), data.arc_time, strict=True):
-                big = data.budget + float(t)
-                solver.Add(arr[b] >= arr[a] + float(t) - big * (1 - var))
-        else:
-            u = {i: solver.NumVar(0.0, n - 1, f"u_{i}") for i in data.nodes}
-            solver.Add(u[s] == 0)
-            for (a, b), var in lit.items():
-                solver.Add(u[b] >= u[a] + 1 - n * (1 - var))
-        # (5-4)/(5-5) budget
-        solver.Add(sum(float(t) * v for t, v in zip(data.arc_time, x, strict=True)) <= data.budget)
-        # W_R: edge weights and node scores
-        solver.Maximize(
-            sum(float(w) * v for w, v in zip(data.arc_weight, x, strict=True))
-            + sum(float(sc) * y[i] for i, sc in zip(data.nodes, data.node_score, strict=True))
-        )
+        solver = _new_solver(cfg.backend)
+        model = _variables(solver, data)
+        _add_routing(solver, data, model)
+        _add_subtour_elimination(solver, data, model, cfg.formulation)
+        _add_budget_and_objective(solver, data, model)
         solver.SetNumThreads(cfg.threads)
         if time_limit is not None:
             solver.SetTimeLimit(max(int(1000 * (time_limit - timer.elapsed())), 1))
         code = solver.Solve()
         logger.debug("%s: status %s after %.2f s", cfg.backend, code, timer.elapsed())
-        status = _status_map().get(code, Status.ERROR)
-        route = None
-        if code in (pywraplp.Solver.OPTIMAL, pywraplp.Solver.FEASIBLE):
-            chosen = [arc for arc, var in lit.items() if var.solution_value() > 0.5]
-            route = route_from_arcs(data, chosen)
-        bound = math.nan
-        if code in (pywraplp.Solver.OPTIMAL, pywraplp.Solver.FEASIBLE):
-            bound = float(solver.Objective().BestBound())
+        route, bound = _solution(solver, data, model, code)
         limited = time_limit is not None and timer.elapsed() >= 0.95 * time_limit
-        if status is Status.FEASIBLE and limited:
-            status = Status.TIME_LIMIT
-        if code == pywraplp.Solver.NOT_SOLVED and not limited:
-            status = Status.ERROR
-        if route is None and status.has_solution:
-            status = Status.TIME_LIMIT if limited else Status.ERROR
         result = route_result(
             self.name,
             problem,
             route,
-            status=status,
+            status=_status(code, route, limited),
             bound=bound,
             message=f"{cfg.backend} status {code}",
         )
