@@ -4,8 +4,12 @@ C_nabla = C_R(flown route, actual time) * f(C_p) + w_cpu * (CPU_mission + CPU_mo
 
 C_R is the mission cost (5-5) of what was actually done; f(C_p) weighs the
 motion layer by how the legs' costs compare with the mission model's
-expectation of them. f(C_p) uses each leg's recorded motion cost, which is
-that of the leg's initial plan (see :class:`~armpa_opt.synchron.result.LegRecord`).
+expectation of them. f(C_p) uses each leg's recorded motion cost, the (6-14)
+cost of the path actually flown (its flown time plus the penalties of its
+violations in the true world; see :class:`~armpa_opt.synchron.result.LegRecord`),
+not the cost of the plan made at departure, which the record keeps as
+``planned_cost``. The book's own reading, where the motion cost of each edge
+is the planner's C_p, is discussed in ``docs/synchron.md``.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from armpa_opt.synchron.result import LegRecord, PlanRecord
 
 
 def motion_factor(legs: Sequence[LegRecord]) -> float:
-    """f(C_p) of (7-3): the legs' motion cost (+ task time) over the mission model's T_eps."""
+    """f(C_p) of (7-3): the flown legs' motion cost (+ task time) over the model's T_eps."""
     if not legs:
         return 1.0
     return sum(lg.motion_cost + lg.task_time for lg in legs) / sum(lg.expected_time for lg in legs)

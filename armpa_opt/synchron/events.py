@@ -13,7 +13,8 @@ class EventKind(Enum):
     MISSION_PLAN = "mission_plan"
     """The mission planner produced a route (first plan or re-plan)."""
     MISSION_REPLAN = "mission_replan"
-    """A leg ran late, so the mission is re-planned from the waypoint reached."""
+    """The mission is re-planned from the waypoint reached (a late leg, a failed leg, or
+    an attempt to take tasks up again after a fallback)."""
     LEG_START = "leg_start"
     """The vehicle leaves a waypoint along a freshly planned path."""
     MOTION_REPLAN = "motion_replan"
@@ -24,6 +25,9 @@ class EventKind(Enum):
     """The vehicle reached a waypoint."""
     COLLISION = "collision"
     """The executed path entered land, an uncertain cell or an obstacle boundary."""
+    LEG_FAILED = "leg_failed"
+    """The vehicle could not make good a leg (the current beats it, or no path could be
+    planned): it heads back to the leg's start and the edge is left out."""
     FALLBACK = "fallback"
     """No route fits the remaining time: heading for the destination the fastest way."""
     SUCCESS = "success"

@@ -9,9 +9,19 @@
    mission model's expectation T_eps = t_ij. A late leg triggers a mission
    re-plan from j with the elapsed time subtracted and the traversed edges and
    visited waypoints removed.
-4. The loop ends at D, or when no route fits the time left: the vehicle then
-   heads for D along the fastest route (tasks skipped) and the overrun is
-   reported.
+4. The loop ends at D. When no route fits the time left the vehicle heads
+   for D along the fastest route (tasks skipped), but it tries to plan again
+   at every waypoint on the way and takes tasks up again when a route fits.
+   A leg the vehicle cannot make good against the current fails: it flies
+   back to the leg's start, the edge is left out and the mission is re-planned
+   (or falls back) from there.
+
+What the planners know of the current is kept apart from the truth
+(:mod:`armpa_opt.synchron.forecast`): by default they plan on the last pattern
+corrected by the HADCP, and the mission model's t_ij are the forecast current's
+travel times along the edges (:mod:`armpa_opt.mission.edgetimes`). Planning time
+counts in the mission clock (7-2): the vehicle waits at a waypoint for its
+mission re-plan and its next leg's path.
 
 The harness only knows solvers through the layer registries, so any mission
 solver runs with any motion solver. A run's state is a
@@ -28,12 +38,19 @@ import math
 import time
 from collections.abc import Callable
 from contextlib import nullcontext
+from dataclasses import replace
 from typing import Any
 
 import networkx as nx
+import numpy as np
 
 from armpa_opt.core.errors import ArmpaError, ConfigError
 from armpa_opt.core.result import SolveResult
+from armpa_opt.mission.edgetimes import (
+    TimedNetwork,
+    current_travel_times,
+    still_water_travel_times,
+)
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers import REGISTRY as MISSION_REGISTRY
@@ -41,7 +58,15 @@ from armpa_opt.motion.replan import LegExecution
 from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
 from armpa_opt.synchron.cost import total_cost, with_plan_costs
 from armpa_opt.synchron.events import Event, EventKind
-from armpa_opt.synchron.legs import Leg, LegPlanner, Prefetcher, leg_record, planned_duration
+from armpa_opt.synchron.forecast import CurrentKnowledge, Hadcp
+from armpa_opt.synchron.legs import (
+    Leg,
+    LegPlanner,
+    Prefetcher,
+    flown_cost,
+    leg_record,
+    planned_duration,
+)
 from armpa_opt.synchron.result import MissionResult, PlanRecord
 from armpa_opt.synchron.seeds import SeedStreams, Stream
 from armpa_opt.synchron.settings import SynchronConfig
@@ -49,6 +74,10 @@ from armpa_opt.synchron.state import MissionState
 from armpa_opt.world.world import World
 
 __all__ = ["Synchron", "SynchronConfig"]
+
+DETOUR_ALLOWANCE = 0.25
+"""How much longer than its straight edge a leg's path may be (obstacles, spline bends):
+with the forecast's spread of edge slowdowns it bounds the observed-speed factor."""
 
 
 class Synchron:
@@ -123,46 +152,108 @@ class Synchron:
         t_wall = time.perf_counter()
         seeds = SeedStreams(seed)
         state = MissionState.begin(self.network, on_event)
-        planner = LegPlanner(self.world, self.motion, self.config, seeds)
+        knowledge = self._knowledge(seeds)
+        knowledge.update(0.0)
+        planner = LegPlanner(self.world, self.motion, self.config, seeds, knowledge)
         with Prefetcher(planner) if self.config.concurrent else nullcontext() as prefetch:
-            self._plan_route(state, seeds, "initial")
+            self._plan_route(state, seeds, knowledge, "initial")
             while state.route is not None and not state.at_destination:
                 if not self._fly_leg(state, planner, prefetch):
-                    break
+                    if state.route is None:
+                        break
+                    self._drop(prefetch)
+                    last = state.legs[-1]
+                    self._plan_route(state, seeds, knowledge, f"failed leg {last.i}->{last.j}")
+                    continue
                 late = self._lateness(state)
                 if late is not None:
-                    if prefetch is not None:
-                        prefetch.drop()
+                    self._drop(prefetch)
                     last = state.legs[-1]
                     reason = f"late leg {last.i}->{last.j} (+{late:.0f} s)"
-                    self._plan_route(state, seeds, reason, state.route_ahead)
+                    self._plan_route(state, seeds, knowledge, reason, state.route_ahead)
+                elif state.fallback and not state.at_destination:
+                    # a fallback is not for good: try to plan tasks again at each waypoint
+                    if self._resume(state, seeds, knowledge):
+                        self._drop(prefetch)
         success = self._conclude(state)
         return self._result(state, seed, success, t_wall)
 
+    def _knowledge(self, seeds: SeedStreams) -> CurrentKnowledge:
+        """What the run's planners know of the current at the start."""
+        cfg = self.config
+        return CurrentKnowledge(
+            self.world.current,
+            mode=cfg.current_knowledge,
+            hadcp=Hadcp(range=cfg.hadcp_range, noise=cfg.hadcp_noise),
+            threshold=cfg.replan_threshold,
+            forecast_error=cfg.forecast_error,
+            rng=np.random.default_rng(seeds.seed(Stream.FORECAST, 0)),
+        )
+
+    @staticmethod
+    def _drop(prefetch: Prefetcher | None) -> None:
+        if prefetch is not None:
+            prefetch.drop()
+
     # ------------------------------------------------------------------ mission layer
     def _plan_route(
-        self, state: MissionState, seeds: SeedStreams, reason: str, hint: tuple[int, ...] = ()
+        self,
+        state: MissionState,
+        seeds: SeedStreams,
+        knowledge: CurrentKnowledge,
+        reason: str,
+        hint: tuple[int, ...] = (),
     ) -> None:
         """Plan (or re-plan) the mission from the current waypoint and follow the new route.
 
         When no route fits the time left the vehicle falls back to the fastest way to D;
         when not even the network can be restricted the state is left without a route.
         """
-        net = self._remaining_network(state)
+        net = self._remaining_network(state, knowledge)
         if net is None:
             state.adopt(None)
             return
         res = self._solve_mission(state, net, hint, seeds)
-        if res is not None and res.status.has_solution and res.metrics.get("remaining", -1) >= 0:
-            state.adopt(self._record_plan(state, res, reason))
+        if _fits(res):
+            state.fallback = False
+            state.adopt(self._record_plan(state, res, reason, net))
         else:
             state.adopt(self._fall_back(state, net, res))
 
-    def _remaining_network(self, state: MissionState) -> OperationNetwork | None:
+    def _resume(
+        self, state: MissionState, seeds: SeedStreams, knowledge: CurrentKnowledge
+    ) -> bool:
+        """On the fallback route: plan again from here; whether a route with tasks fits.
+
+        A plan that still does not fit is dropped (the fallback route is kept and no
+        new record is made); its CPU time counts all the same.
+        """
+        net = self._remaining_network(state, knowledge)
+        if net is None:
+            return False
+        res = self._solve_mission(state, net, state.route_ahead, seeds)
+        if not _fits(res):
+            if res is not None:  # the attempt's time is booked on the fallback plan
+                cpu = res.stats.cpu_time
+                wait = cpu if self.config.planning_time_in_clock else 0.0
+                p = state.plans[-1]
+                state.plans[-1] = replace(
+                    p, cpu_time=p.cpu_time + cpu, wait_time=p.wait_time + wait
+                )
+            return False
+        state.fallback = False
+        state.adopt(self._record_plan(state, res, "resume after fallback", net))
+        return True
+
+    def _remaining_network(
+        self, state: MissionState, knowledge: CurrentKnowledge
+    ) -> TimedNetwork | None:
         """The network left to plan on: from the current waypoint, within the time left.
 
-        Traversed edges and visited waypoints are removed and a share of the time left is
-        held back; ``None`` (with a FAILURE event) if no such network exists.
+        Traversed edges, failed legs' edges and visited waypoints are removed, a share of
+        the time left is held back, and the edges are timed by the mission model
+        (``edge_times``) scaled by the observed-speed factor; ``None`` (with a FAILURE
+        event) if no such network exists.
         """
         cfg, net0 = self.config, self.network
         usable = (net0.budget - state.time) * (1.0 - cfg.time_reserve)
@@ -170,18 +261,25 @@ class Synchron:
             net = net0.restrict(
                 start=state.node,
                 budget=max(usable, 1e-6),
-                removed_edges=state.traversed,
+                removed_edges=[*state.traversed, *state.blocked],
                 removed_nodes=[n for n in set(state.flown) if n != state.node],
             )
-            # the mission model's t_ij = d/|v| + delta ignores currents and detours: plan
-            # with the effective speed the vehicle has shown on the legs flown so far
-            kappa = state.slowdown(cfg.adapt_speed)
-            if kappa != 1.0:
-                net = net.replace(speed=net0.speed / kappa)
-            state.plan_speed = net.speed
         except ArmpaError as exc:
             state.emit(Event(state.time, EventKind.FAILURE, state.node, {"reason": str(exc)}))
             return None
+        speed = net0.speed
+        still = still_water_travel_times(net, speed)
+        # t_ij of the current the planners know, along the straight edge (crab model)
+        knowledge.update(state.time)
+        known = current_travel_times(net, knowledge.field, state.time, speed, cfg.kinematics)
+        model = known if cfg.edge_times == "current" else still
+        # the observed-speed factor may only stretch the model's times as far as the
+        # forecast can explain: the spread of its edge slowdowns, plus a detour allowance
+        ratio = known / model
+        low = max(float(ratio.min()) / (1.0 + DETOUR_ALLOWANCE), 0.5)
+        high = min(float(ratio.max()) * (1.0 + DETOUR_ALLOWANCE), 3.0)
+        state.kappa = state.slowdown(cfg.adapt_speed, low, max(high, low))
+        net = TimedNetwork(net, model * state.kappa)
         return net
 
     def _solve_mission(
@@ -207,10 +305,16 @@ class Synchron:
             time_limit=self.config.mission_time_limit,
         )
         state.cpu_mission += res.stats.cpu_time
+        if self.config.planning_time_in_clock:
+            # (7-2) the vehicle waits at its waypoint for the mission planner
+            state.wait(res.stats.cpu_time)
         return res
 
-    def _record_plan(self, state: MissionState, res: SolveResult, reason: str) -> tuple[int, ...]:
-        """Record an accepted mission plan (plan record and event); its route."""
+    def _record_plan(
+        self, state: MissionState, res: SolveResult, reason: str, net: TimedNetwork
+    ) -> tuple[int, ...]:
+        """Record an accepted mission plan made on ``net`` (plan record and event); its route."""
+        state.plan_net = net
         route = tuple(int(n) for n in res.solution)
         remaining = self.network.budget - state.time
         kind = EventKind.MISSION_PLAN if not state.plans else EventKind.MISSION_REPLAN
@@ -227,10 +331,12 @@ class Synchron:
                 status=res.status.value,
                 cpu_time=res.stats.cpu_time,
                 reason=reason,
+                wait_time=res.stats.cpu_time if self.config.planning_time_in_clock else 0.0,
             )
         )
         detail = {
             "reason": reason,
+            "kappa": state.kappa,
             "route": list(route),
             "budget": remaining,
             "route_time": float(res.metrics["route_time"]),
@@ -240,20 +346,24 @@ class Synchron:
         return route
 
     def _fall_back(
-        self, state: MissionState, net: OperationNetwork, res: SolveResult | None
+        self, state: MissionState, net: TimedNetwork, res: SolveResult | None
     ) -> tuple[int, ...]:
         """Nothing fits the time left: the fastest way to D, tasks skipped; its route."""
         net0 = self.network
         state.fallback = True
-        route = tuple(nx.dijkstra_path(net.graph, state.node, net0.end, weight="length"))
-        travel = (
-            sum(
-                net0.lengths[net0.edge_index[(u, v)]]
-                for u, v in zip(route, route[1:], strict=False)
+        state.plan_net = net
+        travel = {net.edge_index[(u, v)]: float(net.travel[net.edge_index[(u, v)]])
+                  for u, v in net.edges.tolist()}
+        route = tuple(
+            nx.dijkstra_path(
+                net.graph, state.node, net0.end,
+                weight=lambda u, v, _d: travel[net.edge_index[(u, v)]],
             )
-            / net0.speed
         )
+        legs = zip(route, route[1:], strict=False)
+        travel_time = sum(travel[net.edge_index[(u, v)]] for u, v in legs)
         remaining = net0.budget - state.time
+        cpu = res.stats.cpu_time if res is not None else 0.0
         state.plans.append(
             PlanRecord(
                 index=len(state.plans),
@@ -261,15 +371,16 @@ class Synchron:
                 start_time=state.time,
                 budget=remaining,
                 route=route,
-                route_time=travel,
+                route_time=travel_time,
                 weight=0.0,
                 cost=math.nan,
                 status=res.status.value if res is not None else "not_run",
-                cpu_time=res.stats.cpu_time if res is not None else 0.0,
+                cpu_time=cpu,
                 reason="fallback",
+                wait_time=cpu if self.config.planning_time_in_clock else 0.0,
             )
         )
-        detail = {"route": list(route), "budget": remaining, "travel_time": travel}
+        detail = {"route": list(route), "budget": remaining, "travel_time": travel_time}
         state.emit(Event(state.time, EventKind.FALLBACK, state.node, detail))
         return route
 
@@ -277,31 +388,88 @@ class Synchron:
     def _fly_leg(
         self, state: MissionState, planner: LegPlanner, prefetch: Prefetcher | None
     ) -> bool:
-        """Plan (or collect) the next leg's path, fly it and move on; whether it reached j."""
+        """Plan (or collect) the next leg's path, fly it and move on; whether it reached j.
+
+        A leg that cannot be planned or flown fails with a LEG_FAILED event; the vehicle
+        then flies back to ``i`` (the route is dropped if it cannot).
+        """
+        cfg = self.config
         leg = state.next_leg()
         w0 = time.perf_counter()
         truth, initial = planner.initial(leg, prefetch)
-        state.waiting += time.perf_counter() - w0
+        blocked = time.perf_counter() - w0
+        state.waiting += blocked
+        cpu_plan = initial.stats.cpu_time if isinstance(initial, SolveResult) else 0.0
+        # (7-2) the vehicle departs once its path is planned: the planner's CPU time when
+        # it plans now, the time it was blocked when the path was planned ahead
+        wait = (blocked if cfg.concurrent else cpu_plan) if cfg.planning_time_in_clock else 0.0
+        depart = leg.start_time + wait
+        if isinstance(initial, ArmpaError) or initial.solution is None:
+            state.cpu_motion += cpu_plan
+            why = str(initial) if isinstance(initial, ArmpaError) else initial.status.value
+            self._fail(state, planner, leg, f"no path could be planned: {why}", depart, wait)
+            return False
         detail = {"to": leg.j, "expected": leg.expected, "planned_time": planned_duration(initial)}
-        state.emit(Event(leg.start_time, EventKind.LEG_START, leg.i, detail))
+        state.emit(Event(depart, EventKind.LEG_START, leg.i, detail))
         if prefetch is not None and state.position + 2 < len(state.route):
             # plan the next leg while this one is flown (book: layers run concurrently)
             j2 = state.route[state.position + 2]
-            t_next = leg.start_time + planned_duration(initial) + leg.task_time
+            t_next = depart + planned_duration(initial) + leg.task_time
             b2 = self.network.positions[j2]
             prefetch.submit(leg.index + 1, leg.j, j2, leg.goal, b2, t_next)
-        ex = planner.fly(leg, truth, initial)
+        ex = planner.fly(leg, truth, initial, depart)
         state.cpu_motion += ex.cpu_time
-        _emit_flight(state, leg, ex)
-        state.complete(leg_record(leg, ex))
+        _emit_flight(state, leg, ex, depart)
         if not ex.reached:
-            state.message = f"leg {leg.i}->{leg.j} did not reach its goal"
-        return ex.reached
+            reason = ex.info.get("failure") or "goal not reached"
+            self._fail(state, planner, leg, reason, depart, wait, ex)
+            return False
+        cost, viol = flown_cost(planner, leg.start, leg.goal, depart, ex)
+        record = leg_record(leg, ex, wait=wait, cost=cost, violations=viol)
+        state.complete(record, leg.model_travel)
+        _emit_arrival(state, leg, depart + ex.path_time)
+        return True
+
+    def _fail(
+        self,
+        state: MissionState,
+        planner: LegPlanner,
+        leg: Leg,
+        reason: str,
+        depart: float,
+        wait: float,
+        ex: LegExecution | None = None,
+    ) -> None:
+        """A leg that cannot be made good: its event, the flight back to ``i``, the record."""
+        planner_pos = np.asarray(
+            ex.info.get("final_position", leg.start) if ex is not None else leg.start, float
+        )
+        t_stop = depart + (ex.path_time if ex is not None else 0.0)
+        detail = {"to": leg.j, "reason": reason, "position": planner_pos.tolist()}
+        state.emit(Event(t_stop, EventKind.LEG_FAILED, leg.i, detail))
+        back, why = True, ""
+        flight = ex
+        if ex is not None and np.linalg.norm(planner_pos - leg.start) > 1.0:
+            ret, why = planner.fly_back(leg, planner_pos, t_stop)
+            back = ret is not None and ret.reached
+            if ret is not None:
+                state.cpu_motion += ret.cpu_time
+                flight = _joined(ex, ret)
+        if not back:
+            state.message = f"leg {leg.i}->{leg.j} failed ({reason}); {why}"
+        if flight is None:
+            flight = _standing(leg, depart, planner)
+        cost, viol = flown_cost(planner, leg.start, leg.goal, depart, flight)
+        record = leg_record(leg, flight, wait=wait, cost=cost, violations=viol, failure=reason)
+        state.abort(record, back)
+        if back:
+            state.emit(Event(state.time, EventKind.ARRIVAL, leg.i, {"returned": True}))
 
     def _lateness(self, state: MissionState) -> float | None:
         """Seconds the last leg ran over T_eps if that makes it late, else ``None``.
 
-        Lateness only counts on the way: not at D, and not on the fallback route.
+        Lateness only counts on the way: not at D, and not on the fallback route (where
+        the loop tries to plan again anyway).
         """
         if state.at_destination or state.fallback:
             return None
@@ -372,8 +540,13 @@ class Synchron:
         )
 
 
-def _emit_flight(state: MissionState, leg: Leg, ex: LegExecution) -> None:
-    """The timeline of a flown leg: adopted motion re-plans, collision, arrival, task."""
+def _fits(res: SolveResult | None) -> bool:
+    """Whether a mission plan has a route that fits the time left."""
+    return res is not None and res.status.has_solution and res.metrics.get("remaining", -1) >= 0
+
+
+def _emit_flight(state: MissionState, leg: Leg, ex: LegExecution, depart: float) -> None:
+    """The timeline of a flight: adopted motion re-plans and a collision."""
     for ev in ex.events:
         if ev.reason != "initial" and ev.adopted:
             detail = {
@@ -382,14 +555,54 @@ def _emit_flight(state: MissionState, leg: Leg, ex: LegExecution) -> None:
                 "new_cost": ev.new_cost,
             }
             state.emit(Event(ev.time, EventKind.MOTION_REPLAN, leg.j, detail))
-    t_arrive = leg.start_time + ex.path_time
     if not ex.collision_free:
         detail = {
             "min_clearance_coast": ex.min_clearance_coast,
             "min_clearance_obstacles": ex.min_clearance_obstacles,
         }
-        state.emit(Event(t_arrive, EventKind.COLLISION, leg.j, detail))
-    state.emit(Event(t_arrive, EventKind.ARRIVAL, leg.j, {"path_time": ex.path_time}))
+        state.emit(Event(depart + ex.path_time, EventKind.COLLISION, leg.j, detail))
+
+
+def _emit_arrival(state: MissionState, leg: Leg, t_arrive: float) -> None:
+    """Arrival at ``j`` and the task done there."""
+    state.emit(Event(t_arrive, EventKind.ARRIVAL, leg.j, {"path_time": t_arrive - leg.start_time}))
     if leg.has_task:
         detail = {"edge": [leg.i, leg.j], "duration": leg.task_time, "weight": leg.weight}
         state.emit(Event(t_arrive + leg.task_time, EventKind.TASK_DONE, leg.j, detail))
+
+
+def _joined(out: LegExecution, back: LegExecution) -> LegExecution:
+    """A failed leg's flight out followed by its flight back."""
+    return replace(
+        out,
+        trajectory=np.vstack([out.trajectory, back.trajectory[1:]]),
+        times=np.concatenate([out.times, back.times[1:]]),
+        path_time=out.path_time + back.path_time,
+        reached=False,
+        events=out.events + back.events,
+        plans=out.plans + back.plans,
+        collision_free=out.collision_free and back.collision_free,
+        min_clearance_coast=min(out.min_clearance_coast, back.min_clearance_coast),
+        min_clearance_obstacles=min(out.min_clearance_obstacles, back.min_clearance_obstacles),
+        cpu_time=out.cpu_time + back.cpu_time,
+        evaluations=out.evaluations + back.evaluations,
+    )
+
+
+def _standing(leg: Leg, t: float, planner: LegPlanner) -> LegExecution:
+    """The flight of a leg that could not even be planned: the vehicle stays at ``i``."""
+    return LegExecution(
+        trajectory=np.vstack([leg.start, leg.start]),
+        times=np.array([t, t]),
+        path_time=0.0,
+        reached=False,
+        events=(),
+        plans=(),
+        initial=None,
+        collision_free=True,
+        min_clearance_coast=math.inf,
+        min_clearance_obstacles=math.inf,
+        truth=planner.truth(leg.index, leg.start, leg.goal, leg.start_time),
+        cpu_time=0.0,
+        evaluations=0,
+    )

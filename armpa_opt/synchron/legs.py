@@ -2,27 +2,34 @@
 
 In concurrent mode (book 7.2: the layers run at the same time) the next leg's
 initial path is planned in a worker while the current leg is flown; a
-:class:`LegPrefetch` is that plan in flight.
+:class:`LegPrefetch` is that plan in flight. Paths are planned on what the
+vehicle knows of the current (:mod:`armpa_opt.synchron.forecast`) and flown
+in the true one (:mod:`armpa_opt.synchron.flight`).
 """
 
 from __future__ import annotations
 
 import math
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from armpa_opt.core.errors import ArmpaError
 from armpa_opt.core.result import SolveResult
-from armpa_opt.motion.problem import make_leg_problem
-from armpa_opt.motion.replan import LegExecution, simulate_leg
+from armpa_opt.motion.problem import LegProblem, make_leg_problem
+from armpa_opt.motion.replan import LegExecution
+from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
+from armpa_opt.synchron.flight import LegFlight, executed_cost, fly
+from armpa_opt.synchron.forecast import CurrentKnowledge
 from armpa_opt.synchron.result import LegRecord
 from armpa_opt.synchron.seeds import SeedStreams, Stream
 from armpa_opt.synchron.settings import SynchronConfig
 
 if TYPE_CHECKING:
     from armpa_opt.motion.solvers.base import MotionSolver
+    from armpa_opt.world.current import CurrentField
     from armpa_opt.world.obstacles import ObstacleSet
     from armpa_opt.world.world import World
 
@@ -38,10 +45,13 @@ class Leg:
         j: Waypoint to reach.
         start: Position of ``i``.
         goal: Position of ``j``.
-        start_time: Simulated departure time.
+        start_time: Simulated time at ``i`` when the leg's path is planned (the vehicle
+            departs once the plan is ready, see ``wait_time`` of the record).
         has_task: Whether the edge's task is carried out (tasks are skipped on a fallback).
         task_time: Duration of that task (0 without one).
         expected: T_eps = t_ij the current plan expects for the leg (travel + task).
+        model_travel: The mission model's travel time for the edge before the plan's
+            observed-speed factor (what that factor is learnt against).
         weight: Weight the leg earns (a skipped task earns nothing).
     """
 
@@ -55,6 +65,7 @@ class Leg:
     has_task: bool
     task_time: float
     expected: float
+    model_travel: float
     weight: float
 
 
@@ -74,7 +85,7 @@ class LegPrefetch:
     j: int
     start_time: float
     truth: ObstacleSet
-    future: Future[SolveResult]
+    future: Future[SolveResult | ArmpaError]
 
 
 @dataclass(frozen=True)
@@ -86,12 +97,14 @@ class LegPlanner:
         motion: The motion solver.
         settings: Loop settings (path model, sampling, update period, re-plan budget).
         seeds: The run's seed streams.
+        knowledge: What the planners know of the current (shared with the mission layer).
     """
 
     world: World
     motion: MotionSolver
     settings: SynchronConfig
     seeds: SeedStreams
+    knowledge: CurrentKnowledge
 
     def problem_options(self) -> dict[str, Any]:
         """Leg-problem settings shared by initial plans and in-leg re-plans."""
@@ -102,53 +115,116 @@ class LegPlanner:
             "obstacle_margin": cfg.obstacle_margin,
         }
 
+    def flight(self) -> LegFlight:
+        """The settings of a leg's flight."""
+        cfg = self.settings
+        return LegFlight(
+            world=self.world, knowledge=self.knowledge, motion=self.motion,
+            update_period=cfg.update_period, budget=cfg.replan_iterations,
+            problem_options=self.problem_options(),
+        )
+
     def truth(self, index: int, a: np.ndarray, b: np.ndarray, t0: float) -> ObstacleSet:
         """The true obstacles of the ``index``-th leg ``a -> b`` starting at ``t0``."""
         return self.world.leg_obstacles(a, b, self.seeds.seed(Stream.OBSTACLES, index), t0)
 
     def plan(
-        self, index: int, a: np.ndarray, b: np.ndarray, t0: float, truth: ObstacleSet
-    ) -> SolveResult:
-        """The leg's initial path, planned with what the sonar sees from ``a`` at ``t0``."""
+        self,
+        index: int,
+        a: np.ndarray,
+        b: np.ndarray,
+        t0: float,
+        truth: ObstacleSet,
+        current: CurrentField,
+    ) -> SolveResult | ArmpaError:
+        """The leg's initial path on ``current``, with what the sonar sees from ``a`` at ``t0``.
+
+        A path across a sensed obstacle or the coast is replaced by a collision-free one
+        from a differential-evolution re-plan when that finds one. A leg that cannot be
+        planned at all (e.g. the current beats the vehicle over the whole window) is
+        returned as its error.
+        """
         rng = np.random.default_rng(self.seeds.seed(Stream.SENSING, index))
         sensed = self.world.sonar.sense(truth, a, t0, rng)
-        problem = make_leg_problem(
-            a,
-            b,
-            t0=t0,
-            grid=self.world.grid,
-            current=self.world.current,
-            obstacles=sensed,
-            vehicle=self.world.vehicle,
-            **self.problem_options(),
-        )
-        return self.motion.solve(problem, seed=self.seeds.seed(Stream.MOTION, index))
+        try:
+            problem = make_leg_problem(
+                a, b, t0=t0, grid=self.world.grid, current=current, obstacles=sensed,
+                vehicle=self.world.vehicle, **self.problem_options(),
+            )
+        except ArmpaError as exc:
+            return exc
+        res = self.motion.solve(problem, seed=self.seeds.seed(Stream.MOTION, index))
+        if res.solution is not None and bool(res.metrics.get("collision_free", True)):
+            return res
+        alt_seed = self.seeds.seed(Stream.ALTERNATIVE, index)
+        return _collision_free_alternative(problem, res, alt_seed)
 
-    def initial(self, leg: Leg, prefetch: Prefetcher | None) -> tuple[ObstacleSet, SolveResult]:
+    def initial(
+        self, leg: Leg, prefetch: Prefetcher | None
+    ) -> tuple[ObstacleSet, SolveResult | ArmpaError]:
         """The leg's true obstacles and initial path: prefetched if planned ahead, else now."""
         ahead = prefetch.take(leg.i, leg.j) if prefetch is not None else None
         if ahead is not None:
             return ahead.truth, ahead.future.result()
         truth = self.truth(leg.index, leg.start, leg.goal, leg.start_time)
-        return truth, self.plan(leg.index, leg.start, leg.goal, leg.start_time, truth)
-
-    def fly(self, leg: Leg, truth: ObstacleSet, initial: SolveResult) -> LegExecution:
-        """Fly the leg while the world evolves, re-planning inside it (SPEC 3.5)."""
-        cfg = self.settings
-        return simulate_leg(
-            self.world,
-            leg.start,
-            leg.goal,
-            leg.start_time,
-            self.motion,
-            self.world.sonar,
-            cfg.update_period,
-            rng=self.seeds.seed(Stream.FLIGHT, leg.index),
-            truth=truth,
-            initial=initial,
-            budget=cfg.replan_iterations,
-            problem_options=self.problem_options(),
+        self.knowledge.update(leg.start_time)
+        res = self.plan(
+            leg.index, leg.start, leg.goal, leg.start_time, truth, self.knowledge.field
         )
+        return truth, res
+
+    def fly(
+        self, leg: Leg, truth: ObstacleSet, initial: SolveResult, depart: float
+    ) -> LegExecution:
+        """Fly the leg from ``depart`` on while the world evolves, re-planning inside it."""
+        rng = np.random.default_rng(self.seeds.seed(Stream.FLIGHT, leg.index))
+        return fly(self.flight(), leg.start, leg.goal, depart, initial, truth, rng)
+
+    def fly_back(
+        self, leg: Leg, position: np.ndarray, t: float
+    ) -> tuple[LegExecution | None, str]:
+        """Fly from where a failed leg ended back to its start waypoint ``i``.
+
+        Returns:
+            The flight (``None`` if no path could be planned) and why it failed, if it did.
+        """
+        index = RETURN_OFFSET + leg.index
+        truth = self.truth(index, position, leg.start, t)
+        self.knowledge.update(t)
+        res = self.plan(index, position, leg.start, t, truth, self.knowledge.field)
+        if isinstance(res, ArmpaError) or res.solution is None:
+            return None, f"no path back to waypoint {leg.i}: {_why(res)}"
+        rng = np.random.default_rng(self.seeds.seed(Stream.FLIGHT, index))
+        ex = fly(self.flight(), position, leg.start, t, res, truth, rng)
+        return ex, ex.info.get("failure", "")
+
+
+RETURN_OFFSET = 1_000_000
+"""Seed index offset of the flight back after a failed leg (legs keep their own streams)."""
+
+
+def _why(res: SolveResult | ArmpaError) -> str:
+    """The reason a leg could not be planned."""
+    if isinstance(res, ArmpaError):
+        return str(res)
+    return f"{res.status.value} {res.message}".strip()
+
+
+def _collision_free_alternative(problem: LegProblem, first: SolveResult, seed: int) -> SolveResult:
+    """A DE re-plan of a leg whose planned path crosses a sensed obstacle or the coast.
+
+    The alternative is taken if it is collision-free; otherwise the better of the two
+    by cost. Its CPU time is added to the result taken.
+    """
+    alt = MOTION_REGISTRY.get("de")().solve(problem, seed=seed)
+    cpu = first.stats.cpu_time + alt.stats.cpu_time
+    take_alt = alt.solution is not None and (
+        bool(alt.metrics.get("collision_free", False))
+        or first.solution is None
+        or float(alt.objective) < float(first.objective)
+    )
+    chosen = alt if take_alt else first
+    return replace(chosen, stats=replace(chosen.stats, cpu_time=cpu))
 
 
 class Prefetcher:
@@ -163,9 +239,13 @@ class Prefetcher:
         self._pool = ThreadPoolExecutor(max_workers=1)
 
     def submit(self, index: int, i: int, j: int, a: np.ndarray, b: np.ndarray, t0: float) -> None:
-        """Start planning the ``index``-th leg ``i -> j`` (positions ``a``, ``b``) for ``t0``."""
+        """Start planning the ``index``-th leg ``i -> j`` (positions ``a``, ``b``) for ``t0``.
+
+        The leg is planned on the current as known now (the forecast is immutable).
+        """
         truth = self.planner.truth(index, a, b, t0)
-        future = self._pool.submit(self.planner.plan, index, a, b, t0, truth)
+        current = self.planner.knowledge.field
+        future = self._pool.submit(self.planner.plan, index, a, b, t0, truth, current)
         self.pending = LegPrefetch(i, j, t0, truth, future)
 
     def take(self, i: int, j: int) -> LegPrefetch | None:
@@ -191,9 +271,21 @@ def planned_duration(res: SolveResult) -> float:
     return float(res.solution.duration) if res.solution is not None else math.nan
 
 
-def leg_record(leg: Leg, ex: LegExecution) -> LegRecord:
-    """The record of a flown leg; motion cost and violations are the initial plan's."""
-    t0 = leg.start_time
+def leg_record(
+    leg: Leg, ex: LegExecution, *, wait: float, cost: float, violations: dict[str, float],
+    failure: str = "",
+) -> LegRecord:
+    """The record of a flown leg: (6-14) cost and violations of the executed path.
+
+    Args:
+        leg: The leg as planned.
+        ex: Its flight (for a failed leg, out and back).
+        wait: Planning time the vehicle waited for at ``i`` before departing.
+        cost: Motion cost C_p (6-14) of the executed path.
+        violations: Its violations by kind.
+        failure: Why the leg did not reach ``j`` (empty when it did).
+    """
+    t0 = leg.start_time + wait
     obs = tuple(
         {
             "kind": o.kind,
@@ -204,33 +296,35 @@ def leg_record(leg: Leg, ex: LegExecution) -> LegRecord:
         }
         for o in ex.truth
     )
-    cost = float(ex.initial.metrics.get("cost", ex.path_time)) if ex.initial else ex.path_time
-    viol = (
-        {
-            k[len("violation_") :]: float(v)
-            for k, v in ex.initial.metrics.items()
-            if k.startswith("violation_")
-        }
-        if ex.initial
-        else {}
-    )
+    planned = float(ex.initial.metrics.get("cost", math.nan)) if ex.initial else math.nan
+    reached = not failure
     return LegRecord(
         plan=leg.plan,
         i=leg.i,
         j=leg.j,
-        start_time=t0,
+        start_time=leg.start_time,
+        wait_time=wait,
         path_time=ex.path_time,
-        task_time=leg.task_time,
+        task_time=leg.task_time if reached else 0.0,
         expected_time=leg.expected,
-        weight=leg.weight,
-        has_task=leg.has_task,
+        weight=leg.weight if reached else 0.0,
+        has_task=leg.has_task and reached,
         motion_replans=ex.n_replans,
         motion_cost=cost,
+        planned_cost=planned,
         collision=not ex.collision_free,
-        violations=viol,
+        violations=violations,
         cpu_time=ex.cpu_time,
+        reached=reached,
+        failure=failure,
         path=ex.trajectory,
         path_times=ex.times,
         planned_paths=tuple(p.points for p in ex.plans),
         obstacles=obs,
     )
+
+
+def flown_cost(planner: LegPlanner, a: np.ndarray, b: np.ndarray, t0: float,
+               ex: LegExecution) -> tuple[float, dict[str, float]]:
+    """(6-14) cost and violations of a flight's executed path, in the true world."""
+    return executed_cost(planner.flight(), a, b, t0, ex)

@@ -27,7 +27,8 @@ class PlanRecord:
         cost: Mission cost C_R (5-5) of the plan.
         status: Mission solver status.
         cpu_time: Mission planner CPU seconds.
-        reason: Why the plan was made ("initial", "late leg i->j", "fallback").
+        reason: Why the plan was made ("initial", "late leg i->j", "fallback", ...).
+        wait_time: Planning time the mission clock advanced by for this plan (7-2).
         legs_flown: Number of the plan's legs flown before it was replaced or completed.
         total_cost: C_nabla (7-3) of the part of the mission flown under this plan.
     """
@@ -43,34 +44,41 @@ class PlanRecord:
     status: str
     cpu_time: float
     reason: str
+    wait_time: float = 0.0
     legs_flown: int = 0
     total_cost: float = float("nan")
 
 
 @dataclass(frozen=True)
 class LegRecord:
-    """One leg flown between two waypoints.
+    """One leg flown between two waypoints (or attempted: see ``reached``).
 
     Attributes:
         plan: Index of the mission plan the leg belongs to.
         i: Waypoint left.
-        j: Waypoint reached.
-        start_time: Simulated departure time.
-        path_time: T_p of the executed path (travel only).
+        j: Waypoint aimed at (reached unless ``reached`` is false).
+        start_time: Simulated time at ``i`` when the leg's path was planned.
+        path_time: T_p of the executed path (travel only; for a failed leg the flight
+            out and, if made, back to ``i``).
         task_time: Duration of the task on the edge (0 without one).
         expected_time: T_eps = t_ij of the mission model (travel + task).
         weight: Edge weight collected.
         has_task: Whether the edge carries a task.
         motion_replans: In-leg motion re-plans adopted.
-        motion_cost: Motion cost C_p (6-14) of the leg's initial plan, the path planned at
-            departure before any in-leg re-plan (not of the executed path); the executed
-            travel time when the planner reported no cost.
-        collision: Whether the executed path violated map or obstacle clearance.
-        violations: Constraint violation totals of the leg's initial plan by kind.
+        motion_cost: Motion cost C_p (6-14) of the executed path: its flown time plus the
+            penalties of its violations in the true current, with the true obstacles.
+        collision: Whether the executed path violated map or obstacle clearance (checked
+            on a resampling finer than a map cell and the smallest obstacle).
+        violations: Violation measures of the executed path by kind.
         cpu_time: Motion planner CPU seconds for the leg (plan and re-plans).
         path: Executed positions ``(m, 3)``.
         path_times: Times at the executed positions ``(m,)``.
         obstacles: Obstacle tracks for drawing: centre at start and end, radius at both.
+        wait_time: Planning time the vehicle waited for at ``i`` before departing (7-2),
+            0 when planning time is kept out of the mission clock.
+        planned_cost: Cost (6-14) of the leg's initial plan as the planner saw it.
+        reached: Whether the vehicle reached ``j``.
+        failure: Why it did not (empty when it did).
     """
 
     plan: int
@@ -91,11 +99,20 @@ class LegRecord:
     path_times: np.ndarray = field(repr=False)
     planned_paths: tuple[np.ndarray, ...] = field(default=(), repr=False)
     obstacles: tuple[dict[str, Any], ...] = field(default=(), repr=False)
+    wait_time: float = 0.0
+    planned_cost: float = float("nan")
+    reached: bool = True
+    failure: str = ""
 
     @property
     def total_time(self) -> float:
         """Time the leg used: travel plus task."""
         return self.path_time + self.task_time
+
+    @property
+    def elapsed(self) -> float:
+        """Mission time the leg used: planning wait, travel and task."""
+        return self.wait_time + self.path_time + self.task_time
 
     @property
     def late(self) -> bool:
@@ -147,6 +164,26 @@ class MissionResult:
         return sum(leg.motion_replans for leg in self.legs)
 
     @property
+    def late_legs(self) -> int:
+        """Legs that reached their waypoint later than the mission model expected."""
+        return sum(leg.late for leg in self.legs if leg.reached)
+
+    @property
+    def failed_legs(self) -> int:
+        """Legs that did not reach their waypoint."""
+        return sum(not leg.reached for leg in self.legs)
+
+    @property
+    def fallbacks(self) -> int:
+        """Times the loop fell back to the fastest way to D."""
+        return sum(p.reason == "fallback" for p in self.plans)
+
+    @property
+    def planning_wait(self) -> float:
+        """Seconds of planning time counted in the mission clock (7-2)."""
+        return sum(p.wait_time for p in self.plans) + sum(lg.wait_time for lg in self.legs)
+
+    @property
     def nodes(self) -> int:
         """Waypoints on the flown route, start and destination included."""
         return len(self.route)
@@ -164,6 +201,10 @@ class MissionResult:
             "weight": self.weight,
             "mission_replans": self.mission_replans,
             "motion_replans": self.motion_replans,
+            "late_legs": self.late_legs,
+            "failed_legs": self.failed_legs,
+            "fallbacks": self.fallbacks,
+            "planning_wait": self.planning_wait,
             "collisions": self.collisions,
             "cpu_mission": self.cpu_mission,
             "cpu_motion": self.cpu_motion,
@@ -208,8 +249,8 @@ def mission_row(result: MissionResult, *, instance: str, config: Any = None) -> 
     ``instance``, ``seed``, ``settings_hash`` of the whole configuration), then
     :meth:`MissionResult.summary` and the package ``version``.
     """
-    from armpa_opt.core.version import __version__
     from armpa_opt.core.result import row_header
+    from armpa_opt.core.version import __version__
 
     row = row_header(layer="mission", solver=f"{result.mission_solver}+{result.motion_solver}",
                      instance=instance, seed=result.seed, settings=config)

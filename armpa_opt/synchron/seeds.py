@@ -27,6 +27,10 @@ class Stream(IntEnum):
     """The sonar reading the index-th leg's initial path is planned from."""
     MOTION = 4
     """The motion planner's seed of the index-th leg's initial path."""
+    ALTERNATIVE = 5
+    """The DE re-plan of the index-th leg when its initial path crosses what is sensed."""
+    FORECAST = 6
+    """The forecast errors of the current patterns (index 0: the run's)."""
 
 
 @dataclass(frozen=True)

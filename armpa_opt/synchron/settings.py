@@ -42,6 +42,13 @@ class LoopSection(FromFormulation):
     concurrent: bool
     cpu_weight: float = Field(ge=0)
     phi: CostWeights
+    planning_time_in_clock: bool
+    current_knowledge: Literal["forecast", "foresight"]
+    edge_times: Literal["current", "still_water"]
+    hadcp_range: float = Field(gt=0, le=10_000)
+    hadcp_noise: float = Field(ge=0, le=1)
+    replan_threshold: float = Field(gt=0, le=10)
+    forecast_error: float = Field(ge=0, le=5)
 
 
 def _loop_default(name: str) -> Any:
@@ -76,6 +83,19 @@ class SynchronConfig:
         phi: Mission cost factors (5-5); Phi5 = 1000 makes overstepping T_nabla by 0.1 %
             double C_R, the "big penalty" the book asks for.
         cpu_weight: Weight of CPU seconds (relative to T_nabla) in C_nabla (7-3).
+        planning_time_in_clock: Advance the mission clock by the planning time the vehicle
+            waits for at a waypoint (7-2): CPU seconds when sequential, the time blocked
+            when concurrent. Runs with it on repeat only up to the CPU times' jitter.
+        current_knowledge: What the planners plan on: "forecast" (the last pattern,
+            corrected by the HADCP) or "foresight" (the true field, every future snapshot).
+        edge_times: Mission edge times t_ij: "current" (the known current along the
+            straight edge, crab model) or "still_water" (the book's d/|v|).
+        hadcp_range: Farthest HADCP bin ahead of the vehicle, m.
+        hadcp_noise: HADCP measurement noise per velocity component, m/s.
+        replan_threshold: Departure (m/s) of a HADCP profile from the forecast that
+            corrects the forecast and triggers a motion re-plan.
+        forecast_error: Standard deviation (m/s per horizontal component) of the bias each
+            current pattern is issued with.
     """
 
     objective: str = _loop_default("objective")
@@ -92,6 +112,13 @@ class SynchronConfig:
     concurrent: bool = _loop_default("concurrent")
     phi: CostWeights = _loop_default("phi")
     cpu_weight: float = _loop_default("cpu_weight")
+    planning_time_in_clock: bool = _loop_default("planning_time_in_clock")
+    current_knowledge: str = _loop_default("current_knowledge")
+    edge_times: str = _loop_default("edge_times")
+    hadcp_range: float = _loop_default("hadcp_range")
+    hadcp_noise: float = _loop_default("hadcp_noise")
+    replan_threshold: float = _loop_default("replan_threshold")
+    forecast_error: float = _loop_default("forecast_error")
 
     def __post_init__(self) -> None:
         section = validate(LoopSection, {f.name: getattr(self, f.name) for f in fields(self)})

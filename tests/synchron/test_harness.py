@@ -106,8 +106,8 @@ def check_successful_run(res, net):
     assert res.route_time <= res.budget
     assert res.collisions == 0
     assert check_route(net, list(res.route)) == []
-    # time accounting: leg travel + task time adds up to T_R
-    total = sum(lg.path_time + lg.task_time for lg in res.legs)
+    # time accounting: planning waits (7-2), leg travel and task time add up to T_R
+    total = sum(lg.elapsed for lg in res.legs) + sum(p.wait_time for p in res.plans)
     assert total == pytest.approx(res.route_time, rel=1e-9)
     assert [lg.i for lg in res.legs] + [res.legs[-1].j] == list(res.route)
     assert res.tasks == sum(lg.has_task for lg in res.legs)
@@ -123,13 +123,15 @@ def test_determinism_by_seed_sequential_and_concurrent():
         }
     )
     net = square_network(budget=3400.0)
+    # CPU seconds in the clock vary from run to run; keep them out to compare runs
+    fixed = {"planning_time_in_clock": False}
     for concurrent in (False, True):
-        a = harness(world, net, mission="de", concurrent=concurrent).run(seed=11)
-        b = harness(world, net, mission="de", concurrent=concurrent).run(seed=11)
+        a = harness(world, net, mission="de", concurrent=concurrent, **fixed).run(seed=11)
+        b = harness(world, net, mission="de", concurrent=concurrent, **fixed).run(seed=11)
         assert a.route == b.route and a.route_time == b.route_time
         assert [p.route for p in a.plans] == [p.route for p in b.plans]
         assert all(np.array_equal(x.path, y.path) for x, y in zip(a.legs, b.legs, strict=True))
-        c = harness(world, net, mission="de", concurrent=concurrent).run(seed=12)
+        c = harness(world, net, mission="de", concurrent=concurrent, **fixed).run(seed=12)
         assert any(
             not np.array_equal(x.path, y.path) for x, y in zip(a.legs, c.legs, strict=False)
         )

@@ -42,6 +42,8 @@ def make_harness(world, net, concurrent):
             time_reserve=0.0,
             samples=40,
             concurrent=concurrent,
+            # CPU seconds in the clock vary from run to run; keep them out to compare runs
+            planning_time_in_clock=False,
         ),
         mission_options={"pop_size": 20, "iterations": 15},
         motion_options={"pop_size": 16, "iterations": 12},

@@ -1,0 +1,243 @@
+"""A leg flown in the true world by a planner that knows only what it has sensed.
+
+The vehicle follows its path through the *true* current; every update period
+it pings the sonar, profiles the water ahead with its HADCP and checks for a
+new current pattern, and the motion planner re-plans on its *knowledge*
+(:class:`~armpa_opt.synchron.forecast.CurrentKnowledge`) when one of them has
+changed (SPEC 3.5, book 6.4, Figs 6.7–6.8). The re-plan itself is
+:func:`armpa_opt.motion.replan.replan` (warm start from the path ahead, adopted
+only if it improves on it), with one more rule: a path across a sensed obstacle
+or the coast is never taken over one that is clear of them.
+
+Two things end a leg early instead of bending the physics:
+
+* a segment the vehicle cannot make good in the true current (the current
+  beats it, or it cannot crab across) stops the vehicle where the segment
+  starts; it re-plans from there, and if no path it can fly is found the leg
+  fails with its reason (no creeping ahead at a floor speed);
+* the update limit (``max_steps`` periods) is reached.
+
+The flown trajectory is checked for collisions on a resampling finer than
+both the map's cells and the smallest true obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from armpa_opt.core.errors import ArmpaError
+from armpa_opt.core.result import SolveResult
+from armpa_opt.motion.cost import evaluate_points
+from armpa_opt.motion.kinematics import march
+from armpa_opt.motion.metrics import Path
+from armpa_opt.motion.problem import LegProblem, make_leg_problem
+from armpa_opt.motion.replan import LegExecution, ReplanEvent, remaining_points, replan
+from armpa_opt.synchron.forecast import CurrentKnowledge
+from armpa_opt.world.obstacles import ObstacleSet
+
+__all__ = ["LegFlight", "dense_clearances", "fly"]
+
+STOP_DISTANCE = 100.0
+"""No re-planning closer than this to the goal (m)."""
+MAX_STEPS = 200
+"""Update periods after which a leg is given up."""
+MAX_STALLS = 2
+"""Re-plans in a row that leave the vehicle unable to make way before the leg fails."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class LegFlight:
+    """What a leg's flight needs besides its path: the world, the planner and their settings.
+
+    Attributes:
+        world: Map, true current, vehicle and sonar.
+        knowledge: What the planner knows of the current (updated during the flight).
+        motion: The motion solver (re-plans are warm-started).
+        update_period: Seconds between environment updates.
+        budget: Iteration budget of a re-plan (``None``: the solver's own).
+        problem_options: Keyword arguments of :func:`make_leg_problem`.
+    """
+
+    world: Any
+    knowledge: CurrentKnowledge
+    motion: Any
+    update_period: float
+    budget: int | None
+    problem_options: dict[str, Any]
+
+    def problem(
+        self, pos: np.ndarray, goal: np.ndarray, t: float, sensed: ObstacleSet
+    ) -> LegProblem:
+        """The leg problem from ``pos`` at ``t`` on what the planner knows."""
+        w = self.world
+        return make_leg_problem(
+            pos, goal, t0=t, grid=w.grid, current=self.knowledge.field, obstacles=sensed,
+            vehicle=w.vehicle, **self.problem_options,
+        )
+
+
+def dense_clearances(
+    world: Any, truth: ObstacleSet, traj: np.ndarray, times: np.ndarray
+) -> tuple[float, float, int]:
+    """Smallest coast and obstacle clearance along a flown trajectory, and the samples used.
+
+    Straight segments between the flown positions are resampled at half the
+    smaller of a map cell and the smallest true obstacle radius.
+    """
+    spacing = 0.5 * (world.grid.resolution if world.grid is not None else 10.0)
+    if len(truth):
+        radii = np.concatenate([np.atleast_1d(truth.radii_at(t)) for t in (times[0], times[-1])])
+        spacing = min(spacing, max(0.5 * float(radii.min()), 0.5))
+    seg = np.linalg.norm(np.diff(traj, axis=0), axis=1)
+    n = np.maximum(np.ceil(seg / spacing).astype(int), 1)
+    frac = np.concatenate([np.arange(k) / k for k in n] + [np.zeros(1)])
+    idx = np.concatenate([np.full(k, i) for i, k in enumerate(n)] + [[len(traj) - 2]])
+    last = np.zeros(len(frac), dtype=bool)
+    last[-1] = True
+    frac[-1] = 1.0
+    pts = traj[idx] + frac[:, None] * (traj[idx + 1] - traj[idx])
+    tt = times[idx] + frac * (times[idx + 1] - times[idx])
+    clr_c = (world.grid.clearance_at(pts[:, :2]) if world.grid is not None
+             else np.full(len(pts), np.inf))
+    clr_o = truth.clearance(pts, tt) if len(truth) else np.full(len(pts), np.inf)
+    return float(clr_c.min()), float(clr_o.min()), len(pts)
+
+
+def _clear(problem: LegProblem, points: np.ndarray) -> bool:
+    """Whether sampled points keep off the coast and the sensed obstacles of ``problem``."""
+    ev = evaluate_points(problem, points[None])
+    return bool(ev.coast_clearance.min() >= 0 and ev.obstacle_clearance.min() >= 0)
+
+
+def fly(
+    flight: LegFlight,
+    start: np.ndarray,
+    goal: np.ndarray,
+    t0: float,
+    initial: SolveResult,
+    truth: ObstacleSet,
+    rng: np.random.Generator,
+) -> LegExecution:
+    """Fly a leg from ``start`` at ``t0`` along ``initial``'s path, re-planning on the way.
+
+    Returns:
+        The flight; ``info["failure"]`` says why a leg that did not reach ``goal`` ended.
+    """
+    world, know = flight.world, flight.knowledge
+    speed, model = world.vehicle.speed, flight.problem_options.get("kinematics", "crab")
+    a, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    path: Path = initial.solution
+    plans, traj, times = [path], [a.copy()], [float(t0)]
+    events = [ReplanEvent(t0, tuple(a), "initial", True, math.nan, float(initial.objective),
+                          initial.stats.evaluations, initial.stats.cpu_time,
+                          initial.status.value)]
+    pos, t = a.copy(), float(t0)
+    n_sensed = len(world.sonar.sense(truth, a, t0, rng))
+    cpu, evals = initial.stats.cpu_time, initial.stats.evaluations
+    reached, failure, stalls = False, "", 0
+    for _ in range(MAX_STEPS):
+        ahead = remaining_points(path, pos)
+        # the vehicle follows its path in the true current
+        kin = march(ahead[None], world.current, t, speed, model)
+        tt, blocked = kin.times[0], kin.infeasible[0]
+        j = max(int(np.searchsorted(tt, t + flight.update_period, side="right")) - 1, 1)
+        j = min(j, len(ahead) - 1)
+        stuck = bool(blocked[:j].any())
+        if stuck:  # it stops where the first segment it cannot make good begins
+            j = int(np.argmax(blocked[:j]))
+        traj.extend(ahead[1 : j + 1])
+        times.extend(tt[1 : j + 1])
+        if not stuck and j == len(ahead) - 1:
+            reached = True
+            break
+        if j > 0:
+            pos, t = ahead[j].copy(), float(tt[j])
+            stalls = 0
+        if stuck:
+            stalls += 1
+            if stalls > MAX_STALLS:
+                failure = "the current beats the vehicle on every path tried"
+                break
+        elif np.linalg.norm(b - pos) < STOP_DISTANCE:
+            continue
+        heading = ahead[min(j + 1, len(ahead) - 1)] - pos
+        reasons = ["cannot make good"] if stuck else []
+        if know.update(t):
+            reasons.append("current step")
+        if know.measure(pos, heading, t, rng) > know.threshold:
+            reasons.append("current measured")
+        sensed = world.sonar.sense(truth, pos, t, rng)
+        if len(sensed) > 0 or n_sensed > 0:
+            reasons.append("obstacle measurement")
+        if not reasons:
+            continue
+        try:
+            problem_now = flight.problem(pos, b, t, sensed)
+        except ArmpaError as exc:  # e.g. the forecast current beats the vehicle everywhere
+            events.append(ReplanEvent(t, tuple(pos), f"skipped: {exc}", False))
+            if stuck:
+                failure = f"no path can be planned from where the vehicle is stuck: {exc}"
+                break
+            continue
+        out = replan(problem_now, path, flight.motion, seed=int(rng.integers(2**31 - 1)),
+                     budget=flight.budget)
+        n_sensed = len(problem_now.obstacles)
+        cpu += out.result.stats.cpu_time
+        evals += out.result.stats.evaluations
+        adopted = out.adopted
+        if adopted and not bool(out.result.metrics.get("collision_free", True)):
+            # a path across what the sonar sees is never taken over a clear one
+            adopted = not _clear(problem_now, remaining_points(path, pos))
+        events.append(ReplanEvent(t, tuple(pos), " + ".join(reasons), adopted,
+                                  out.previous_cost, out.new_cost,
+                                  out.result.stats.evaluations, out.result.stats.cpu_time,
+                                  out.result.status.value))
+        if adopted:
+            path = out.path
+            plans.append(path)
+        elif stuck and not bool(out.result.metrics.get("feasible", False)):
+            failure = "no path the vehicle can make good against the current"
+            break
+    else:
+        failure = f"the goal was not reached within {MAX_STEPS} update periods"
+    traj_arr, times_arr = np.array(traj), np.array(times)
+    if len(traj_arr) == 1:  # stuck at the start: a zero-length trajectory
+        traj_arr, times_arr = np.vstack([traj_arr, traj_arr]), np.r_[times_arr, times_arr]
+    clr_c, clr_o, n_dense = dense_clearances(world, truth, traj_arr, times_arr)
+    return LegExecution(
+        trajectory=traj_arr, times=times_arr, path_time=float(times_arr[-1] - t0),
+        reached=reached, events=tuple(events), plans=tuple(plans), initial=initial,
+        collision_free=bool(clr_c >= 0 and clr_o >= 0),
+        min_clearance_coast=clr_c, min_clearance_obstacles=clr_o,
+        truth=truth, cpu_time=cpu, evaluations=evals,
+        info={"failure": failure, "dense_samples": n_dense, "final_position": pos.tolist()},
+    )
+
+
+def executed_cost(
+    flight: LegFlight, start: np.ndarray, goal: np.ndarray, t0: float,
+    ex: LegExecution,
+) -> tuple[float, dict[str, float]]:
+    """Cost (6-14) and violations of the flown trajectory in the true world.
+
+    The trajectory is evaluated as a sampled path through the true current, with
+    the leg's true obstacles, so its time is the flown ``T_p`` and its
+    violations those of the flight.
+    """
+    w = flight.world
+    problem = make_leg_problem(
+        start, goal, t0=t0, grid=w.grid, current=w.current, obstacles=ex.truth,
+        vehicle=w.vehicle, check_reachable=False, **flight.problem_options,
+    )
+    pts = ex.trajectory
+    keep = np.r_[True, np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9]
+    pts = pts[keep] if keep.sum() >= 2 else pts
+    ev = evaluate_points(problem, pts[None])
+    viol = {k: float(v[0]) for k, v in ev.violations.items()}
+    # the time is the flown one (a vehicle stopped by the current has no march time)
+    cost = float(ev.cost[0] - ev.base[0]) + ex.path_time
+    return cost, viol

@@ -1,0 +1,225 @@
+"""What the planners know of the current: a forecast kept apart from the truth (SPEC 4).
+
+The simulated world holds the true current. The book's vehicle does not: it
+plans on the current pattern it was last given, held as it is into the
+future, and corrects it with its horizontal ADCP, which profiles the water
+ahead of the vehicle out to about a kilometre (book 4.1.1, 6.4). Here
+
+* :class:`ForecastCurrent` is such a belief, a steady
+  :class:`~armpa_opt.world.current.CurrentField` (the motion layer plans on it
+  unchanged): the true field frozen at the last pattern update, an optional
+  forecast error (one bias vector per pattern), plus a correction that
+  spreads the HADCP residuals around the points they were measured at;
+* :class:`Hadcp` measures the true field along the vehicle's heading, with noise;
+* :class:`CurrentKnowledge` is the run's belief as it evolves: a new pattern
+  replaces the forecast, a measurement that departs from the forecast by more
+  than a threshold corrects it and asks for a motion re-plan.
+
+``mode = "foresight"`` hands the planners the true field with all its future
+snapshots instead, the old behaviour, kept for ablations.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar, Literal
+
+import numpy as np
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.world.current import CurrentField, TimeVariation
+
+__all__ = ["CurrentKnowledge", "ForecastCurrent", "Hadcp", "Knowledge"]
+
+Knowledge = Literal["forecast", "foresight"]
+KNOWLEDGE: tuple[str, ...] = ("forecast", "foresight")
+
+MAX_SAMPLES = 64
+"""HADCP bins kept in a forecast (the oldest are forgotten first)."""
+
+
+@dataclass(frozen=True, eq=False)
+class ForecastCurrent(CurrentField):
+    """The current as the vehicle believes it: steady, the last pattern plus corrections.
+
+    ``velocity(p) = truth(p, base_time) + bias + Σ_i w_i(p) r_i / (prior + Σ_i w_i(p))``
+    with ``w_i(p) = exp(−|p − s_i|² / 2ℓ²)`` for the HADCP bins ``s_i`` and their
+    residuals ``r_i`` (measured minus the uncorrected forecast). Far from every
+    bin the correction fades to zero and the pattern holds; at a bin it tends to
+    the residual measured there.
+
+    Attributes:
+        base: The field the pattern is read from (the true field).
+        base_time: Time the pattern was issued at (its snapshot start).
+        bias: Forecast error of the pattern, ``(3,)`` m/s.
+        sites: HADCP bin positions ``(n, 3)``.
+        residuals: Measured minus uncorrected forecast at the bins ``(n, 3)``.
+        length_scale: ℓ, metres over which a measurement is trusted.
+        prior: Weight of the uncorrected pattern against the measurements.
+    """
+
+    time_variation: ClassVar[TimeVariation] = TimeVariation.STEADY
+    base: CurrentField
+    base_time: float = 0.0
+    bias: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    sites: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    residuals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    length_scale: float = 500.0
+    prior: float = 0.25
+
+    def pattern(self, pts: np.ndarray) -> np.ndarray:
+        """The uncorrected forecast at ``pts``: the pattern plus its bias."""
+        return np.asarray(self.base.velocity(pts, self.base_time), dtype=float) + self.bias
+
+    def _velocity(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
+        out = self.pattern(pts)
+        if len(self.sites):
+            flat = pts.reshape(-1, 3)
+            d2 = ((flat[:, None, :] - self.sites[None]) ** 2).sum(-1)
+            w = np.exp(-0.5 * d2 / self.length_scale**2)
+            corr = (w @ self.residuals) / (self.prior + w.sum(axis=1))[:, None]
+            out = out + corr.reshape(out.shape)
+        return out
+
+    def corrected(self, sites: np.ndarray, measured: np.ndarray) -> ForecastCurrent:
+        """This forecast with HADCP measurements ``measured`` at ``sites`` taken in."""
+        residuals = measured - self.pattern(sites)
+        keep = slice(-MAX_SAMPLES, None)
+        return ForecastCurrent(
+            base=self.base,
+            base_time=self.base_time,
+            bias=self.bias,
+            sites=np.vstack([self.sites, sites])[keep],
+            residuals=np.vstack([self.residuals, residuals])[keep],
+            length_scale=self.length_scale,
+            prior=self.prior,
+        )
+
+
+@dataclass(frozen=True)
+class Hadcp:
+    """Horizontal acoustic Doppler current profiler looking ahead of the vehicle.
+
+    Attributes:
+        range: Farthest bin, metres ahead (book: up to 1 km).
+        bins: Number of bins, spread evenly over ``(0, range]``.
+        noise: Standard deviation of each measured velocity component, m/s.
+    """
+
+    range: float = 1000.0
+    bins: int = 8
+    noise: float = 0.02
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.range) and self.range > 0):
+            raise ConfigError("hadcp_range", f"must be > 0 m, got {self.range}")
+        if self.bins < 1:
+            raise ConfigError("hadcp_bins", f"must be >= 1, got {self.bins}")
+        if not (math.isfinite(self.noise) and self.noise >= 0):
+            raise ConfigError("hadcp_noise", f"must be >= 0 m/s, got {self.noise}")
+
+    def sites(self, position: np.ndarray, heading: np.ndarray) -> np.ndarray:
+        """Bin positions ``(bins, 3)`` along the unit ``heading`` from ``position``."""
+        d = self.range * np.arange(1, self.bins + 1) / self.bins
+        return position[None] + d[:, None] * heading[None]
+
+    def measure(
+        self, truth: CurrentField, sites: np.ndarray, t: float, rng: np.random.Generator
+    ) -> np.ndarray:
+        """The true current at ``sites`` at time ``t``, with measurement noise."""
+        v = np.asarray(truth.velocity(sites, t), dtype=float)
+        return v + rng.normal(0.0, self.noise, size=v.shape) if self.noise else v
+
+
+class CurrentKnowledge:
+    """The run's knowledge of the current, updated as the mission goes on.
+
+    Args:
+        truth: The true current of the world.
+        mode: ``"forecast"`` (plan on the forecast) or ``"foresight"`` (on the truth).
+        hadcp: The profiler (``None``: no measurements).
+        threshold: Departure (m/s, largest over the bins of a profile) of the
+            measured current from the forecast that triggers a motion re-plan.
+        forecast_error: Standard deviation (m/s per horizontal component) of the bias
+            each new pattern is issued with.
+        rng: Generator of the forecast errors.
+    """
+
+    def __init__(
+        self,
+        truth: CurrentField,
+        *,
+        mode: str = "forecast",
+        hadcp: Hadcp | None = None,
+        threshold: float = 0.1,
+        forecast_error: float = 0.0,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        if mode not in KNOWLEDGE:
+            raise ConfigError("current_knowledge", f"must be one of {KNOWLEDGE}, got {mode!r}")
+        self.truth, self.mode, self.hadcp = truth, mode, hadcp
+        self.threshold, self.forecast_error = float(threshold), float(forecast_error)
+        self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._snapshot = -1
+        self._forecast: ForecastCurrent | None = None
+        self.measurements = 0
+        self.pattern_updates = 0
+
+    @property
+    def foresight(self) -> bool:
+        """Whether the planners are handed the true field."""
+        return self.mode == "foresight"
+
+    @property
+    def field(self) -> CurrentField:
+        """The current the planners plan on now."""
+        if self.foresight or self._forecast is None:
+            return self.truth
+        return self._forecast
+
+    def update(self, t: float) -> bool:
+        """Take in the pattern in force at ``t`` if it is new; whether it was.
+
+        In foresight mode this only reports a snapshot change of the true field.
+        """
+        k = int(self.truth.snapshot_index(t))
+        if k == self._snapshot:
+            return False
+        first = self._snapshot < 0
+        self._snapshot = k
+        if not self.foresight:
+            bias = np.zeros(3)
+            if self.forecast_error:
+                bias[:2] = self._rng.normal(0.0, self.forecast_error, size=2)
+            start = self.truth.snapshot_start(k) if self.truth.n_snapshots > 1 else float(t)
+            self._forecast = ForecastCurrent(
+                base=self.truth,
+                base_time=float(start),
+                bias=bias,
+                length_scale=0.5 * (self.hadcp.range if self.hadcp else 1000.0),
+            )
+            self.pattern_updates += 0 if first else 1
+        return not first
+
+    def measure(
+        self, position: np.ndarray, heading: np.ndarray, t: float, rng: np.random.Generator
+    ) -> float:
+        """Profile the water ahead; the departure from the forecast (m/s, 0 in foresight).
+
+        A departure above :attr:`threshold` corrects the forecast with the profile.
+        """
+        if self.foresight or self.hadcp is None or self._forecast is None:
+            return 0.0
+        norm = float(np.linalg.norm(heading))
+        if norm < 1e-9:
+            return 0.0
+        sites = self.hadcp.sites(np.asarray(position, dtype=float), heading / norm)
+        measured = self.hadcp.measure(self.truth, sites, t, rng)
+        self.measurements += 1
+        departure = float(
+            np.linalg.norm((measured - self._forecast.velocity(sites))[:, :2], axis=1).max()
+        )
+        if departure > self.threshold:
+            self._forecast = self._forecast.corrected(sites, measured)
+        return departure
