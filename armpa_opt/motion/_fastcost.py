@@ -60,7 +60,8 @@ def _tables(problem: LegProblem) -> tuple:
         from armpa_opt.motion.cost import VIOLATION_KINDS
 
         limits = np.array([v.depth_min, v.depth_max, v.u_max, v.sway_max, v.yaw_rate_max,
-                           problem.coast_margin, problem.obstacle_margin], dtype=float)
+                           problem.coast_margin, problem.obstacle_margin, v.pitch_max],
+                          dtype=float)
         weights = np.array([w[k] for k in VIOLATION_KINDS], dtype=float)
         tab = (mode, vortex, obs, problem.grid is not None, grid, limits, weights)
         _TABLES[problem] = tab
@@ -116,7 +117,7 @@ def _cost_kernel(X, basis, start, goal, t0, speed, crab, floor, mode, cpre,
     n_snap = cx.shape[0]
     depth_min, depth_max, u_max, sway_max, yaw_max = (limits[0], limits[1], limits[2],
                                                       limits[3], limits[4])
-    coast_margin, obstacle_margin = limits[5], limits[6]
+    coast_margin, obstacle_margin, pitch_max = limits[5], limits[6], limits[7]
     out = np.empty(pop)
     heading = np.empty(m - 1)
     dt = np.empty(m - 1)
@@ -132,6 +133,7 @@ def _cost_kernel(X, basis, start, goal, t0, speed, crab, floor, mode, cpre,
         v_depth = 0.0
         v_coast = 0.0
         v_obs = 0.0
+        v_pitch = 0.0
         for k in range(m):
             x = pts[p, k, 0]
             y = pts[p, k, 1]
@@ -195,6 +197,9 @@ def _cost_kernel(X, basis, start, goal, t0, speed, crab, floor, mode, cpre,
             v_sway += max(abs(sway) - sway_max, 0.0)
             if not ok:
                 v_ground += 1.0
+            # (7-1) track pitch |theta| <= theta_max
+            pitch = math.atan2(-dz, math.sqrt(dx * dx + dy * dy))
+            v_pitch += max(abs(pitch) - pitch_max, 0.0)
             heading[k] = math.atan2(dy, dx)
         # (6-10) yaw rate at interior samples
         v_yaw = 0.0
@@ -215,9 +220,10 @@ def _cost_kernel(X, basis, start, goal, t0, speed, crab, floor, mode, cpre,
         viol4 = v_coast / m
         viol5 = v_obs / m
         viol6 = v_ground / nseg
+        viol7 = v_pitch / nseg
         penalty = (0.0 + weights[0] * viol0 + weights[1] * viol1 + weights[2] * viol2
                    + weights[3] * viol3 + weights[4] * viol4 + weights[5] * viol5
-                   + weights[6] * viol6)
+                   + weights[6] * viol6 + weights[7] * viol7)
         base = (t_k - t0) if objective_time else length
         c = base + reference * penalty
         out[q] = c if math.isfinite(c) else np.inf

@@ -9,6 +9,7 @@ constraint holds everywhere:
 ``surge``                 mean excess of the surge speed over ``u_max``, m/s
 ``sway``                  mean excess of ``|v|`` (lateral current) over ``sway_max``, m/s
 ``yaw_rate``              mean excess of ``|ψ̇|`` over ``yaw_rate_max``, rad/s
+``pitch``                 mean excess of the track pitch ``|θ|`` over ``pitch_max``, rad
 ``coast``                 mean shortfall of the coast clearance below the margin, m
 ``obstacle``              mean shortfall of the obstacle clearance (at the time each
                           sample is reached) below the margin, m
@@ -34,7 +35,9 @@ from armpa_opt.motion.kinematics import Kinematics, march
 if TYPE_CHECKING:  # the problem holds the weights of this module; only annotations here
     from armpa_opt.motion.problem import LegProblem
 
-VIOLATION_KINDS = ("depth", "surge", "sway", "yaw_rate", "coast", "obstacle", "ground_speed")
+VIOLATION_KINDS = (
+    "depth", "surge", "sway", "yaw_rate", "coast", "obstacle", "ground_speed", "pitch",
+)
 """Kinds of constraint violation reported for every path."""
 
 
@@ -55,6 +58,7 @@ class CostWeights:
     coast: float = 20.0
     obstacle: float = 20.0
     ground_speed: float = 50.0
+    pitch: float = 100.0
 
     def __post_init__(self) -> None:
         for name, value in self.as_dict().items():
@@ -127,6 +131,8 @@ def evaluate_points(problem: LegProblem, points: np.ndarray) -> Evaluation:
         "coast": np.mean(np.maximum(problem.coast_margin - clr_c, 0.0), axis=1),
         "obstacle": np.mean(np.maximum(problem.obstacle_margin - clr_o, 0.0), axis=1),
         "ground_speed": np.mean(kin.infeasible, axis=1),
+        # (7-1) pitch |theta| <= theta_max
+        "pitch": np.mean(np.maximum(np.abs(kin.pitch) - v.pitch_max, 0.0), axis=1),
     }
     base = kin.duration if problem.objective == "time" else kin.length
     w = problem.weights.as_dict()

@@ -105,7 +105,7 @@ def path_metrics(problem: LegProblem, x: np.ndarray | Path) -> dict[str, float |
         out[f"violation_{k}"] = float(ev.violations[k][0])
     kinematic_ok = all(
         out[f"violation_{k}"] <= KINEMATIC_TOL
-        for k in ("depth", "surge", "sway", "yaw_rate", "ground_speed")
+        for k in ("depth", "surge", "sway", "yaw_rate", "ground_speed", "pitch")
     )
     out.update(
         collision_free=collision_free,

@@ -21,6 +21,8 @@ class Vehicle(BaseModel):
         u_max: Largest surge speed in m/s.
         sway_max: Largest sway speed magnitude in m/s.
         yaw_rate_max_deg: Largest yaw rate magnitude in degrees per second.
+        pitch_max_deg: Largest pitch magnitude |θ| of the track in degrees (7-1); the book
+            states the limit without a value, 30° is our choice for a REMUS-100.
         depth_min: Shallowest allowed depth in metres.
         depth_max: Deepest allowed depth in metres.
         range: Endurance as distance through the water in metres.
@@ -35,6 +37,9 @@ class Vehicle(BaseModel):
     yaw_rate_max_deg: float = Field(
         17.0, gt=0.0, description="yaw-rate limit, deg/s (inf: none)"
     )
+    pitch_max_deg: float = Field(
+        30.0, gt=0.0, description="pitch limit |θ|, deg (inf: none)"
+    )
     depth_min: float = Field(0.0, ge=0.0, le=6000.0, description="shallowest depth, m")
     depth_max: float = Field(100.0, gt=0.0, le=6000.0, description="deepest depth, m")
     range: float = Field(55_000.0, gt=0.0, description="endurance distance, m")
@@ -46,7 +51,8 @@ class Vehicle(BaseModel):
                 f"depth_max ({self.depth_max}) must be greater than depth_min ({self.depth_min})"
             )
         # a limit is either finite and physical or inf (no limit: a point vehicle)
-        for name, top in (("u_max", 10.0), ("sway_max", 5.0), ("yaw_rate_max_deg", 180.0)):
+        for name, top in (("u_max", 10.0), ("sway_max", 5.0), ("yaw_rate_max_deg", 180.0),
+                          ("pitch_max_deg", 90.0)):
             value = getattr(self, name)
             if math.isfinite(value) and value > top:
                 raise ValueError(f"{name} must be at most {top:g} (or inf for no limit), "
@@ -60,7 +66,8 @@ class Vehicle(BaseModel):
               ) -> Vehicle:
         """A point vehicle with no surge, sway or yaw-rate limit (Zermelo benchmarks)."""
         return cls(name="point", speed=speed, u_max=math.inf, sway_max=math.inf,
-                   yaw_rate_max_deg=math.inf, depth_min=depth_min, depth_max=depth_max)
+                   yaw_rate_max_deg=math.inf, pitch_max_deg=math.inf, depth_min=depth_min,
+                   depth_max=depth_max)
 
     @property
     def limited(self) -> bool:
@@ -71,6 +78,11 @@ class Vehicle(BaseModel):
     def yaw_rate_max(self) -> float:
         """Largest yaw rate magnitude in rad/s."""
         return math.radians(self.yaw_rate_max_deg)
+
+    @property
+    def pitch_max(self) -> float:
+        """Largest pitch magnitude in rad."""
+        return math.radians(self.pitch_max_deg)
 
     @property
     def endurance(self) -> float:
