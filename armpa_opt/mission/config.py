@@ -55,7 +55,7 @@ class MissionFormulation(StrictModel):
 
         for name, settings in solvers.items():
             if name not in REGISTRY:
-                raise ConfigError(name, f"not a mission solver (registered: "
+                raise ConfigError(name, f"{name!r} is not a mission solver (registered: "
                                   f"{', '.join(REGISTRY.names())})")
             try:
                 REGISTRY.get(name)(**settings)  # validates the names and values now

@@ -69,7 +69,7 @@ def _check_options(layer: str, name: str, options: dict[str, Any]) -> None:
         from armpa_opt.motion.solvers import REGISTRY
     if name not in REGISTRY:
         known = ", ".join(REGISTRY.names())
-        raise ConfigError(layer, f"not a {layer} solver (registered: {known})")
+        raise ConfigError(layer, f"{name!r} is not a {layer} solver (registered: {known})")
     try:
         REGISTRY.get(name)(**options)
     except ConfigError as exc:

@@ -1,19 +1,44 @@
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from armpa_opt.core.errors import ConfigError
-from armpa_opt.motion.scenarios import DEFAULTS, build_scenario, load_scenario_config
+from armpa_opt.core.resources import formulation_path
+from armpa_opt.motion.scenarios import (
+    DEFAULTS,
+    SCENARIOS,
+    ScenarioConfig,
+    build_scenario,
+    load_scenario_config,
+)
 from armpa_opt.world import VortexCurrent
 
-ROOT = Path(__file__).resolve().parents[2]
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_defaults_are_the_formulation_files(name):
+    cfg = load_scenario_config(formulation_path(f"motion_{name.replace('-', '_')}"))
+    assert cfg == DEFAULTS[name] and set(DEFAULTS) == set(SCENARIOS)
 
 
-@pytest.mark.parametrize("name", ["ch6-s1", "ch6-s2"])
-def test_formulation_files_match_defaults(name):
-    cfg = load_scenario_config(ROOT / "formulations" / f"motion_{name.replace('-', '_')}.toml")
-    assert cfg == DEFAULTS[name]
+def test_keys_left_out_come_from_the_shipped_scenario(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text('[scenario]\nname = "ch6-s2"\nn_static = 1\n', encoding="utf-8")
+    cfg = load_scenario_config(p)
+    assert cfg == DEFAULTS["ch6-s2"].model_copy(update={"n_static": 1})
+    # a scenario of one's own starts from scenario 1
+    own = ScenarioConfig(name="mine", speed=2.0)
+    assert own == DEFAULTS["ch6-s1"].model_copy(update={"name": "mine", "speed": 2.0})
+
+
+def test_scenario_file_errors_name_the_field(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text('[scenario]\nname = "ch6-s1"\nmap = "mars"\n', encoding="utf-8")
+    with pytest.raises(ConfigError) as info:
+        load_scenario_config(p)
+    assert info.value.field == "scenario.map"
+    p.write_text('[scenario]\nname = "ch6-s1"\nwindow = 3.0\n', encoding="utf-8")
+    with pytest.raises(ConfigError, match="unknown key") as info:
+        load_scenario_config(p)
+    assert info.value.field == "scenario.window"
 
 
 def test_scenarios_are_seeded():
