@@ -227,12 +227,40 @@ def solve_leg(
         >>> round(res.metrics["path_time"], 1)  # 2000 m at 2.5 + 0.5 m/s over ground
         666.7
     """
-    from armpa_opt.motion.problem import LegProblem, make_leg_problem
     from armpa_opt.motion.solvers import REGISTRY
 
     cls = REGISTRY.get(solver)
     instance = cls(**settings)
     cls.check_available()
+    problem = _leg_problem(
+        problem_or_start,
+        goal,
+        world=world,
+        current=current,
+        grid=grid,
+        vehicle=vehicle,
+        obstacles=obstacles,
+        kinematics=kinematics,
+        t0=t0,
+    )
+    return instance.solve(problem, seed=seed, time_limit=time_limit)
+
+
+def _leg_problem(
+    problem_or_start: LegProblem | Any,
+    goal: Any,
+    *,
+    world: World | None,
+    current: CurrentField | None,
+    grid: GridMap | None,
+    vehicle: Vehicle | None,
+    obstacles: ObstacleSet | None,
+    kinematics: str,
+    t0: float,
+) -> LegProblem:
+    """The leg problem of :func:`solve_leg`'s arguments (a given one, or one built)."""
+    from armpa_opt.motion.problem import LegProblem, make_leg_problem
+
     if isinstance(problem_or_start, LegProblem):
         given = {
             "goal": goal,
@@ -248,25 +276,23 @@ def solve_leg(
                 f"solve_leg: {', '.join(extra)} cannot be combined with a LegProblem "
                 "(the problem already fixes them)"
             )
-        problem = problem_or_start
-    else:
-        if goal is None:
-            raise InputError("solve_leg: give a goal (x, y, z) with the start, or a LegProblem")
-        if world is not None:
-            grid = world.grid if grid is None else grid
-            current = world.current if current is None else current
-            vehicle = world.vehicle if vehicle is None else vehicle
-        problem = make_leg_problem(
-            problem_or_start,
-            goal,
-            t0=t0,
-            grid=grid,
-            current=current,
-            obstacles=obstacles,
-            vehicle=vehicle,
-            kinematics=kinematics,
-        )
-    return instance.solve(problem, seed=seed, time_limit=time_limit)
+        return problem_or_start
+    if goal is None:
+        raise InputError("solve_leg: give a goal (x, y, z) with the start, or a LegProblem")
+    if world is not None:
+        grid = world.grid if grid is None else grid
+        current = world.current if current is None else current
+        vehicle = world.vehicle if vehicle is None else vehicle
+    return make_leg_problem(
+        problem_or_start,
+        goal,
+        t0=t0,
+        grid=grid,
+        current=current,
+        obstacles=obstacles,
+        vehicle=vehicle,
+        kinematics=kinematics,
+    )
 
 
 def load_world(
