@@ -365,46 +365,58 @@ def generate_leg_obstacles(
     if n_static < 0 or n_buoyant < 0:
         raise ConfigError("n_static", "obstacle counts must be >= 0")
     gen = as_generator(rng)
-    length = float(np.linalg.norm((pb - pa)[:2]))
-    sigma = max(offset_frac * length, 1.0)
-
-    def draw_centre(boundary: float) -> np.ndarray | None:
-        # the leg's own end points must stay outside the boundary (with a margin):
-        # an obstacle sitting on a waypoint leaves no collision-free way to reach it
-        keep_off = boundary + end_clearance
-        for _ in range(50):
-            s = gen.uniform(0.2, 0.8)
-            # (6-4) centre between the leg's ends with a Gaussian offset
-            c = pa + s * (pb - pa)
-            c = c + np.array([gen.normal(0, sigma), gen.normal(0, sigma), gen.normal(0, 10.0)])
-            c[2] = min(max(c[2], 0.0), 100.0)
-            if min(np.linalg.norm((c - pa)[:2]), np.linalg.norm((c - pb)[:2])) < keep_off:
-                continue
-            if grid is None or bool(grid.is_water(c[:2])):  # type: ignore[attr-defined]
-                return c
-        return None
-
+    sigma = max(offset_frac * float(np.linalg.norm((pb - pa)[:2])), 1.0)
     statics, floats = [], []
     for i in range(n_static + n_buoyant):
         r_bar = gen.uniform(*radius_range)
         sigma_r = gen.uniform(0.0, radius_sigma_max)
         growth = gen.uniform(0.0, growth_max)
         boundary = r_bar + Z98 * sigma_r  # (6-4) uncertain radius → 98 % boundary
-        c = draw_centre(boundary)
+        c = _draw_centre(gen, pa, pb, sigma, boundary + end_clearance, grid)
         if c is None:  # leg too short for this obstacle to sit between its ends
             continue
         if i < n_static:
             statics.append(Obstacle.static(c, boundary, growth, t0))
         else:
             # (6-5) buoyant: current drift plus a self-propelled random velocity
-            heading = gen.uniform(0.0, 2 * np.pi)
-            speed = abs(gen.normal(0.0, self_speed_sigma))
-            vs = np.array([speed * np.cos(heading), speed * np.sin(heading), 0.0])
-            floats.append((c, vs, boundary, growth))
-    obstacles = list(statics)
-    if floats:
-        times, tracks = drift_trajectory(np.stack([f[0] for f in floats]), current, t0,
-                                         horizon, np.stack([f[1] for f in floats]))
-        for (_, _, boundary, growth), track in zip(floats, tracks, strict=True):
-            obstacles.append(Obstacle("buoyant", times, track, boundary, growth, t0))
-    return ObstacleSet(obstacles)
+            floats.append((c, _self_velocity(gen, self_speed_sigma), boundary, growth))
+    return ObstacleSet(statics + _drifting(floats, current, t0, horizon))
+
+
+def _draw_centre(gen: np.random.Generator, pa: np.ndarray, pb: np.ndarray, sigma: float,
+                 keep_off: float, grid: object | None) -> np.ndarray | None:
+    """A centre for an obstacle of the leg ``pa → pb`` (``None`` after 50 failed tries).
+
+    ``keep_off`` is the obstacle's boundary plus the clearance kept from the leg's ends.
+    """
+    # the leg's own end points must stay outside the boundary (with a margin):
+    # an obstacle sitting on a waypoint leaves no collision-free way to reach it
+    for _ in range(50):
+        s = gen.uniform(0.2, 0.8)
+        # (6-4) centre between the leg's ends with a Gaussian offset
+        c = pa + s * (pb - pa)
+        c = c + np.array([gen.normal(0, sigma), gen.normal(0, sigma), gen.normal(0, 10.0)])
+        c[2] = min(max(c[2], 0.0), 100.0)
+        if min(np.linalg.norm((c - pa)[:2]), np.linalg.norm((c - pb)[:2])) < keep_off:
+            continue
+        if grid is None or bool(grid.is_water(c[:2])):  # type: ignore[attr-defined]
+            return c
+    return None
+
+
+def _self_velocity(gen: np.random.Generator, speed_sigma: float) -> np.ndarray:
+    """(6-5) A horizontal velocity in a random direction, speed ``|N(0, speed_sigma)|``."""
+    heading = gen.uniform(0.0, 2 * np.pi)
+    speed = abs(gen.normal(0.0, speed_sigma))
+    return np.array([speed * np.cos(heading), speed * np.sin(heading), 0.0])
+
+
+def _drifting(floats: list[tuple[np.ndarray, np.ndarray, float, float]],
+              current: CurrentField | None, t0: float, horizon: float) -> list[Obstacle]:
+    """Buoyant obstacles ``(centre, self velocity, boundary, growth)`` on their drift tracks."""
+    if not floats:
+        return []
+    times, tracks = drift_trajectory(np.stack([f[0] for f in floats]), current, t0,
+                                     horizon, np.stack([f[1] for f in floats]))
+    return [Obstacle("buoyant", times, track, boundary, growth, t0)
+            for (_, _, boundary, growth), track in zip(floats, tracks, strict=True)]
