@@ -17,8 +17,9 @@ Two things end a leg early instead of bending the physics:
   fails with its reason (no creeping ahead at a floor speed);
 * the update limit (``max_steps`` periods) is reached.
 
-The flown trajectory is checked for collisions on a resampling finer than
-both the map's cells and the smallest true obstacle.
+The true current is integrated over pieces of at most :data:`FLIGHT_STEP`
+metres, and the flown trajectory is checked for collisions on a resampling
+finer than both the map's cells and the smallest true obstacle.
 """
 
 from __future__ import annotations
@@ -47,6 +48,22 @@ MAX_STEPS = 200
 """Update periods after which a leg is given up."""
 MAX_STALLS = 2
 """Re-plans in a row that leave the vehicle unable to make way before the leg fails."""
+FLIGHT_STEP = 20.0
+"""Longest straight piece (m) the flight integrates the true current over: the planner's
+samples can be hundreds of metres apart where a spline stretches, too coarse to meet a
+narrow band of strong current."""
+
+
+def densify(points: np.ndarray, step: float = FLIGHT_STEP) -> np.ndarray:
+    """``points`` with every segment longer than ``step`` split evenly (ends kept)."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    n = np.maximum(np.ceil(seg / step).astype(int), 1)
+    if np.all(n == 1):
+        return points
+    frac = np.concatenate([np.arange(k) / k for k in n])
+    idx = np.repeat(np.arange(len(seg)), n)
+    out = points[idx] + frac[:, None] * (points[idx + 1] - points[idx])
+    return np.vstack([out, points[-1:]])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -140,7 +157,7 @@ def fly(
     cpu, evals = initial.stats.cpu_time, initial.stats.evaluations
     reached, failure, stalls = False, "", 0
     for _ in range(MAX_STEPS):
-        ahead = remaining_points(path, pos)
+        ahead = densify(remaining_points(path, pos))
         # the vehicle follows its path in the true current
         kin = march(ahead[None], world.current, t, speed, model)
         tt, blocked = kin.times[0], kin.infeasible[0]

@@ -266,6 +266,9 @@ class Synchron:
             )
         except ArmpaError as exc:
             state.emit(Event(state.time, EventKind.FAILURE, state.node, {"reason": str(exc)}))
+            if not state.message:
+                failed = ", ".join(f"{i}->{j}" for i, j in state.blocked)
+                state.message = f"leg {failed} failed; {exc}" if failed else str(exc)
             return None
         speed = net0.speed
         still = still_water_travel_times(net, speed)
