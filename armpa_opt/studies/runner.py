@@ -203,15 +203,7 @@ def run_study(
         InputError: For a bad store location, a store of another spec, a store
             already being written, or a partly filled store without ``resume``.
     """
-    if executor not in EXECUTORS:
-        raise ConfigError("--executor", f"must be one of {', '.join(EXECUTORS)}, got "
-                          f"{executor!r}")
-    if not isinstance(workers, int) or workers < 1:
-        raise ConfigError("--workers", f"must be an integer >= 1, got {workers!r}")
-    if scheduler is not None and executor != "dask":
-        raise ConfigError("--scheduler", "only with --executor dask")
-    if limit is not None and limit < 1:
-        raise ConfigError("--limit", f"must be >= 1, got {limit}")
+    _check_options(executor, workers, scheduler, limit)
     task = TASKS.get(spec.task)
     task.preflight()
     cells = plan_cells(spec, limit)
@@ -223,28 +215,13 @@ def run_study(
     try:
         store.acquire(executor=executor, workers=workers)
         store.bind_spec(spec, quick=quick, force=force)
-        stored = store.statuses()
-        if force:
-            todo = cells
-        else:
-            todo = [c for c in cells if c.key not in stored
-                    or (retry_errors and stored[c.key] == "error")]
-            have = len(cells) - len(todo)
-            if not todo:
-                errors = sum(stored.get(c.key) == "error" for c in cells)
-                summary.skipped = len(cells)
-                summary.message = (f"study {spec.name} is complete: {len(cells)} cells in "
-                                   f"{store.path} ({errors} errors); nothing to run "
-                                   "(--force re-runs every cell"
-                                   + (", --resume --retry-errors the failed ones)"
-                                      if errors else ")"))
-                status = "nothing"
-                return summary
-            if have and not resume:
-                raise InputError(
-                    f"store {store.path} already has {have} of {len(cells)} cells of study "
-                    f"{spec.name}; pass --resume to run the {len(todo)} missing, or --force to "
-                    "re-run every cell")
+        todo, nothing = _cells_to_run(spec, store, cells, resume=resume, force=force,
+                                      retry_errors=retry_errors)
+        if nothing:
+            summary.skipped = len(cells)
+            summary.message = nothing
+            status = "nothing"
+            return summary
         summary.skipped = len(cells) - len(todo)
         status = "interrupted"
         summary = _execute(spec, store, todo, summary, workers, executor, scheduler, progress)
@@ -257,6 +234,47 @@ def run_study(
                           lost=summary.lost, wall=summary.wall_time)
         store.close()
     return summary
+
+
+def _check_options(executor: str, workers: int, scheduler: str | None,
+                   limit: int | None) -> None:
+    """Refuse an unknown executor, a bad worker count or limit, a stray scheduler."""
+    if executor not in EXECUTORS:
+        raise ConfigError("--executor", f"must be one of {', '.join(EXECUTORS)}, got "
+                          f"{executor!r}")
+    if not isinstance(workers, int) or workers < 1:
+        raise ConfigError("--workers", f"must be an integer >= 1, got {workers!r}")
+    if scheduler is not None and executor != "dask":
+        raise ConfigError("--scheduler", "only with --executor dask")
+    if limit is not None and limit < 1:
+        raise ConfigError("--limit", f"must be >= 1, got {limit}")
+
+
+def _cells_to_run(spec: StudySpec, store: Store, cells: list[Cell], *, resume: bool,
+                  force: bool, retry_errors: bool) -> tuple[list[Cell], str]:
+    """The cells to run, or none and the message saying why nothing runs.
+
+    Raises:
+        InputError: For a partly filled store without ``resume`` (and without ``force``).
+    """
+    stored = store.statuses()
+    if force:
+        return cells, ""
+    todo = [c for c in cells if c.key not in stored
+            or (retry_errors and stored[c.key] == "error")]
+    have = len(cells) - len(todo)
+    if not todo:
+        errors = sum(stored.get(c.key) == "error" for c in cells)
+        return [], (f"study {spec.name} is complete: {len(cells)} cells in "
+                    f"{store.path} ({errors} errors); nothing to run "
+                    "(--force re-runs every cell"
+                    + (", --resume --retry-errors the failed ones)" if errors else ")"))
+    if have and not resume:
+        raise InputError(
+            f"store {store.path} already has {have} of {len(cells)} cells of study "
+            f"{spec.name}; pass --resume to run the {len(todo)} missing, or --force to "
+            "re-run every cell")
+    return todo, ""
 
 
 @dataclass
