@@ -41,3 +41,20 @@ def test_every_group_has_help():
 def test_debug_shows_the_traceback_of_a_user_error():
     p = run_installed("--debug", "mission", "solve", "--budget", "-1")
     assert p.returncode != 0 and "Traceback" in p.stderr and "ConfigError" in p.stderr
+
+
+def test_the_cli_never_imports_click():
+    # typer >= 0.29 carries its own parser; a fresh install need not have click at all
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from armpa_opt.cli.common import run_guarded\n"
+        "from armpa_opt.cli.main import app\n"
+        "rc = run_guarded(app, ['mission', 'solve', '--budget', 'abc'])\n"
+        "assert rc == 2, rc\n"
+        "assert 'click' not in sys.modules, 'click was imported'\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
