@@ -144,30 +144,11 @@ def march(
         # (6-13) T = sum ds / v_g with the floor where the vehicle cannot make way
         times[:, 1:] = t0 + np.cumsum(ds / np.where(ok, np.maximum(vg, floor), floor), axis=1)
     elif variation is TimeVariation.PIECEWISE:
-        # Piecewise-constant field in time: the current met on a segment depends only
-        # on the snapshot in force when the segment is entered. Guess the entry times,
-        # evaluate the whole population in one call, re-march, and repeat until no
-        # segment changes snapshot; the result equals the sample-by-sample march.
-        guess = np.concatenate(
-            [np.zeros((pop, 1)), np.cumsum(ds / speed, axis=1)[:, :-1]], axis=1
-        ) + t0
-        for _ in range(current.n_snapshots + 2):
-            c = np.asarray(current.velocity(mid, guess), dtype=float)
-            vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
-            step = np.where(ok, np.maximum(vg, floor), floor)
-            times[:, 1:] = t0 + np.cumsum(ds / step, axis=1)
-            entry = times[:, :-1]
-            if np.array_equal(current.snapshot_index(entry), current.snapshot_index(guess)):
-                break
-            guess = entry.copy()
+        c, vg, surge, cross, ok = _march_piecewise(current, mid, tangent, ds, times, t0, speed,
+                                                   model, floor)
     else:
-        c = np.empty_like(mid)
-        for k in range(m - 1):
-            c[:, k] = current.velocity(mid[:, k], times[:, k])
-            vg_k, _, _, ok_k = ground_speed(c[:, k], tangent[:, k], speed, model)
-            step = np.where(ok_k, np.maximum(vg_k, floor), floor)
-            times[:, k + 1] = times[:, k] + ds[:, k] / step
-        vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
+        c, vg, surge, cross, ok = _march_continuous(current, mid, tangent, ds, times, speed,
+                                                    model, floor)
     # lateral current in the horizontal plane: component along the left normal
     horiz = np.hypot(tangent[..., 0], tangent[..., 1])
     nx = -tangent[..., 1] / np.maximum(horiz, 1e-12)
@@ -193,3 +174,39 @@ def march(
         yaw_rate=yaw_rate,
         infeasible=~ok,
     )
+
+
+def _march_piecewise(current, mid, tangent, ds, times, t0, speed, model, floor):
+    """Times (filled into ``times``) in a field that is constant between snapshots.
+
+    The current met on a segment depends only on the snapshot in force when the
+    segment is entered. Guess the entry times, evaluate the whole population in
+    one call, re-march, and repeat until no segment changes snapshot; the result
+    equals the sample-by-sample march.
+    """
+    pop = ds.shape[0]
+    guess = np.concatenate(
+        [np.zeros((pop, 1)), np.cumsum(ds / speed, axis=1)[:, :-1]], axis=1
+    ) + t0
+    for _ in range(current.n_snapshots + 2):
+        c = np.asarray(current.velocity(mid, guess), dtype=float)
+        vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
+        step = np.where(ok, np.maximum(vg, floor), floor)
+        times[:, 1:] = t0 + np.cumsum(ds / step, axis=1)
+        entry = times[:, :-1]
+        if np.array_equal(current.snapshot_index(entry), current.snapshot_index(guess)):
+            break
+        guess = entry.copy()
+    return c, vg, surge, cross, ok
+
+
+def _march_continuous(current, mid, tangent, ds, times, speed, model, floor):
+    """Times (filled into ``times``) sample by sample, the field read when each is reached."""
+    c = np.empty_like(mid)
+    for k in range(mid.shape[1]):
+        c[:, k] = current.velocity(mid[:, k], times[:, k])
+        vg_k, _, _, ok_k = ground_speed(c[:, k], tangent[:, k], speed, model)
+        step = np.where(ok_k, np.maximum(vg_k, floor), floor)
+        times[:, k + 1] = times[:, k] + ds[:, k] / step
+    vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
+    return c, vg, surge, cross, ok

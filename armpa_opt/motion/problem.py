@@ -190,41 +190,9 @@ def make_leg_problem(
     """
     a, b = _as_point(start, "start"), _as_point(goal, "goal")
     vehicle = vehicle or Vehicle()
-    if kinematics not in MODELS:
-        raise ConfigError("kinematics", f"must be one of {', '.join(MODELS)}, got {kinematics!r}")
-    if objective not in OBJECTIVES:
-        raise ConfigError(
-            "objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}"
-        )
-    if not math.isfinite(t0):
-        raise ConfigError("t0", "start time must be finite")
-    if float(np.linalg.norm(b - a)) < MIN_LEG_LENGTH:
-        raise InputError(
-            f"zero-length leg: start {_fmt(a)} and goal {_fmt(b)} are less than "
-            f"{MIN_LEG_LENGTH:g} m apart"
-        )
-    for p, nm in ((a, "start"), (b, "goal")):
-        if not vehicle.depth_min <= p[2] <= vehicle.depth_max:
-            raise InputError(
-                f"{nm}: depth {p[2]:g} m outside [{vehicle.depth_min:g}, {vehicle.depth_max:g}] m"
-            )
-    window = None
-    if grid is not None:
-        for p, nm in ((a, "start"), (b, "goal")):
-            if not bool(grid.contains(p[:2])):
-                raise InputError(
-                    f"{nm}: ({p[0]:g}, {p[1]:g}) lies outside the map extent {grid.extent}"
-                )
-            if not bool(grid.is_water(p[:2])):
-                raise InputError(
-                    f"{nm}: ({p[0]:g}, {p[1]:g}) lies on coast or uncertain water "
-                    f"(cell value {float(grid.value_at(p[:2])):.2f})"
-                )
-        bounds = grid.leg_bounds(a, b, window_size)
-        window = grid.window(*bounds)
-        bounds = window.extent
-    else:
-        bounds = leg_window_bounds(a, b, window_size)
+    _check_settings(kinematics, objective, t0)
+    _check_ends(a, b, vehicle)
+    window, bounds = _leg_window(a, b, grid, window_size)
     current = current if current is not None else NoCurrent()
     basis = SplineBasis(n_free=n_ctrl, degree=degree, samples=samples)
     problem = LegProblem(
@@ -247,6 +215,49 @@ def make_leg_problem(
     if check_reachable:
         _check_reachable(problem)
     return problem
+
+
+def _check_settings(kinematics: str, objective: str, t0: float) -> None:
+    if kinematics not in MODELS:
+        raise ConfigError("kinematics", f"must be one of {', '.join(MODELS)}, got {kinematics!r}")
+    if objective not in OBJECTIVES:
+        raise ConfigError(
+            "objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}"
+        )
+    if not math.isfinite(t0):
+        raise ConfigError("t0", "start time must be finite")
+
+
+def _check_ends(a: np.ndarray, b: np.ndarray, vehicle: Vehicle) -> None:
+    if float(np.linalg.norm(b - a)) < MIN_LEG_LENGTH:
+        raise InputError(
+            f"zero-length leg: start {_fmt(a)} and goal {_fmt(b)} are less than "
+            f"{MIN_LEG_LENGTH:g} m apart"
+        )
+    for p, nm in ((a, "start"), (b, "goal")):
+        if not vehicle.depth_min <= p[2] <= vehicle.depth_max:
+            raise InputError(
+                f"{nm}: depth {p[2]:g} m outside [{vehicle.depth_min:g}, {vehicle.depth_max:g}] m"
+            )
+
+
+def _leg_window(a: np.ndarray, b: np.ndarray, grid: GridMap | None, size: float
+                ) -> tuple[GridMap | None, tuple[float, float, float, float]]:
+    """The leg's map window (or ``None`` in open water) and its bounds (SPEC 3.1)."""
+    if grid is None:
+        return None, leg_window_bounds(a, b, size)
+    for p, nm in ((a, "start"), (b, "goal")):
+        if not bool(grid.contains(p[:2])):
+            raise InputError(
+                f"{nm}: ({p[0]:g}, {p[1]:g}) lies outside the map extent {grid.extent}"
+            )
+        if not bool(grid.is_water(p[:2])):
+            raise InputError(
+                f"{nm}: ({p[0]:g}, {p[1]:g}) lies on coast or uncertain water "
+                f"(cell value {float(grid.value_at(p[:2])):.2f})"
+            )
+    window = grid.window(*grid.leg_bounds(a, b, size))
+    return window, window.extent
 
 
 def _check_reachable(problem: LegProblem, n: int = 25) -> None:

@@ -435,28 +435,7 @@ class VortexCurrent(CurrentField):
         c0 = lo + rng.uniform(0.1, 0.9, size=(n, 2)) * span
         r0 = rng.uniform(*radius_range, size=n) * side
         g0 = rng.choice([-1.0, 1.0], size=n) * rng.uniform(0.5, 1.0, size=n)
-
-        def step(c: np.ndarray, r: np.ndarray, g: np.ndarray, s: float):
-            # (6-3) Gaussian random-walk step of S°, ℓ and ℑ (also used between layers)
-            c = c + rng.normal(0.0, 1.0, size=c.shape) * (0.25 * s * r0)[..., None]
-            r = np.maximum(r + rng.normal(0.0, 0.05 * s, size=r.shape) * r0, 0.2 * r0)
-            g = g + rng.normal(0.0, 0.05 * s, size=g.shape) * np.abs(g0)
-            return c, r, g
-
-        centres = np.empty((n_k, n_l, n, 2))
-        radius = np.empty((n_k, n_l, n))
-        circ = np.empty((n_k, n_l, n))
-        c, r, g = c0, r0, g0
-        for layer in range(n_l):
-            if layer > 0:
-                c, r, g = step(centres[0, layer - 1], radius[0, layer - 1],
-                               circ[0, layer - 1], layer_noise)
-            centres[0, layer], radius[0, layer], circ[0, layer] = c, r, g
-        for k in range(1, n_k):
-            for layer in range(n_l):
-                centres[k, layer], radius[k, layer], circ[k, layer] = step(
-                    centres[k - 1, layer], radius[k - 1, layer], circ[k - 1, layer], noise
-                )
+        centres, radius, circ = _random_walk(rng, (c0, r0, g0), n_k, n_l, noise, layer_noise)
         depths = np.linspace(0.0, depth_max, n_l) if n_l > 1 else np.array([0.0])
         field = cls(depths, centres, circ, radius, update_period=update_period, gamma=gamma)
         peak = field.speed_max_estimate(
@@ -465,6 +444,40 @@ class VortexCurrent(CurrentField):
         scale = speed_max / peak if peak > 0 else 1.0
         return cls(depths, centres, circ * scale, radius, update_period=update_period,
                    gamma=gamma)
+
+
+def _random_walk(rng: np.random.Generator, first: tuple[np.ndarray, np.ndarray, np.ndarray],
+                 n_k: int, n_l: int, noise: float, layer_noise: float):
+    """Vortex parameters per snapshot and layer from the surface layer at t = 0.
+
+    Layers follow each other by a recursive step of size ``layer_noise``; each
+    snapshot follows the previous one by a step of size ``noise`` (6-3).
+    """
+    c0, r0, g0 = first
+    n = len(r0)
+
+    def step(c: np.ndarray, r: np.ndarray, g: np.ndarray, s: float):
+        # (6-3) Gaussian random-walk step of S°, ℓ and ℑ (also used between layers)
+        c = c + rng.normal(0.0, 1.0, size=c.shape) * (0.25 * s * r0)[..., None]
+        r = np.maximum(r + rng.normal(0.0, 0.05 * s, size=r.shape) * r0, 0.2 * r0)
+        g = g + rng.normal(0.0, 0.05 * s, size=g.shape) * np.abs(g0)
+        return c, r, g
+
+    centres = np.empty((n_k, n_l, n, 2))
+    radius = np.empty((n_k, n_l, n))
+    circ = np.empty((n_k, n_l, n))
+    c, r, g = c0, r0, g0
+    for layer in range(n_l):
+        if layer > 0:
+            c, r, g = step(centres[0, layer - 1], radius[0, layer - 1],
+                           circ[0, layer - 1], layer_noise)
+        centres[0, layer], radius[0, layer], circ[0, layer] = c, r, g
+    for k in range(1, n_k):
+        for layer in range(n_l):
+            centres[k, layer], radius[k, layer], circ[k, layer] = step(
+                centres[k - 1, layer], radius[k - 1, layer], circ[k - 1, layer], noise
+            )
+    return centres, radius, circ
 
 
 def _check_positive(**values: float) -> None:
