@@ -25,6 +25,44 @@ def _pair(cell: CellInput) -> tuple[str | None, str | None]:
     return cell.param("mission_solver"), cell.param("motion_solver")
 
 
+def _loop_overrides(text: Any) -> dict[str, Any]:
+    """``'key=value; key=value'`` of the ``loop`` factor as a dict (``''``/``'default'``: none).
+
+    ``true``/``false`` become booleans and numbers floats; anything else stays a string.
+    """
+    out: dict[str, Any] = {}
+    text = str(text or "").strip()
+    if text in ("", "default"):
+        return out
+    for part in text.split(";"):
+        key, sep, raw = part.partition("=")
+        key, raw = key.strip(), raw.strip()
+        if not sep or not key:
+            raise ConfigError("factors.loop", f"expected 'key=value' pairs separated by ';', "
+                              f"got {part!r}")
+        value: Any = raw
+        if raw.lower() in ("true", "false"):
+            value = raw.lower() == "true"
+        else:
+            try:
+                value = float(raw)
+            except ValueError:
+                pass
+        out[key] = value
+    return out
+
+
+def _with_loop(loop: Any, updates: dict[str, Any]) -> Any:
+    """The ``[loop]`` section with ``updates`` applied and validated."""
+    from armpa_opt.core.config import validate
+
+    unknown = sorted(set(updates) - set(type(loop).model_fields))
+    if unknown:
+        raise ConfigError("factors.loop", f"unknown [loop] key(s) {', '.join(unknown)}; known: "
+                          f"{', '.join(type(loop).model_fields)}")
+    return validate(type(loop), {**loop.model_dump(), **updates})
+
+
 def _read_config(path: Any) -> Any:
     from armpa_opt.synchron.config import read_config
 
@@ -45,6 +83,7 @@ class MissionRun(Task):
         "mission_solver": "mission solver (instead of pair)",
         "motion_solver": "motion solver (instead of pair)",
         "concurrent": "plan the next leg while flying the current one",
+        "loop": "overrides of [loop], 'key=value; key=value' (e.g. 'edge_times=still_water')",
         "budget": "T_nabla, s",
         "nodes_min": "fewest waypoints of the drawn network",
         "nodes_max": "most waypoints of the drawn network",
@@ -59,7 +98,10 @@ class MissionRun(Task):
         "cpu_motion": "CPU time of the motion layer, s",
         "cpu_total": "cpu_mission + cpu_motion, s",
         "wall_time": "simulated mission's wall time, s",
-        "waiting_time": "time waiting for a plan, s", "total_cost": "sum of leg costs",
+        "waiting_time": "time waiting for a plan, s", "total_cost": "C_nabla (7-3)",
+        "late_legs": "legs later than T_eps", "failed_legs": "legs not made good",
+        "fallbacks": "fallbacks to the fastest way to D",
+        "planning_wait": "planning time counted in the mission clock (7-2), s",
     }
 
     @classmethod
@@ -68,7 +110,12 @@ class MissionRun(Task):
         from armpa_opt.motion.solvers import REGISTRY as MOTION
 
         check_options(spec, cls)
-        check_formulation(spec, _read_config, required=True)
+        cfg = check_formulation(spec, _read_config, required=True)
+        for level in levels(spec, "loop"):
+            if cfg is not None:
+                _with_loop(cfg.loop, _loop_overrides(level))
+            else:
+                _loop_overrides(level)
         check_solver_names(spec, "mission_solver", MISSION)
         check_solver_names(spec, "motion_solver", MOTION)
         for i, pair in enumerate(levels(spec, "pair")):
@@ -117,6 +164,8 @@ class MissionRun(Task):
         loop = cfg.loop
         if cell.param("concurrent") is not None:
             loop = loop.model_copy(update={"concurrent": bool(cell.param("concurrent"))})
+        if cell.param("loop") is not None:
+            loop = _with_loop(loop, _loop_overrides(cell.param("loop")))
         cfg = cfg.model_copy(update={"solvers": solvers, "network": network, "loop": loop})
         _, _, harness = build_mission(cfg, seed=cell.seed, base_dir=path.parent)
         result = harness.run(seed=cell.seed)
