@@ -6,10 +6,12 @@ metrics report:
 
 * the sample points are a constant B-spline design matrix times the control
   points (6-9);
-* the current is written as an expression: uniform and shear fields exactly,
-  the Lamb–Oseen vortex field (6-2) with linear interpolation between depth
-  layers; a time-stepped vortex field is written per snapshot and blended by
-  the arrival time of each segment with a smoothed step (width
+* the current of each snapshot is one CasADi function of a point, written
+  once per field (uniform and shear exactly, the Lamb–Oseen vortex field
+  (6-2) with linear interpolation between depth layers) and kept for every
+  later leg and re-plan in that field, then mapped over the segment
+  midpoints; a time-stepped vortex field's snapshots are blended by the
+  arrival time of each segment with a smoothed step (width
   :data:`SWITCH_WIDTH` seconds) at each snapshot change, so the NLP sees the
   same forecast as the numpy cost (``current_mode="start"`` freezes the
   snapshot at the leg's start instead); any other field is tabulated on the
@@ -21,6 +23,9 @@ metrics report:
 
 from __future__ import annotations
 
+import math
+import time
+import weakref
 from functools import singledispatch
 
 import casadi as ca
@@ -136,9 +141,40 @@ def _(field: VortexCurrent, k, x, y, z, problem):
     return _vortex_expr(field, k, x, y, z)
 
 
-def current_snapshots(problem: LegProblem, x, y, z, t_end: float | None = None,
-                      mode: str = "piecewise") -> tuple[list[tuple], list[float]]:
-    """Current expressions per time snapshot over ``[t0, t_end]`` and the switch times.
+_FUNCTIONS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Per field, its snapshot functions by snapshot index (see :func:`snapshot_function`)."""
+
+
+def snapshot_function(problem: LegProblem, k: int) -> ca.Function:
+    """``current_k(p) -> (c, dc/dp)``: snapshot ``k``'s current and its 3×3 Jacobian at ``p``.
+
+    The expression is written once per field and snapshot and kept for every
+    later leg and re-plan in the same field (a field with a symbolic form
+    depends on nothing but itself and ``k``); a tabulated field is built for
+    the leg's window each time.
+    """
+    field = problem.current
+    try:
+        cached = _FUNCTIONS.setdefault(field, {})
+    except TypeError:  # a field that cannot be weakly referenced or hashed
+        cached = {}
+    if k in cached:
+        return cached[k]
+    p = ca.SX.sym("p", 3)
+    expr = snapshot_expr(field, k, p[0], p[1], p[2], problem)
+    tabulated = expr is None
+    if tabulated:
+        expr = _tabulated_expr(problem, p[0], p[1], p[2], k)
+    c = ca.vertcat(*expr)
+    fn = ca.Function(f"current{k}", [p], [c, ca.jacobian(c, p)], ["p"], ["c", "dc"])
+    if not tabulated:
+        cached[k] = fn
+    return fn
+
+
+def snapshot_window(problem: LegProblem, t_end: float | None = None,
+                    mode: str = "piecewise") -> tuple[list[int], list[float]]:
+    """The snapshots in force over ``[t0, t_end]`` and the times they take over.
 
     A steady field has one snapshot; a piecewise-constant one
     (:class:`~armpa_opt.world.current.TimeVariation`) has one per snapshot in
@@ -146,21 +182,51 @@ def current_snapshots(problem: LegProblem, x, y, z, t_end: float | None = None,
     continuously varying field is frozen at the start time.
 
     Returns:
-        ``(fields, switches)``: ``fields[i]`` is ``(u, v, w)`` at the symbolic points
-        for the ``i``-th snapshot in force, ``switches[i]`` the time snapshot
-        ``i + 1`` takes over (``len(switches) == len(fields) - 1``).
+        ``(ks, switches)``: snapshot indices, and ``switches[i]`` the time snapshot
+        ``ks[i + 1]`` takes over (``len(switches) == len(ks) - 1``).
     """
     field = problem.current
     k0 = int(field.snapshot_index(problem.t0))
     k1 = k0
     if field.time_variation is TimeVariation.PIECEWISE and mode != "start" and t_end is not None:
         k1 = int(field.snapshot_index(t_end))
-    fields = []
-    for k in range(k0, k1 + 1):
-        expr = snapshot_expr(field, k, x, y, z, problem)
-        fields.append(expr if expr is not None else _tabulated_expr(problem, x, y, z, k))
-    switches = [field.snapshot_start(k) for k in range(k0 + 1, k1 + 1)]
-    return fields, switches
+    return list(range(k0, k1 + 1)), [field.snapshot_start(k) for k in range(k0 + 1, k1 + 1)]
+
+
+def current_at(problem: LegProblem, points, ks: list[int], first_order: bool = True) -> list:
+    """The current of each snapshot in ``ks`` at the columns of ``points`` (MX ``3 × N``).
+
+    Every snapshot function is mapped over the columns, so the graph holds one
+    call per snapshot instead of an expression per point. With
+    ``first_order`` the result is written as ``c(s) + dc(s)·(p − s)`` with
+    ``s`` the points without derivatives: the same values and first
+    derivatives, but the derivatives come from the 3×3 Jacobian at each point
+    instead of a directional derivative of the vortex sum per decision
+    variable (second derivatives of the current are then dropped, which
+    suits a quasi-Newton Hessian).
+    """
+    n = points.shape[1]
+    held = ca.stop_diff(points, 1) if first_order else points
+    out = []
+    for k in ks:
+        fn = snapshot_function(problem, k).map(n)
+        c, dc = fn(held)  # c: 3 × N, dc: 3 × 3N (one 3×3 block per point)
+        if first_order:
+            step = points - held  # zero, carries the derivative
+            c = c + ca.vertcat(*[
+                ca.sum1(ca.reshape(dc[i, :], 3, n) * step) for i in range(3)
+            ])
+        out.append(c)
+    return out
+
+
+def smooth_max(a, b, eps: float):
+    """``max(a, b)`` smoothed over a width ``eps``: finite, with finite derivatives everywhere.
+
+    Exceeds ``max(a, b)`` by at most ``eps/2`` (at ``a = b``) and by
+    ``≈ eps²/(4|a − b|)`` away from it.
+    """
+    return 0.5 * (a + b + ca.sqrt((a - b) ** 2 + eps * eps))
 
 
 def blend(fields: list[tuple], switches: list[float], t, i: int | None = None) -> tuple:
@@ -213,3 +279,49 @@ def obstacle_functions(problem: LegProblem, horizon: float) -> list[tuple[ca.Fun
         f = ca.interpolant("obs", "linear", [tgrid], cen.ravel(order="C"))
         out.append((f, obs))
     return out
+
+
+class DeadlineCallback(ca.Callback):
+    """IPOPT iteration callback that asks IPOPT to stop once :attr:`deadline` has passed.
+
+    IPOPT's own options are fixed when the solver is created; this callback
+    lets one solver instance honour a different time limit on every call.
+    :attr:`deadline` is a :func:`time.perf_counter` reading (``inf``: none);
+    :attr:`fired` tells afterwards whether the stop came from here.
+    """
+
+    def __init__(self, n_x: int, n_g: int):
+        ca.Callback.__init__(self)
+        self.n_x, self.n_g = int(n_x), int(n_g)
+        self.deadline = math.inf
+        self.fired = False
+        self.construct("deadline", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "stop"
+
+    def get_sparsity_in(self, i):
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.n_x)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.n_g)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        # a non-zero return asks IPOPT to stop (it ends with User_Requested_Stop)
+        if time.perf_counter() >= self.deadline:
+            self.fired = True
+            return [1]
+        return [0]

@@ -18,7 +18,13 @@ symbolically (:mod:`armpa_opt.motion.solvers.casadi_model`). Constraints:
 
 IPOPT is local: ``nlp-ipopt`` runs a seeded multistart (straight leg plus
 perturbations of it) and ``hybrid`` polishes a DE result. Both build the NLP
-once per problem and re-use it for every start. IPOPT's return codes map
+and one IPOPT instance once per problem and re-use them for every start; the
+time limit reaches IPOPT through an iteration callback that stops it at the
+deadline, and if the limit passes while the NLP is still being built the best
+start comes back unsolved with status ``TIME_LIMIT``. The segment times are
+finite for every point (the crab root and the ground speed are smoothed
+maxima), so legs where the current beats the vehicle end feasible or
+infeasible rather than in a numerical error. IPOPT's return codes map
 onto the common statuses through :data:`STATUS_MAP`; the chosen point is
 re-evaluated with the numpy metrics, which decide feasibility.
 """
@@ -107,111 +113,193 @@ class NLPConfig(MotionSolverConfig):
         check_choice(self, "current_mode", ("piecewise", "start"))
 
 
-class _Model:
-    """The NLP of one problem, built once and solved from several starts."""
+DEADLINE_STATUS = "Deadline_Reached"
+"""Return code recorded when the iteration callback stopped IPOPT at the solve's time limit."""
 
-    def __init__(self, problem: LegProblem, cfg: NLPConfig):
+STATUS_MAP[DEADLINE_STATUS] = Status.TIME_LIMIT
+
+EXPAND_MAX_NODES = 50_000
+"""Graphs whose current evaluations total at most this many nodes are expanded to SX."""
+
+
+class _OutOfTime(Exception):
+    """The time limit passed while the NLP was still being built."""
+
+
+class _Constraints:
+    """The constraint vector ``g`` with its bounds, filled block by block."""
+
+    def __init__(self):
+        self.blocks, self.lbg, self.ubg = [], [], []
+
+    def add(self, expr, lo: float, hi: float) -> None:
+        n = expr.shape[0]
+        self.blocks.append(expr)
+        self.lbg.extend([lo] * n)
+        self.ubg.extend([hi] * n)
+
+
+def _samples(problem: LegProblem, X):
+    """(6-9) the sample points ``(m, 3)``: the design matrix times the free control points."""
+    import casadi as ca
+
+    b = problem.basis
+    free = ca.reshape(X, 3, b.n_free).T  # rows: free control points
+    M = np.asarray(b.matrix)
+    const = np.outer(M[:, 0], problem.start) + np.outer(M[:, -1], problem.goal)
+    return ca.mtimes(ca.DM(M[:, 1:-1]), free) + ca.DM(const)
+
+
+def _speed_terms(problem: LegProblem, vmin: float, c, d, ds):
+    """Ground speed, crab discriminant and segment time of segments with current ``c``.
+
+    Finite everywhere: the crab root is taken of a smoothed ``max(disc, 0)`` and the
+    time of a smoothed ``max(v_g, vmin/2)``, so points where the current beats the
+    vehicle give large but finite times (the constraints ``disc ≥ vmin²`` and
+    ``v_g ≥ vmin`` keep the solution where the smoothing is below 1e-6 relative).
+    """
+    from armpa_opt.motion.solvers.casadi_model import smooth_max
+
+    V = problem.speed
+    along = (c[0] * d[0] + c[1] * d[1] + c[2] * d[2]) / ds
+    disc = V**2 - (c[0] ** 2 + c[1] ** 2 + c[2] ** 2 - along**2)
+    if problem.kinematics == "crab":
+        vg = along + smooth_max(disc, 0.0, 1e-2 * vmin**2) ** 0.5
+    else:
+        vg = V + along
+    return vg, disc, ds / smooth_max(vg, 0.5 * vmin, 1e-2 * vmin)
+
+
+def _march(problem: LegProblem, vmin: float, fields: list, switches: list, D, ds):
+    """``(vg, disc, dt, cx, cy)`` per segment; with snapshot switches, marched in time."""
+    import casadi as ca
+
+    from armpa_opt.motion.solvers.casadi_model import blend
+
+    d = (D[:, 0], D[:, 1], D[:, 2])
+    if not switches:
+        c = fields[0]
+        vg, disc, dt = _speed_terms(problem, vmin, c, d, ds)
+        return vg, disc, dt, c[0], c[1]
+    # the current of a segment is the one in force when it is entered
+    t, out = problem.t0, []
+    for k in range(ds.shape[0]):
+        ck = blend(fields, switches, t, k)
+        vg_k, disc_k, dt_k = _speed_terms(problem, vmin, ck, [e[k] for e in d], ds[k])
+        out.append((vg_k, disc_k, dt_k, ck[0], ck[1]))
+        t = t + dt_k
+    return tuple(ca.vertcat(*col) for col in zip(*out, strict=True))
+
+
+def _clearance_constraints(problem: LegProblem, cfg: NLPConfig, P, dt, g: _Constraints) -> None:
+    """Coast clearance of the interior samples; obstacle clearance at arrival times."""
+    import casadi as ca
+
+    from armpa_opt.motion.solvers.casadi_model import clearance_function, obstacle_functions
+
+    m = P.shape[0]
+    clr = clearance_function(problem, cfg.coast_interpolant)
+    if clr is not None and m > 2:
+        ends = problem.grid.clearance_at(np.stack([problem.start[:2], problem.goal[:2]]))
+        margin = float(min(problem.coast_margin, 0.5 * max(float(ends.min()), 0.0)))
+        xy = ca.horzcat(P[1:-1, 0], P[1:-1, 1]).T
+        g.add(clr(xy).T, margin, math.inf)
+    if len(problem.obstacles):
+        times = problem.t0 + ca.cumsum(dt)
+        horizon = 4.0 * problem.distance / problem.speed + 600.0
+        for f, obs in obstacle_functions(problem, horizon):
+            cen = f(times.T).T  # (m-1, 3)
+            rad = obs.radius + obs.growth * ca.fmax(times - obs.t0, 0.0)
+            dist2 = ca.sum2((P[1:, :] - cen) ** 2)
+            g.add(dist2 - (rad + problem.obstacle_margin) ** 2, 0.0, math.inf)
+
+
+def _leg_body(problem: LegProblem, cfg: NLPConfig, n_snap: int, switches: list[float]):
+    """``body(X, C) -> (f, g)`` in SX and the bounds of ``g``.
+
+    ``C`` (``3·n_snap × (m−1)``) holds the current of each snapshot at the segment
+    midpoints; everything else of the NLP — objective, march, constraints — is
+    written here from the decision vector ``X``.
+    """
+    import casadi as ca
+
+    veh = problem.vehicle
+    m = problem.basis.samples
+    X = ca.SX.sym("X", problem.n_var)
+    C = ca.SX.sym("C", 3 * n_snap, m - 1)
+    P = _samples(problem, X)
+    D = P[1:, :] - P[:-1, :]
+    dx, dy = D[:, 0], D[:, 1]
+    ds = ca.sqrt(dx**2 + dy**2 + D[:, 2] ** 2 + 1e-8)
+    fields = [tuple(C[3 * j + i, :].T for i in range(3)) for j in range(n_snap)]
+    vmin = cfg.min_speed_fraction * problem.speed
+    vg, disc, dt, cx, cy = _march(problem, vmin, fields, switches, D, ds)
+    g = _Constraints()
+    if problem.kinematics == "crab":
+        g.add(disc, vmin**2, math.inf)  # the crab angle exists
+    g.add(vg, vmin, math.inf)  # positive ground speed
+    # sway: horizontal cross-track current |v| <= v_max
+    if math.isfinite(veh.sway_max):
+        g.add((cy * dx - cx * dy) ** 2 / (dx**2 + dy**2 + 1e-8), -math.inf, veh.sway_max**2)
+    # yaw rate: heading change between consecutive segments over the node time
+    if m > 2 and math.isfinite(veh.yaw_rate_max):
+        crs = dx[:-1] * dy[1:] - dy[:-1] * dx[1:]
+        dot = dx[:-1] * dx[1:] + dy[:-1] * dy[1:]
+        dpsi = ca.atan2(crs, dot + 1e-12)
+        dtn = 0.5 * (dt[:-1] + dt[1:])
+        g.add(dpsi**2 - (veh.yaw_rate_max * dtn) ** 2, -math.inf, 0.0)
+    _clearance_constraints(problem, cfg, P, dt, g)
+    obj = ca.sum1(dt) if problem.objective == "time" else ca.sum1(ds)  # (6-13) T = Σ ds/v_g
+    body = ca.Function("leg", [X, C], [obj / problem.reference, ca.vertcat(*g.blocks)],
+                       ["X", "C"], ["f", "g"])
+    return body, np.array(g.lbg), np.array(g.ubg)
+
+
+class _Model:
+    """The NLP of one problem, built once and solved from several starts.
+
+    The current enters as one mapped function call per snapshot (cached per
+    field, :func:`~armpa_opt.motion.solvers.casadi_model.snapshot_function`)
+    feeding an SX body with the rest of the model; one IPOPT instance serves
+    every start, its time limit set per call through an iteration callback.
+    Building checks ``deadline`` (a :func:`time.perf_counter` reading) between
+    stages and raises :class:`_OutOfTime` once it has passed.
+    """
+
+    def __init__(self, problem: LegProblem, cfg: NLPConfig, deadline: float = math.inf):
         import casadi as ca
 
         from armpa_opt.motion.solvers.casadi_model import (
-            blend,
-            clearance_function,
-            current_snapshots,
-            obstacle_functions,
+            DeadlineCallback,
+            current_at,
+            snapshot_function,
+            snapshot_window,
         )
 
         self.problem = problem
-        b = problem.basis
-        V = problem.speed
-        veh = problem.vehicle
-        X = ca.SX.sym("X", problem.n_var)
-        free = ca.reshape(X, 3, b.n_free).T  # rows: free control points
-        M = np.asarray(b.matrix)
-        const = np.outer(M[:, 0], problem.start) + np.outer(M[:, -1], problem.goal)
-        P = ca.mtimes(ca.DM(M[:, 1:-1]), free) + ca.DM(const)  # (6-9) samples (m, 3)
-        m = b.samples
-        D = P[1:, :] - P[:-1, :]
-        dx, dy, dz = D[:, 0], D[:, 1], D[:, 2]
-        ds = ca.sqrt(dx**2 + dy**2 + dz**2 + 1e-8)
-        mid = 0.5 * (P[1:, :] + P[:-1, :])
-        t_end = problem.t0 + 3.0 * problem.distance / V + 300.0
-        fields, switches = current_snapshots(
-            problem, mid[:, 0], mid[:, 1], mid[:, 2], t_end, cfg.current_mode
-        )
-        vmin = cfg.min_speed_fraction * V
-
-        def speed_terms(cx, cy, cz, dx, dy, dz, ds):
-            along = (cx * dx + cy * dy + cz * dz) / ds
-            cross2 = cx**2 + cy**2 + cz**2 - along**2
-            if problem.kinematics == "crab":
-                return along + ca.sqrt(V**2 - cross2), V**2 - cross2
-            return V + along, V**2 - cross2
-
-        if not switches:
-            cx, cy, cz = fields[0]
-            vg, disc = speed_terms(cx, cy, cz, dx, dy, dz, ds)
-            dt = ds / vg
-        else:
-            # march: the current of a segment is the one in force when it is entered
-            t, vgs, discs, dts, cs = problem.t0, [], [], [], []
-            for k in range(m - 1):
-                ck = blend(fields, switches, t, k)
-                vg_k, disc_k = speed_terms(*ck, dx[k], dy[k], dz[k], ds[k])
-                dt_k = ds[k] / vg_k
-                vgs.append(vg_k)
-                discs.append(disc_k)
-                dts.append(dt_k)
-                cs.append(ck)
-                t = t + dt_k
-            vg, disc, dt = ca.vertcat(*vgs), ca.vertcat(*discs), ca.vertcat(*dts)
-            cx = ca.vertcat(*[c[0] for c in cs])
-            cy = ca.vertcat(*[c[1] for c in cs])
-        g, lbg, ubg = [], [], []
-
-        def add(expr, lo, hi):
-            n = expr.shape[0]
-            g.append(expr)
-            lbg.extend([lo] * n)
-            ubg.extend([hi] * n)
-
-        if problem.kinematics == "crab":
-            add(disc, vmin**2, math.inf)  # the crab angle exists
-        add(vg, vmin, math.inf)  # positive ground speed
-        T = ca.sum1(dt)  # (6-13) T = sum ds / v_g
-        # sway: horizontal cross-track current |v| <= v_max
-        h2 = dx**2 + dy**2 + 1e-8
-        if math.isfinite(veh.sway_max):
-            add((cy * dx - cx * dy) ** 2 / h2, -math.inf, veh.sway_max**2)
-        # yaw rate: heading change between consecutive segments over the node time
-        if m > 2 and math.isfinite(veh.yaw_rate_max):
-            crs = dx[:-1] * dy[1:] - dy[:-1] * dx[1:]
-            dot = dx[:-1] * dx[1:] + dy[:-1] * dy[1:]
-            dpsi = ca.atan2(crs, dot + 1e-12)
-            dtn = 0.5 * (dt[:-1] + dt[1:])
-            add(dpsi**2 - (veh.yaw_rate_max * dtn) ** 2, -math.inf, 0.0)
-        # coast clearance on interior samples
-        clr = clearance_function(problem, cfg.coast_interpolant)
-        if clr is not None and m > 2:
-            ends = problem.grid.clearance_at(np.stack([problem.start[:2], problem.goal[:2]]))
-            margin = float(min(problem.coast_margin, 0.5 * max(float(ends.min()), 0.0)))
-            xy = ca.horzcat(P[1:-1, 0], P[1:-1, 1]).T
-            add(clr(xy).T, margin, math.inf)
-        # obstacle clearance at each sample's arrival time
-        if len(problem.obstacles):
-            times = problem.t0 + ca.cumsum(dt)
-            horizon = 4.0 * problem.distance / V + 600.0
-            for f, obs in obstacle_functions(problem, horizon):
-                cen = f(times.T).T  # (m-1, 3)
-                rad = obs.radius + obs.growth * ca.fmax(times - obs.t0, 0.0)
-                dist2 = ca.sum2((P[1:, :] - cen) ** 2)
-                add(dist2 - (rad + problem.obstacle_margin) ** 2, 0.0, math.inf)
-        obj = T if problem.objective == "time" else ca.sum1(ds)
-        nlp = {"x": X, "f": obj / problem.reference, "g": ca.vertcat(*g)}
-        # nothing reaches the terminal: no banner, no iteration log, and no CasADi
-        # warning per NaN evaluation (IPOPT backtracks from those points by design)
+        t_end = problem.t0 + 3.0 * problem.distance / problem.speed + 300.0
+        ks, switches = snapshot_window(problem, t_end, cfg.current_mode)
+        nodes = sum(snapshot_function(problem, k).n_nodes() for k in ks)
+        _check_clock(deadline, "writing the current")
+        body, self.lbg, self.ubg = _leg_body(problem, cfg, len(ks), switches)
+        X = ca.MX.sym("X", problem.n_var)
+        P = _samples(problem, X)
+        mid = (0.5 * (P[1:, :] + P[:-1, :])).T  # 3 × (m−1) segment midpoints
+        # a small current graph is expanded to SX (faster to evaluate), where the
+        # first-order rewrite of current_at is not needed (nor supported)
+        expand = nodes * (problem.basis.samples - 1) <= EXPAND_MAX_NODES
+        first_order = cfg.hessian == "limited-memory" and not expand
+        C = ca.vertcat(*current_at(problem, mid, ks, first_order))
+        f, g = body(X, C)
+        _check_clock(deadline, "writing the NLP")
+        self.callback = DeadlineCallback(problem.n_var, len(self.lbg))
         self.opts = {
+            # nothing reaches the terminal: no banner, no iteration log, and no
+            # CasADi warning per failed evaluation
             "print_time": False,
             "show_eval_warnings": False,
+            "expand": expand,
+            "iteration_callback": self.callback,
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.max_iter": int(cfg.max_iter),
@@ -219,60 +307,53 @@ class _Model:
             "ipopt.acceptable_tol": 1e-5,
             "ipopt.hessian_approximation": cfg.hessian,
         }
-        self.nlp = nlp
-        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
-        self._solvers: dict[float | None, object] = {}
-        self._logs: dict[float | None, list] = {}
+        self._log = None
+        if logger.isEnabledFor(logging.DEBUG):
+            # IPOPT's iteration log goes to a file that run() hands on to logging
+            fd, log_file = tempfile.mkstemp(prefix="ipopt-", suffix=".log")
+            os.close(fd)
+            weakref.finalize(self, _remove_quietly, log_file)
+            self.opts.update({"ipopt.output_file": log_file, "ipopt.file_print_level": 5})
+            self._log = [log_file, 0]
+        self.nlp = {"x": X, "f": f, "g": g}
+        self.solver = ca.nlpsol("leg", "ipopt", self.nlp, self.opts)
+        _check_clock(deadline, "creating the IPOPT solver")
 
-    def solver(self, wall: float | None):
-        """The IPOPT solver (one per wall-time limit, built lazily)."""
-        import casadi as ca
-
-        key = None if wall is None else round(wall, 1)
-        if key not in self._solvers:
-            opts = dict(self.opts)
-            if wall is not None:
-                opts["ipopt.max_wall_time"] = max(float(wall), 0.1)
-            if logger.isEnabledFor(logging.DEBUG):
-                # IPOPT's iteration log goes to a file that run() hands on to logging
-                fd, log_file = tempfile.mkstemp(prefix="ipopt-", suffix=".log")
-                os.close(fd)
-                weakref.finalize(self, _remove_quietly, log_file)
-                opts["ipopt.output_file"] = log_file
-                opts["ipopt.file_print_level"] = 5
-                self._logs[key] = [log_file, 0]
-            self._solvers[key] = ca.nlpsol("leg", "ipopt", self.nlp, opts)
-        return self._solvers[key]
-
-    def _emit_log(self, wall: float | None) -> None:
+    def _emit_log(self) -> None:
         """Send what IPOPT logged since the last call to ``logging.debug``."""
-        entry = self._logs.get(None if wall is None else round(wall, 1))
-        if entry is None:
+        if self._log is None:
             return
         try:
             # IPOPT keeps the file open and appends: read from where we stopped
-            with open(entry[0], encoding="utf-8", errors="replace") as fh:
-                fh.seek(entry[1])
+            with open(self._log[0], encoding="utf-8", errors="replace") as fh:
+                fh.seek(self._log[1])
                 text = fh.read()
-                entry[1] = fh.tell()
+                self._log[1] = fh.tell()
         except OSError:
             return
         if text.strip():
             logger.debug("IPOPT log (%s):\n%s", self.problem.name, text.rstrip())
 
-    def run(self, x0: np.ndarray, wall: float | None) -> tuple[np.ndarray, str, int, int]:
-        """Solve from ``x0``; returns ``(x, return_status, iterations, f_evals)``."""
+    def run(self, x0: np.ndarray, deadline: float = math.inf
+            ) -> tuple[np.ndarray, str, int, int]:
+        """Solve from ``x0`` until ``deadline``: ``(x, return_status, iterations, f_evals)``."""
         p = self.problem
-        s = self.solver(wall)
-        sol = s(x0=x0, lbx=p.lower, ubx=p.upper, lbg=self.lbg, ubg=self.ubg)
-        self._emit_log(wall)
-        st = s.stats()
-        logger.debug("IPOPT %s: %s after %s iterations", p.name, st.get("return_status"),
-                     st.get("iter_count"))
-        x = np.clip(np.asarray(sol["x"]).reshape(-1), p.lower, p.upper)
-        return x, str(st.get("return_status", "unknown")), int(st.get("iter_count", 0)), int(
-            st.get("n_call_nlp_f", 0)
-        )
+        self.callback.deadline, self.callback.fired = deadline, False
+        sol = self.solver(x0=x0, lbx=p.lower, ubx=p.upper, lbg=self.lbg, ubg=self.ubg)
+        self._emit_log()
+        st = self.solver.stats()
+        code = DEADLINE_STATUS if self.callback.fired else str(st.get("return_status", "unknown"))
+        logger.debug("IPOPT %s: %s after %s iterations", p.name, code, st.get("iter_count"))
+        x = np.asarray(sol["x"], dtype=float).reshape(-1)
+        if not np.all(np.isfinite(x)):  # a failed solve may end on NaN: keep the start
+            x = x0
+        x = np.clip(x, p.lower, p.upper)
+        return x, code, int(st.get("iter_count", 0)), int(st.get("n_call_nlp_f", 0))
+
+
+def _check_clock(deadline: float, stage: str) -> None:
+    if time.perf_counter() >= deadline:
+        raise _OutOfTime(stage)
 
 
 def _remove_quietly(path: str) -> None:
@@ -282,24 +363,41 @@ def _remove_quietly(path: str) -> None:
         pass
 
 
+def _best(problem: LegProblem, candidates: list[np.ndarray]) -> tuple[np.ndarray, dict]:
+    """The candidate with the best numpy cost, feasible ones first, and its metrics."""
+    scored = [(path_metrics(problem, x), x) for x in candidates]
+    met, x = min(scored, key=lambda mx: (not mx[0]["feasible"], mx[0]["cost"]))
+    return x, met
+
+
 def multistart(
     problem: LegProblem,
     cfg: NLPConfig,
     starts: list[np.ndarray],
     time_limit: float | None,
 ) -> RunOutcome:
-    """Run IPOPT from each start; keep the best path by the numpy cost, feasible first."""
+    """Run IPOPT from each start; keep the best path by the numpy cost, feasible first.
+
+    If the time limit passes before IPOPT can start, the better of the first two
+    starts (the warm start or the straight leg) comes back with status ``TIME_LIMIT``.
+    """
     if not starts:
         raise InputError("multistart: at least one start point is needed")
-    t_begin = time.perf_counter()
-    model = _Model(problem, cfg)
+    deadline = math.inf if time_limit is None else time.perf_counter() + time_limit
+    try:
+        _check_clock(deadline, "starting")
+        model = _Model(problem, cfg, deadline)
+    except _OutOfTime as stop:
+        x, _ = _best(problem, [np.clip(x0, problem.lower, problem.upper) for x0 in starts[:2]])
+        return RunOutcome(x=x, status=Status.TIME_LIMIT, message=(
+            f"time limit reached while {stop} (before IPOPT ran); returned the best start"),
+            extra={"return_status": "not_started", "return_statuses": ()})
     best = None
     codes, iters, evals = [], 0, 0
     for i, x0 in enumerate(starts):
-        remaining = None if time_limit is None else time_limit - (time.perf_counter() - t_begin)
-        if remaining is not None and remaining <= 0 and i > 0:
+        if i > 0 and time.perf_counter() >= deadline:
             break
-        x, code, it, ne = model.run(np.clip(x0, problem.lower, problem.upper), remaining)
+        x, code, it, ne = model.run(np.clip(x0, problem.lower, problem.upper), deadline)
         codes.append(code)
         iters += it
         evals += ne
