@@ -407,7 +407,8 @@ def multistart(
             best = (key, x, code, met)
     _, x, code, met = best
     status = STATUS_MAP.get(code, Status.ERROR)
-    if status is Status.FEASIBLE and not met["feasible"]:
+    if status in (Status.FEASIBLE, Status.ITERATION_LIMIT) and not met["feasible"]:
+        # every start ran to its end and none reached a feasible path
         status = Status.INFEASIBLE
     if status is Status.TIME_LIMIT and not met["feasible"]:
         status = Status.ITERATION_LIMIT
