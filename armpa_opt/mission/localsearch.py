@@ -24,6 +24,7 @@ neighbourhood is evaluated with numpy over all positions at once.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -147,6 +148,20 @@ class _Graph:
         return float(self.T[a[:-1], a[1:]].sum())
 
 
+_GRAPHS: dict[int, tuple[weakref.ref, _Graph]] = {}
+
+
+def _graph(network: OperationNetwork) -> _Graph:
+    """The dense views of ``network``, built once per network object and reused."""
+    entry = _GRAPHS.get(id(network))
+    if entry is not None and entry[0]() is network:
+        return entry[1]
+    g = _Graph(network)
+    key = id(network)
+    _GRAPHS[key] = (weakref.ref(network, lambda _, key=key: _GRAPHS.pop(key, None)), g)
+    return g
+
+
 def improve(
     network: OperationNetwork,
     route: Sequence[int],
@@ -164,7 +179,7 @@ def improve(
         The local optimum reached (the input route if nothing improves it).
     """
     cfg = config or LocalSearchConfig()
-    g = _Graph(network)
+    g = _graph(network)
     r = [int(n) for n in route]
     moves = scans = 0
     while moves < cfg.max_moves:
@@ -438,7 +453,7 @@ def _relocate(g: _Graph, r: list[int], slack: float) -> _Move | None:
 
 def route_value(network: OperationNetwork, route: Sequence[int]) -> tuple[float, float]:
     """``(W_R, T_R)`` of a route, as the local search computes them."""
-    g = _Graph(network)
+    g = _graph(network)
     return g.weight(route), g.time(route)
 
 

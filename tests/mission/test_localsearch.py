@@ -62,10 +62,17 @@ def test_two_opt_shortens_at_equal_weight():
     assert check_route(net, res.route) == []
 
 
+@st.composite
+def random_networks(draw):
+    """Seeded networks of 6-40 nodes whose budget binds more or less."""
+    k = draw(st.integers(6, 40))
+    return small_network(draw(st.integers(0, 10_000)), k, frac=draw(st.sampled_from([0.1, 0.3])))
+
+
 @settings(max_examples=40, deadline=None)
 @given(data=st.data())
 def test_any_route_stays_valid_and_never_gets_worse(data):
-    net = data.draw(st.sampled_from(NETS))
+    net = data.draw(st.one_of(st.sampled_from(NETS), random_networks()))
     seed = data.draw(st.integers(0, 10_000))
     keys = np.random.default_rng(seed).uniform(-100, 100, net.n_nodes)
     start = decode(net, keys)

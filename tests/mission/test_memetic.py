@@ -8,6 +8,7 @@ from armpa_opt.mission import (
     MissionProblem,
     builtin_optima,
     builtin_orienteering,
+    check_route,
     load_orienteering,
 )
 from armpa_opt.mission.corpus import load_corpus
@@ -27,10 +28,38 @@ def test_book_solvers_are_untouched_by_the_memetic_variants():
 
 
 def test_memetic_reports_its_local_search():
-    res = get_solver("pso-ls", iterations=20).solve(small_network(4, 30, frac=0.2), seed=0)
+    net = small_network(4, 30, frac=0.2)
+    res = get_solver("pso-ls", iterations=20, ls_individuals=3).solve(net, seed=0)
     assert res.extra["ls_rounds"] == 2  # every 10 generations
+    assert res.extra["ls_reroutes"] == 1  # the whole-route re-plan, at the end here
     assert res.extra["ls_scans"] >= res.extra["ls_moves"]
     assert res.metrics["feasible"]
+    default = get_solver("pso-ls").solve(net, seed=0)
+    assert default.extra["ls_rounds"] == 0 and default.extra["ls_reroutes"] == 1
+    assert check_route(net, default.solution) == []
+
+
+def test_memetic_without_labelling_is_the_local_search_alone():
+    net = small_network(4, 30, frac=0.2)
+    res = get_solver("de-ls", reroute=None, ls_individuals=3).solve(net, seed=0)
+    assert res.extra["ls_reroutes"] == 0 and res.extra["ls_windows"] == 0
+    assert res.metrics["feasible"]
+
+
+def test_memetic_is_deterministic():
+    net = small_network(6, 25, frac=0.25)
+    a, b = (get_solver("bbo-ls").solve(net, seed=3) for _ in range(2))
+    assert a.solution == b.solution and a.extra == b.extra
+
+
+@pytest.mark.parametrize("name", ["de-ls", "pso-ls", "bbo-ls"])
+def test_memetic_beats_or_matches_the_plain_solver_on_a_corpus_instance(name):
+    inst = CORPUS["k45-b50%"]  # the plain solvers miss the optimum by about 25 %
+    net = inst.network()
+    plain = get_solver(name.removesuffix("-ls")).solve(net, seed=1)
+    memetic = get_solver(name).solve(net, seed=1)
+    assert memetic.objective >= plain.objective - 1e-9
+    assert memetic.objective >= 0.95 * inst.optimum
 
 
 def test_memetic_is_orienteering_only():

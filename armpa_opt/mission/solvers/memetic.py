@@ -1,20 +1,34 @@
-"""Memetic mission planners: the book's DE / PSO / BBO plus a route local search.
+"""Memetic mission planners: the book's DE / PSO / BBO plus route improvement.
 
 Not in the book. The book's algorithms stay as they are under ``de``, ``pso``
 and ``bbo``; these variants (``de-ls``, ``pso-ls``, ``bbo-ls``) run the same
-engine and, every ``ls_every`` generations, decode the ``ls_individuals`` best
-distinct routes of the population, improve them with
-:func:`armpa_opt.mission.localsearch.improve` and write the improved routes
-back as key vectors (Lamarckian learning: :func:`~armpa_opt.mission.decode.encode`
-gives keys that decode to exactly that route; they replace the worst members).
-At the end the ``ls_final`` best distinct routes are polished once more and the
-best is reported. Orienteering objective only (the local search ranks routes
-by W_R, then T_R).
+engine with the same settings and add, by default:
+
+* at generation ``reroute_at`` (half-way with the book's 100 generations), the
+  whole route re-planned by bidirectional labelling
+  (:func:`armpa_opt.mission.reroute.best_path`, S to D within T_nabla, only
+  routes heavier than the population's best), polished by the route local
+  search (:func:`armpa_opt.mission.localsearch.improve`) and written back into
+  the population as key vectors (Lamarckian learning:
+  :func:`~armpa_opt.mission.decode.encode` gives keys that decode to exactly
+  that route; they replace the worst members);
+* at the end, the ``ls_final`` best distinct routes of the final population
+  polished by the local search, and the best of them re-optimised window by
+  window by labelling (:func:`~armpa_opt.mission.reroute.reoptimise_windows`)
+  and polished again. The best route found is reported.
+
+Optionally (``ls_individuals > 0``) every ``ls_every`` generations the
+``ls_individuals`` best distinct routes are improved by the local search and
+written back too; off by default, since on the binding-budget corpus these
+rounds cost more CPU than they gained once the labelling runs. Routes already
+improved are not searched again (cached by route). Orienteering objective only
+(routes are ranked by W_R, then T_R).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -23,8 +37,9 @@ import numpy as np
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.mission.decode import decode_batch, encode, routes_from_batch
 from armpa_opt.mission.evaluate import orienteering_fitness
-from armpa_opt.mission.localsearch import LocalSearchConfig, improve
+from armpa_opt.mission.localsearch import LocalSearchConfig, improve, route_value
 from armpa_opt.mission.problem import MissionProblem
+from armpa_opt.mission.reroute import RerouteConfig, best_path, reoptimise_windows
 from armpa_opt.mission.solvers.base import REGISTRY
 from armpa_opt.mission.solvers.metaheuristics import (
     BBOSolver,
@@ -41,18 +56,24 @@ class MemeticConfig(MetaheuristicConfig):
 
     Attributes:
         local_search: Moves of the route local search.
+        reroute: Cap of the labelling re-plans (``None``: no labelling).
+        reroute_at: Generation of the whole-route re-plan (0 or past the last
+            generation: at the end instead, not written back).
         ls_every: Generations between two rounds of local search.
-        ls_individuals: Best distinct routes improved in each round.
+        ls_individuals: Best distinct routes improved in each round (0: no rounds).
         ls_final: Best distinct routes of the final population polished at the end.
     """
 
     local_search: LocalSearchConfig = field(default_factory=LocalSearchConfig)
+    reroute: RerouteConfig | None = field(default_factory=RerouteConfig)
+    reroute_at: int = 50
     ls_every: int = 10
-    ls_individuals: int = 3
-    ls_final: int = 5
+    ls_individuals: int = 0
+    ls_final: int = 3
 
     def __post_init__(self) -> None:
-        for name, lo in (("ls_every", 1), ("ls_individuals", 0), ("ls_final", 0)):
+        limits = (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0), ("ls_final", 0))
+        for name, lo in limits:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < lo:
                 raise ConfigError(name, f"must be an integer >= {lo}, got {v!r}")
@@ -60,12 +81,62 @@ class MemeticConfig(MetaheuristicConfig):
 
 @dataclass
 class _LearningState:
-    """Counters of the local search over one run."""
+    """Counters of the route improvement over one run."""
 
     rounds: int = 0
     improved: int = 0
     moves: int = 0
     scans: int = 0
+    reroutes: int = 0
+    rerouted: int = 0
+    windows: int = 0
+
+
+class _Improver:
+    """Local search and labelling on one problem, each route searched once."""
+
+    def __init__(self, problem: MissionProblem, cfg: MemeticConfig):
+        self.problem, self.cfg = problem, cfg
+        self.state = _LearningState()
+        self._seen: dict[tuple[int, ...], tuple[int, ...]] = {}
+
+    def polish(self, route: tuple[int, ...]) -> tuple[int, ...]:
+        """Local optimum of ``route`` (cached)."""
+        if route not in self._seen:
+            res = improve(self.problem.network, route, self.cfg.local_search)
+            self.state.moves += res.moves
+            self.state.scans += res.scans
+            self.state.improved += res.moves > 0
+            self._seen[route] = self._seen[res.route] = res.route
+        return self._seen[route]
+
+    def polish_all(self, routes: list[tuple[int, ...]]) -> list[tuple[int, ...]]:
+        """Local optima of ``routes`` that differ from their start (duplicates removed)."""
+        out: list[tuple[int, ...]] = []
+        for r in routes:
+            b = self.polish(r)
+            if b != r and b not in out:
+                out.append(b)
+        return out
+
+    def replan(self, best: tuple[int, ...]) -> tuple[int, ...] | None:
+        """A heavier whole route than ``best`` by labelling, polished; ``None`` if not found."""
+        net = self.problem.network
+        w_best, _ = route_value(net, best)
+        self.state.reroutes += 1
+        found = best_path(
+            net, net.start, net.end, net.budget, incumbent=w_best + 1e-9, config=self.cfg.reroute
+        )
+        if found.path is None or not _fits(net, found.path):
+            return None
+        self.state.rerouted += 1
+        return self.polish(found.path)
+
+    def windows(self, best: tuple[int, ...]) -> tuple[int, ...]:
+        """``best`` re-optimised window by window by labelling, polished."""
+        route, n = reoptimise_windows(self.problem.network, best, config=self.cfg.reroute)
+        self.state.windows += n
+        return self.polish(route) if n else best
 
 
 class _Memetic:
@@ -83,17 +154,26 @@ class _Memetic:
         time_limit: float | None,
     ) -> tuple[OptimResult, list[int], dict[str, Any]]:
         cfg = self.config
-        state = _LearningState()
+        imp = _Improver(problem, cfg)
+        fitness = functools.partial(_route_fitness, problem)
+
+        def write_back(engine: Engine, routes: list[tuple[int, ...]]) -> None:
+            if routes:
+                keys = np.array([encode(problem.network, r, rng) for r in routes])
+                engine.inject(keys, problem.fitness(keys))
 
         def learn(engine: Engine) -> None:
-            if engine.iteration % cfg.ls_every == 0 and cfg.ls_individuals:
-                n = cfg.ls_individuals
-                routes = _best_routes(problem, engine.population, engine.fitness, n)
-                better = _improve_all(problem, routes, cfg.local_search, state)
-                if better:
-                    keys = np.array([encode(problem.network, r, rng) for r in better])
-                    engine.inject(keys, problem.fitness(keys))
-                state.rounds += 1
+            it = engine.iteration
+            if cfg.ls_individuals and it % cfg.ls_every == 0:
+                routes = _best_routes(
+                    problem, engine.population, engine.fitness, cfg.ls_individuals
+                )
+                write_back(engine, imp.polish_all(routes))
+                imp.state.rounds += 1
+            if cfg.reroute is not None and it == cfg.reroute_at:
+                best = _best_routes(problem, engine.population, engine.fitness, 1)[0]
+                found = imp.replan(best)
+                write_back(engine, [found] if found is not None else [])
 
         res = minimize(
             cfg.engine,
@@ -106,10 +186,14 @@ class _Memetic:
             callback=learn,
         )
         pool = _best_routes(problem, res.population, res.fitness, max(cfg.ls_final, 1))
-        polished = _improve_all(problem, pool[: cfg.ls_final], cfg.local_search, state)
-        candidates = pool + polished
-        route = min(candidates, key=lambda r: _route_fitness(problem, r))
-        extra = dataclasses.asdict(state)
+        candidates = pool + imp.polish_all(pool[: cfg.ls_final])
+        if cfg.reroute is not None:
+            if not imp.state.reroutes:  # the re-plan did not run during the search
+                found = imp.replan(min(candidates, key=fitness))
+                candidates += [found] if found is not None else []
+            candidates.append(imp.windows(min(candidates, key=fitness)))
+        route = min(candidates, key=fitness)
+        extra = dataclasses.asdict(imp.state)
         return res, list(route), {f"ls_{k}": v for k, v in extra.items()}
 
 
@@ -128,22 +212,8 @@ def _best_routes(
     return out
 
 
-def _improve_all(
-    problem: MissionProblem,
-    routes: list[tuple[int, ...]],
-    config: LocalSearchConfig,
-    state: _LearningState,
-) -> list[tuple[int, ...]]:
-    """Local optima of ``routes`` that differ from their start (duplicates removed)."""
-    out: list[tuple[int, ...]] = []
-    for r in routes:
-        res = improve(problem.network, r, config)
-        state.moves += res.moves
-        state.scans += res.scans
-        if res.moves and res.route not in out:
-            out.append(res.route)
-            state.improved += 1
-    return out
+def _fits(net, route: tuple[int, ...]) -> bool:
+    return route_value(net, route)[1] <= net.budget * (1 + 1e-12)
 
 
 def _route_fitness(problem: MissionProblem, route: tuple[int, ...]) -> float:
@@ -159,14 +229,11 @@ class DEMemetic(_Memetic, DESolver):
     """Memetic DE: the book's DE (5-6 ... 5-9) with a route local search."""
 
 
-
 @REGISTRY.register("pso-ls")
 class PSOMemetic(_Memetic, PSOSolver):
     """Memetic PSO: the book's PSO (5-10) with a route local search."""
 
 
-
 @REGISTRY.register("bbo-ls")
 class BBOMemetic(_Memetic, BBOSolver):
     """Memetic BBO: the book's BBO (5-11 ... 5-14) with a route local search."""
-

@@ -1,0 +1,351 @@
+"""Re-routing by bidirectional label setting (beyond the book).
+
+:func:`best_path` finds a heavy simple path between two nodes within a time
+budget, avoiding given nodes: the resource-constrained best-weight elementary
+path problem. Applied from S to D with T_nabla it re-plans the whole route;
+applied between two route nodes with the rest of the route forbidden and the
+segment's time plus the slack as budget, it re-optimises one segment. Unlike
+the single moves of :mod:`armpa_opt.mission.localsearch`, it can reach a route
+that covers the same tasks in the opposite direction.
+
+The search is a label-setting dynamic programme run from both ends (a
+meet-in-the-middle bidirectional labelling, as used for the elementary
+shortest path problem with resource constraints):
+
+* a **label** at node v is a simple path from the origin to v with its time t,
+  weight w (edge weights and node scores, as W_R) and node set M;
+* labels are extended in order of time along every edge to a node not in M,
+  while ``t <= horizon`` (half the budget) and t plus the fastest time from the
+  node to the far end fits the budget (an exact pruning: times only add up);
+* a label is **dominated** when another label at the same node has t' <= t,
+  w' >= w and M' a subset of M (every completion of the one is open to the
+  other, so dropping it is exact);
+* the **cap**: per node and time bucket (``buckets`` buckets over the horizon)
+  at most ``per_bucket`` labels are kept, the heaviest; this bounds the work;
+* forward labels at u and backward labels at v are **joined** over every edge
+  (u, v) when the times fit the budget and the node sets are disjoint. Every
+  path within the budget has such an edge (the last node reached within half
+  the budget and the next one), so the join is exact for the labels kept.
+
+Without the cap taking effect (:attr:`PathResult.exact`), the path is optimal;
+with it, it is a heuristic whose route is still valid and within the budget.
+"""
+
+from __future__ import annotations
+
+import heapq
+import weakref
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.mission.network import OperationNetwork
+
+
+@dataclass(frozen=True, kw_only=True)
+class RerouteConfig:
+    """Settings of :func:`best_path`.
+
+    Attributes:
+        buckets: Time buckets over the horizon (half the budget) per node.
+        per_bucket: Labels kept per node and bucket (the heaviest).
+        max_labels: Labels created per direction at most (the search then stops
+            extending; this bounds the work on dense networks).
+    """
+
+    buckets: int = 24
+    per_bucket: int = 3
+    max_labels: int = 5_000
+
+    def __post_init__(self) -> None:
+        for name, hi in (("buckets", 10**5), ("per_bucket", 10**4), ("max_labels", 10**8)):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or not 1 <= v <= hi:
+                raise ConfigError(name, f"must be an integer in [1, {hi}], got {v!r}")
+
+
+@dataclass(frozen=True)
+class PathResult:
+    """Outcome of :func:`best_path`.
+
+    Attributes:
+        path: The path (origin to destination), or ``None`` if none beats ``incumbent``.
+        weight: Its weight (edge weights plus node scores), or the incumbent.
+        exact: True if the cap never dropped a label: then no path beats ``weight``.
+        labels: Labels created (both directions).
+    """
+
+    path: tuple[int, ...] | None
+    weight: float
+    exact: bool
+    labels: int
+
+
+class _Labels:
+    """Labels of one direction: parallel lists, plus the kept labels of each node."""
+
+    def __init__(self) -> None:
+        self.t: list[float] = []
+        self.w: list[float] = []
+        self.node: list[int] = []
+        self.parent: list[int] = []
+        self.mask: list[int] = []
+        self.dead: list[bool] = []
+        self.capped = False
+
+    def add(self, t: float, w: float, node: int, parent: int, mask: int) -> int:
+        self.t.append(t)
+        self.w.append(w)
+        self.node.append(node)
+        self.parent.append(parent)
+        self.mask.append(mask)
+        self.dead.append(False)
+        return len(self.t) - 1
+
+    def path(self, i: int) -> list[int]:
+        """Nodes from label ``i`` back to the origin."""
+        out = []
+        while i >= 0:
+            out.append(self.node[i])
+            i = self.parent[i]
+        return out
+
+
+_NEIGHBOURS: dict[int, tuple[weakref.ref, list[list[tuple[int, float, float]]]]] = {}
+
+
+def _neighbours(network: OperationNetwork) -> list[list[tuple[int, float, float]]]:
+    """Per node ``(v, t_uv, w_uv + s_v)`` over its edges (built once per network object)."""
+    key = id(network)
+    entry = _NEIGHBOURS.get(key)
+    if entry is not None and entry[0]() is network:
+        return entry[1]
+    out = _build_neighbours(network)
+    _NEIGHBOURS[key] = (weakref.ref(network, lambda _, key=key: _NEIGHBOURS.pop(key, None)), out)
+    return out
+
+
+def _build_neighbours(network: OperationNetwork) -> list[list[tuple[int, float, float]]]:
+    T = np.asarray(network.time_matrix)
+    W = np.asarray(network.weight_matrix)
+    s = np.asarray(network.scores)
+    out = []
+    for u in range(network.n_nodes):
+        vs = np.flatnonzero(np.isfinite(T[u]))
+        out.append([(int(v), float(T[u, v]), float(W[u, v] + s[v])) for v in vs])
+    return out
+
+
+def _dominated(
+    node_cells: dict[int, list[int]],
+    bucket: int,
+    t: float,
+    w: float,
+    mask: int,
+    lt: list[float],
+    lw: list[float],
+    lm: list[int],
+) -> bool:
+    """Some kept label has t' <= t, w' >= w and M' a subset of M (later buckets are slower)."""
+    for b, ids in node_cells.items():
+        if b > bucket:
+            continue
+        for j in ids:
+            if lw[j] >= w and lt[j] <= t and not lm[j] & ~mask:
+                return True
+    return False
+
+
+def _label_setting(
+    nbrs: list[list[tuple[int, float, float]]],
+    origin: int,
+    to_far: list[float],
+    budget: float,
+    horizon: float,
+    w0: float,
+    forbid: int,
+    cfg: RerouteConfig,
+) -> tuple[_Labels, list[list[int]]]:
+    """Labels from ``origin`` with t <= horizon; per node the kept ones, heaviest first."""
+    lab = _Labels()
+    lab.add(0.0, w0, origin, -1, forbid | (1 << origin))
+    k = len(nbrs)
+    cells: list[dict[int, list[int]]] = [{} for _ in range(k)]
+    cells[origin][0] = [0]
+    scale = cfg.buckets / max(horizon, 1e-300)
+    heap = [(0.0, 0)]
+    lt, lw, lm = lab.t, lab.w, lab.mask
+    while heap:
+        t, i = heapq.heappop(heap)
+        if lab.dead[i]:
+            continue
+        if len(lt) >= cfg.max_labels:
+            lab.capped = True
+            break
+        w, m = lw[i], lm[i]
+        for v, tv, wv in nbrs[lab.node[i]]:
+            if m >> v & 1:
+                continue
+            nt = t + tv
+            if nt > horizon or nt + to_far[v] > budget:
+                continue
+            nw, nm = w + wv, m | (1 << v)
+            bucket = min(int(nt * scale), cfg.buckets)
+            node_cells = cells[v]
+            cell = node_cells.setdefault(bucket, [])
+            lightest = -1
+            if len(cell) >= cfg.per_bucket:  # the cap: keep the heaviest
+                lab.capped = True
+                lightest = min(cell, key=lw.__getitem__)
+                if lw[lightest] >= nw:
+                    continue
+            if _dominated(node_cells, bucket, nt, nw, nm, lt, lw, lm):
+                continue
+            if lightest >= 0:
+                cell.remove(lightest)
+                lab.dead[lightest] = True
+            j = lab.add(nt, nw, v, i, nm)
+            cell.append(j)
+            heapq.heappush(heap, (nt, j))
+    kept: list[list[int]] = [[] for _ in range(k)]
+    for i, dead in enumerate(lab.dead):
+        if not dead:
+            kept[lab.node[i]].append(i)
+    for ids in kept:
+        ids.sort(key=lambda i: -lw[i])
+    return lab, kept
+
+
+def best_path(
+    network: OperationNetwork,
+    origin: int,
+    destination: int,
+    budget: float,
+    *,
+    forbidden: Iterable[int] = (),
+    incumbent: float = -np.inf,
+    config: RerouteConfig | None = None,
+) -> PathResult:
+    """Heaviest simple ``origin``-``destination`` path within ``budget`` found by labelling.
+
+    Args:
+        network: The network (its own budget is not used).
+        origin: First node of the path.
+        destination: Last node of the path.
+        budget: Largest path time.
+        forbidden: Nodes the path must not visit.
+        incumbent: Only paths heavier than this are of interest.
+        config: Cap of the labelling.
+
+    Returns:
+        The best path found that beats ``incumbent`` (``path`` is ``None`` if none does).
+    """
+    cfg = config or RerouteConfig()
+    if origin == destination:
+        raise ValueError("origin and destination must differ")
+    from scipy.sparse.csgraph import shortest_path
+
+    T = np.asarray(network.time_matrix)
+    s = np.asarray(network.scores)
+    finite = np.where(np.isfinite(T), T, 0.0)
+    D = shortest_path(finite, method="D", directed=False, indices=[origin, destination])
+    nbrs = _neighbours(network)
+    forbid = 0
+    for n in forbidden:
+        forbid |= 1 << int(n)
+    forbid &= ~((1 << origin) | (1 << destination))
+    horizon = budget / 2
+    fwd, f_kept = _label_setting(
+        nbrs, origin, D[1].tolist(), budget, horizon, float(s[origin]), forbid, cfg
+    )
+    bwd, b_kept = _label_setting(
+        nbrs, destination, D[0].tolist(), budget, horizon, float(s[destination]), forbid, cfg
+    )
+    best, pair = float(incumbent), None
+    ft, fw, fm = fwd.t, fwd.w, fwd.mask
+    bt, bw, bm = bwd.t, bwd.w, bwd.mask
+    for u, fu in enumerate(f_kept):
+        for v, tv, wv in nbrs[u] if fu else ():
+            bv = b_kept[v]
+            if not bv:
+                continue
+            edge_w = wv - float(s[v])  # v's score is in the backward label
+            top = bw[bv[0]]
+            for i in fu:  # heaviest first: stop when even the heaviest completion loses
+                if fw[i] + edge_w + top <= best:
+                    break
+                ti, mi = ft[i] + tv, fm[i] & ~forbid
+                if mi >> v & 1:
+                    continue
+                for j in bv:
+                    if fw[i] + edge_w + bw[j] <= best:
+                        break
+                    if ti + bt[j] <= budget and not mi & bm[j]:
+                        best, pair = fw[i] + edge_w + bw[j], (i, j)
+                        break
+    exact = not (fwd.capped or bwd.capped)
+    n_labels = len(fwd.t) + len(bwd.t)
+    if pair is None:
+        return PathResult(None, best, exact, n_labels)
+    path = fwd.path(pair[0])[::-1] + bwd.path(pair[1])
+    return PathResult(tuple(path), best, exact, n_labels)
+
+
+__all__ = ["PathResult", "RerouteConfig", "best_path"]
+
+
+def reoptimise_windows(
+    network: OperationNetwork,
+    route: tuple[int, ...],
+    *,
+    span: float = 0.5,
+    config: RerouteConfig | None = None,
+) -> tuple[tuple[int, ...], int]:
+    """Re-route windows of ``route`` (``span`` of its nodes each, half-overlapping) by labelling.
+
+    Each window ``r[i..j]`` is replaced by the best path from ``r[i]`` to ``r[j]``
+    that avoids the rest of the route and fits its time plus the route's slack,
+    when that path is heavier. Returns the route and the windows improved.
+    """
+    T = np.asarray(network.time_matrix)
+    W = np.asarray(network.weight_matrix)
+    s = np.asarray(network.scores)
+    r = list(route)
+    improved = 0
+    n = len(r)
+    width = max(2, int(round(span * (n - 1))))
+    step = max(1, width // 2)
+    starts = list(range(0, max(n - 1 - width, 0) + 1, step))
+    if starts[-1] + width < n - 1:
+        starts.append(n - 1 - width)
+    for i in starts:
+        n = len(r)
+        j = min(i + width, n - 1)
+        if j - i < 2:
+            continue
+        a = np.asarray(r)
+        seg = a[i : j + 1]
+        t_route = float(T[a[:-1], a[1:]].sum())
+        t_seg = float(T[seg[:-1], seg[1:]].sum())
+        w_seg = float(W[seg[:-1], seg[1:]].sum() + s[seg].sum())
+        found = best_path(
+            network,
+            r[i],
+            r[j],
+            network.budget - t_route + t_seg,
+            forbidden=r[:i] + r[j + 1 :],
+            incumbent=w_seg + 1e-9,
+            config=config,
+        )
+        if found.path is None:
+            continue
+        cand = r[:i] + list(found.path) + r[j + 1 :]
+        c = np.asarray(cand)
+        if len(set(cand)) == len(cand) and float(T[c[:-1], c[1:]].sum()) <= network.budget * (
+            1 + 1e-12
+        ):
+            r = cand
+            improved += 1
+    return tuple(r), improved

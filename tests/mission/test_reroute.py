@@ -1,0 +1,81 @@
+"""Re-routing by bidirectional labelling: valid paths, exact when uncapped, never worse."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.mission import check_route, check_structure, decode, route_metrics
+from armpa_opt.mission.reroute import RerouteConfig, best_path, reoptimise_windows
+from armpa_opt.mission.solvers import get_solver
+
+from .conftest import small_network
+
+UNCAPPED = RerouteConfig(buckets=1, per_bucket=10**4, max_labels=10**8)
+
+
+@pytest.mark.parametrize(("seed", "k", "frac"), [(1, 10, 0.3), (2, 12, 0.2), (5, 16, 0.25)])
+def test_uncapped_labelling_is_exact(seed, k, frac):
+    net = small_network(seed, k, frac=frac)
+    opt = get_solver("milp-cpsat").solve(net)
+    res = best_path(net, net.start, net.end, net.budget, config=UNCAPPED)
+    assert res.exact
+    assert check_route(net, res.path) == []
+    assert res.weight == pytest.approx(opt.objective, rel=1e-9)
+    assert route_metrics(net, res.path)["weight"] == pytest.approx(res.weight)
+
+
+def test_nothing_beats_the_optimum():
+    net = small_network(2, 12, frac=0.2)
+    opt = get_solver("milp-cpsat").solve(net)
+    res = best_path(net, net.start, net.end, net.budget, incumbent=opt.objective + 1e-6)
+    assert res.path is None and res.weight == pytest.approx(opt.objective + 1e-6)
+
+
+@st.composite
+def networks(draw):
+    seed = draw(st.integers(0, 10_000))
+    k = draw(st.integers(6, 30))
+    frac = draw(st.sampled_from([0.1, 0.2, 0.35]))
+    return small_network(seed, k, frac=frac)
+
+
+@settings(max_examples=30, deadline=None)
+@given(net=networks(), data=st.data())
+def test_paths_are_simple_within_budget_and_avoid_forbidden_nodes(net, data):
+    nodes = [n for n in range(net.n_nodes) if n not in (net.start, net.end)]
+    forbidden = data.draw(st.lists(st.sampled_from(nodes), max_size=3, unique=True))
+    cfg = RerouteConfig(buckets=data.draw(st.integers(1, 16)), per_bucket=2)
+    res = best_path(net, net.start, net.end, net.budget, forbidden=forbidden, config=cfg)
+    if res.path is None:
+        return
+    assert check_structure(net, res.path) == []
+    m = route_metrics(net, res.path)
+    assert m["feasible"] and m["weight"] == pytest.approx(res.weight)
+    assert not set(forbidden) & set(res.path)
+
+
+@settings(max_examples=30, deadline=None)
+@given(net=networks(), seed=st.integers(0, 10_000))
+def test_windows_keep_routes_valid_and_never_worse(net, seed):
+    keys = np.random.default_rng(seed).uniform(-100, 100, net.n_nodes)
+    start = tuple(decode(net, keys))
+    before = route_metrics(net, start)
+    if not before["feasible"]:
+        return
+    route, n = reoptimise_windows(net, start, config=RerouteConfig(buckets=8, per_bucket=2))
+    after = route_metrics(net, route)
+    assert check_route(net, route) == []
+    assert after["weight"] >= before["weight"] - 1e-9
+    if n == 0:
+        assert route == start
+    else:
+        assert after["weight"] > before["weight"]
+
+
+def test_bad_settings_name_the_field():
+    with pytest.raises(ConfigError, match="buckets"):
+        RerouteConfig(buckets=0)
+    with pytest.raises(ConfigError, match="per_bucket"):
+        RerouteConfig(per_bucket=1.5)
