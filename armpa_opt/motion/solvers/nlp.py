@@ -156,7 +156,8 @@ def _speed_terms(problem: LegProblem, vmin: float, c, d, ds):
     Finite everywhere: the crab root is taken of a smoothed ``max(disc, 0)`` and the
     time of a smoothed ``max(v_g, vmin/2)``, so points where the current beats the
     vehicle give large but finite times (the constraints ``disc ≥ vmin²`` and
-    ``v_g ≥ vmin`` keep the solution where the smoothing is below 1e-6 relative).
+    ``v_g ≥ vmin`` keep the solution where the smoothing adds at most 5e-5 relative,
+    at the bounds themselves, and ~3e-7 at ``v_g ≈ |υ|``).
     """
     from armpa_opt.motion.solvers.casadi_model import smooth_max
 
@@ -170,25 +171,31 @@ def _speed_terms(problem: LegProblem, vmin: float, c, d, ds):
     return vg, disc, ds / smooth_max(vg, 0.5 * vmin, 1e-2 * vmin)
 
 
-def _march(problem: LegProblem, vmin: float, fields: list, switches: list, D, ds):
-    """``(vg, disc, dt, cx, cy)`` per segment; with snapshot switches, marched in time."""
+def _march(problem: LegProblem, vmin: float, C, switches: list, D, ds):
+    """``(vg, disc, dt, cx, cy)`` per segment; with snapshot switches, marched in time.
+
+    ``C`` holds the current of each snapshot at the segment midpoints
+    (``3·n_snap × (m−1)``). The march is one step function accumulated over the
+    segments (``mapaccum``): the current of a segment is the one in force when
+    it is entered.
+    """
     import casadi as ca
 
     from armpa_opt.motion.solvers.casadi_model import blend
 
     d = (D[:, 0], D[:, 1], D[:, 2])
     if not switches:
-        c = fields[0]
+        c = tuple(C[i, :].T for i in range(3))
         vg, disc, dt = _speed_terms(problem, vmin, c, d, ds)
         return vg, disc, dt, c[0], c[1]
-    # the current of a segment is the one in force when it is entered
-    t, out = problem.t0, []
-    for k in range(ds.shape[0]):
-        ck = blend(fields, switches, t, k)
-        vg_k, disc_k, dt_k = _speed_terms(problem, vmin, ck, [e[k] for e in d], ds[k])
-        out.append((vg_k, disc_k, dt_k, ck[0], ck[1]))
-        t = t + dt_k
-    return tuple(ca.vertcat(*col) for col in zip(*out, strict=True))
+    t, ds_k = ca.SX.sym("t"), ca.SX.sym("ds")
+    d_k, c_k = ca.SX.sym("d", 3), ca.SX.sym("c", C.shape[0])
+    fields = [tuple(c_k[3 * j + i] for i in range(3)) for j in range(C.shape[0] // 3)]
+    cb = blend(fields, switches, t)
+    vg, disc, dt = _speed_terms(problem, vmin, cb, [d_k[0], d_k[1], d_k[2]], ds_k)
+    step = ca.Function("step", [t, ds_k, d_k, c_k], [t + dt, vg, disc, dt, cb[0], cb[1]])
+    out = step.mapaccum("march", ds.shape[0])(problem.t0, ds.T, D.T, C)
+    return tuple(o.T for o in out[1:])
 
 
 def _clearance_constraints(problem: LegProblem, cfg: NLPConfig, P, dt, g: _Constraints) -> None:
@@ -231,9 +238,8 @@ def _leg_body(problem: LegProblem, cfg: NLPConfig, n_snap: int, switches: list[f
     D = P[1:, :] - P[:-1, :]
     dx, dy = D[:, 0], D[:, 1]
     ds = ca.sqrt(dx**2 + dy**2 + D[:, 2] ** 2 + 1e-8)
-    fields = [tuple(C[3 * j + i, :].T for i in range(3)) for j in range(n_snap)]
     vmin = cfg.min_speed_fraction * problem.speed
-    vg, disc, dt, cx, cy = _march(problem, vmin, fields, switches, D, ds)
+    vg, disc, dt, cx, cy = _march(problem, vmin, C, switches, D, ds)
     g = _Constraints()
     if problem.kinematics == "crab":
         g.add(disc, vmin**2, math.inf)  # the crab angle exists
