@@ -20,7 +20,7 @@ class Stream(IntEnum):
     MISSION = 0
     """The mission planner's seed of the index-th mission plan."""
     FLIGHT = 1
-    """Sensing noise and re-plan seeds while the index-th leg is flown."""
+    """Sonar and HADCP noise and re-plan seeds while the index-th leg is flown."""
     OBSTACLES = 2
     """The true obstacles met on the index-th leg."""
     SENSING = 3

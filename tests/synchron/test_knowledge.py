@@ -162,3 +162,31 @@ def test_planning_time_advances_the_clock_only_when_on(on):
     else:
         assert res.planning_wait == 0
         assert res.route_time == pytest.approx(flown, rel=1e-9)
+
+
+def test_leg_motion_cost_is_the_flown_paths():
+    # the switched-on current makes the flight slower than the plan made on still water
+    world = with_current(SwitchOn())
+    res = harness(world, one_leg(), motion="de", planning_time_in_clock=False).run(seed=4)
+    leg = res.legs[0]
+    penalties = leg.motion_cost - leg.path_time
+    assert penalties >= 0 and leg.motion_cost > leg.planned_cost
+    assert set(leg.violations) >= {"pitch", "ground_speed", "obstacle"}
+
+
+def test_loop_factor_of_the_study_task_overrides_and_validates():
+    from armpa_opt.core.errors import ConfigError
+    from armpa_opt.studies.tasks.loop import _loop_overrides, _with_loop
+    from armpa_opt.synchron.settings import LoopSection
+
+    assert _loop_overrides("default") == {}
+    parsed = _loop_overrides("edge_times=still_water; planning_time_in_clock=false; "
+                             "update_period=120")
+    assert parsed == {"edge_times": "still_water", "planning_time_in_clock": False,
+                      "update_period": 120.0}
+    loop = _with_loop(LoopSection(), parsed)
+    assert loop.edge_times == "still_water" and not loop.planning_time_in_clock
+    with pytest.raises(ConfigError, match="unknown"):
+        _with_loop(LoopSection(), {"nope": 1.0})
+    with pytest.raises(ConfigError):
+        _with_loop(LoopSection(), {"current_knowledge": "psychic"})
