@@ -138,26 +138,6 @@ def _build_neighbours(network: OperationNetwork) -> list[list[tuple[int, float, 
     return out
 
 
-def _dominated(
-    node_cells: dict[int, list[int]],
-    bucket: int,
-    t: float,
-    w: float,
-    mask: int,
-    lt: list[float],
-    lw: list[float],
-    lm: list[int],
-) -> bool:
-    """Some kept label has t' <= t, w' >= w and M' a subset of M (later buckets are slower)."""
-    for b, ids in node_cells.items():
-        if b > bucket:
-            continue
-        for j in ids:
-            if lw[j] >= w and lt[j] <= t and not lm[j] & ~mask:
-                return True
-    return False
-
-
 def _label_setting(
     nbrs: list[list[tuple[int, float, float]]],
     origin: int,
@@ -172,49 +152,52 @@ def _label_setting(
     lab = _Labels()
     lab.add(0.0, w0, origin, -1, forbid | (1 << origin))
     k = len(nbrs)
-    cells: list[dict[int, list[int]]] = [{} for _ in range(k)]
-    cells[origin][0] = [0]
+    # kept labels per node as (t, w, mask, id), and per (node, bucket) for the cap
+    kept_at: list[list[tuple[float, float, int, int]]] = [[] for _ in range(k)]
+    kept_at[origin].append((0.0, w0, lab.mask[0], 0))
+    cells: list[dict[int, list[tuple[float, float, int, int]]]] = [{} for _ in range(k)]
+    cells[origin][0] = [kept_at[origin][0]]
     scale = cfg.buckets / max(horizon, 1e-300)
+    per_bucket, max_labels = cfg.per_bucket, cfg.max_labels
     heap = [(0.0, 0)]
-    lt, lw, lm = lab.t, lab.w, lab.mask
+    dead, node_of, lw, lm = lab.dead, lab.node, lab.w, lab.mask
     while heap:
         t, i = heapq.heappop(heap)
-        if lab.dead[i]:
+        if dead[i]:
             continue
-        if len(lt) >= cfg.max_labels:
+        if len(lw) >= max_labels:
             lab.capped = True
             break
         w, m = lw[i], lm[i]
-        for v, tv, wv in nbrs[lab.node[i]]:
+        for v, tv, wv in nbrs[node_of[i]]:
             if m >> v & 1:
                 continue
             nt = t + tv
             if nt > horizon or nt + to_far[v] > budget:
                 continue
             nw, nm = w + wv, m | (1 << v)
-            bucket = min(int(nt * scale), cfg.buckets)
-            node_cells = cells[v]
-            cell = node_cells.setdefault(bucket, [])
-            lightest = -1
-            if len(cell) >= cfg.per_bucket:  # the cap: keep the heaviest
+            cell = cells[v].setdefault(min(int(nt * scale), cfg.buckets), [])
+            lightest = None
+            if len(cell) >= per_bucket:  # the cap: keep the heaviest
                 lab.capped = True
-                lightest = min(cell, key=lw.__getitem__)
-                if lw[lightest] >= nw:
+                lightest = min(cell, key=lambda e: e[1])
+                if lightest[1] >= nw:
                     continue
-            if _dominated(node_cells, bucket, nt, nw, nm, lt, lw, lm):
-                continue
-            if lightest >= 0:
-                cell.remove(lightest)
-                lab.dead[lightest] = True
-            j = lab.add(nt, nw, v, i, nm)
-            cell.append(j)
-            heapq.heappush(heap, (nt, j))
-    kept: list[list[int]] = [[] for _ in range(k)]
-    for i, dead in enumerate(lab.dead):
-        if not dead:
-            kept[lab.node[i]].append(i)
-    for ids in kept:
-        ids.sort(key=lambda i: -lw[i])
+            # dominance: t' <= t, w' >= w and M' a subset of M
+            for ot, ow, om, _ in kept_at[v]:
+                if ow >= nw and ot <= nt and not om & ~nm:
+                    break
+            else:
+                if lightest is not None:
+                    cell.remove(lightest)
+                    kept_at[v].remove(lightest)
+                    dead[lightest[3]] = True
+                j = lab.add(nt, nw, v, i, nm)
+                entry = (nt, nw, nm, j)
+                cell.append(entry)
+                kept_at[v].append(entry)
+                heapq.heappush(heap, (nt, j))
+    kept = [sorted((e[3] for e in at), key=lambda i: -lw[i]) for at in kept_at]
     return lab, kept
 
 
