@@ -25,7 +25,7 @@ finer than both the map's cells and the smallest true obstacle.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -40,7 +40,7 @@ from armpa_opt.motion.replan import LegExecution, ReplanEvent, remaining_points,
 from armpa_opt.synchron.forecast import CurrentKnowledge
 from armpa_opt.world.obstacles import ObstacleSet
 
-__all__ = ["LegFlight", "dense_clearances", "fly"]
+__all__ = ["LegFlight", "dense_clearances", "fly", "joined", "standing"]
 
 STOP_DISTANCE = 100.0
 """No re-planning closer than this to the goal (m)."""
@@ -258,3 +258,40 @@ def executed_cost(
     # the time is the flown one (a vehicle stopped by the current has no march time)
     cost = float(ev.cost[0] - ev.base[0]) + ex.path_time
     return cost, viol
+
+
+def joined(out: LegExecution, back: LegExecution) -> LegExecution:
+    """A failed leg's flight out followed by its flight back."""
+    return replace(
+        out,
+        trajectory=np.vstack([out.trajectory, back.trajectory[1:]]),
+        times=np.concatenate([out.times, back.times[1:]]),
+        path_time=out.path_time + back.path_time,
+        reached=False,
+        events=out.events + back.events,
+        plans=out.plans + back.plans,
+        collision_free=out.collision_free and back.collision_free,
+        min_clearance_coast=min(out.min_clearance_coast, back.min_clearance_coast),
+        min_clearance_obstacles=min(out.min_clearance_obstacles, back.min_clearance_obstacles),
+        cpu_time=out.cpu_time + back.cpu_time,
+        evaluations=out.evaluations + back.evaluations,
+    )
+
+
+def standing(position: np.ndarray, t: float, truth: ObstacleSet) -> LegExecution:
+    """The flight of a leg that could not even be planned: the vehicle stays where it is."""
+    return LegExecution(
+        trajectory=np.vstack([position, position]),
+        times=np.array([t, t]),
+        path_time=0.0,
+        reached=False,
+        events=(),
+        plans=(),
+        initial=None,
+        collision_free=True,
+        min_clearance_coast=math.inf,
+        min_clearance_obstacles=math.inf,
+        truth=truth,
+        cpu_time=0.0,
+        evaluations=0,
+    )

@@ -46,11 +46,7 @@ import numpy as np
 
 from armpa_opt.core.errors import ArmpaError, ConfigError
 from armpa_opt.core.result import SolveResult
-from armpa_opt.mission.edgetimes import (
-    TimedNetwork,
-    current_travel_times,
-    still_water_travel_times,
-)
+from armpa_opt.mission.edgetimes import TimedNetwork
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers import REGISTRY as MISSION_REGISTRY
@@ -58,6 +54,7 @@ from armpa_opt.motion.replan import LegExecution
 from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
 from armpa_opt.synchron.cost import total_cost, with_plan_costs
 from armpa_opt.synchron.events import Event, EventKind
+from armpa_opt.synchron.flight import joined, standing
 from armpa_opt.synchron.forecast import CurrentKnowledge, Hadcp
 from armpa_opt.synchron.legs import (
     Leg,
@@ -71,13 +68,11 @@ from armpa_opt.synchron.result import MissionResult, PlanRecord
 from armpa_opt.synchron.seeds import SeedStreams, Stream
 from armpa_opt.synchron.settings import SynchronConfig
 from armpa_opt.synchron.state import MissionState
+from armpa_opt.synchron.timing import timed_network
 from armpa_opt.world.world import World
 
 __all__ = ["Synchron", "SynchronConfig"]
 
-DETOUR_ALLOWANCE = 0.25
-"""How much longer than its straight edge a leg's path may be (obstacles, spline bends):
-with the forecast's spread of edge slowdowns it bounds the observed-speed factor."""
 
 
 class Synchron:
@@ -270,20 +265,7 @@ class Synchron:
                 failed = ", ".join(f"{i}->{j}" for i, j in state.blocked)
                 state.message = f"leg {failed} failed; {exc}" if failed else str(exc)
             return None
-        speed = net0.speed
-        still = still_water_travel_times(net, speed)
-        # t_ij of the current the planners know, along the straight edge (crab model)
-        knowledge.update(state.time)
-        known = current_travel_times(net, knowledge.field, state.time, speed, cfg.kinematics)
-        model = known if cfg.edge_times == "current" else still
-        # the observed-speed factor may only stretch the model's times as far as the
-        # forecast can explain: the spread of its edge slowdowns, plus a detour allowance
-        ratio = known / model
-        low = max(float(ratio.min()) / (1.0 + DETOUR_ALLOWANCE), 0.5)
-        high = min(float(ratio.max()) * (1.0 + DETOUR_ALLOWANCE), 3.0)
-        state.kappa = state.slowdown(cfg.adapt_speed, low, max(high, low))
-        net = TimedNetwork(net, model * state.kappa)
-        return net
+        return timed_network(net, state, knowledge, cfg)
 
     def _solve_mission(
         self,
@@ -457,11 +439,12 @@ class Synchron:
             back = ret is not None and ret.reached
             if ret is not None:
                 state.cpu_motion += ret.cpu_time
-                flight = _joined(ex, ret)
+                flight = joined(ex, ret)
         if not back:
             state.message = f"leg {leg.i}->{leg.j} failed ({reason}); {why}"
         if flight is None:
-            flight = _standing(leg, depart, planner)
+            truth = planner.truth(leg.index, leg.start, leg.goal, leg.start_time)
+            flight = standing(leg.start, depart, truth)
         cost, viol = flown_cost(planner, leg.start, leg.goal, depart, flight)
         record = leg_record(leg, flight, wait=wait, cost=cost, violations=viol, failure=reason)
         state.abort(record, back)
@@ -572,40 +555,3 @@ def _emit_arrival(state: MissionState, leg: Leg, t_arrive: float) -> None:
     if leg.has_task:
         detail = {"edge": [leg.i, leg.j], "duration": leg.task_time, "weight": leg.weight}
         state.emit(Event(t_arrive + leg.task_time, EventKind.TASK_DONE, leg.j, detail))
-
-
-def _joined(out: LegExecution, back: LegExecution) -> LegExecution:
-    """A failed leg's flight out followed by its flight back."""
-    return replace(
-        out,
-        trajectory=np.vstack([out.trajectory, back.trajectory[1:]]),
-        times=np.concatenate([out.times, back.times[1:]]),
-        path_time=out.path_time + back.path_time,
-        reached=False,
-        events=out.events + back.events,
-        plans=out.plans + back.plans,
-        collision_free=out.collision_free and back.collision_free,
-        min_clearance_coast=min(out.min_clearance_coast, back.min_clearance_coast),
-        min_clearance_obstacles=min(out.min_clearance_obstacles, back.min_clearance_obstacles),
-        cpu_time=out.cpu_time + back.cpu_time,
-        evaluations=out.evaluations + back.evaluations,
-    )
-
-
-def _standing(leg: Leg, t: float, planner: LegPlanner) -> LegExecution:
-    """The flight of a leg that could not even be planned: the vehicle stays at ``i``."""
-    return LegExecution(
-        trajectory=np.vstack([leg.start, leg.start]),
-        times=np.array([t, t]),
-        path_time=0.0,
-        reached=False,
-        events=(),
-        plans=(),
-        initial=None,
-        collision_free=True,
-        min_clearance_coast=math.inf,
-        min_clearance_obstacles=math.inf,
-        truth=planner.truth(leg.index, leg.start, leg.goal, leg.start_time),
-        cpu_time=0.0,
-        evaluations=0,
-    )
