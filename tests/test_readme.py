@@ -51,7 +51,12 @@ def user_folder(tmp_path_factory):
     return tmp_path_factory.mktemp("readme")
 
 
-@pytest.mark.parametrize("command", COMMANDS, ids=[c[:60] for c in COMMANDS])
+# whole missions are long: they run with the slow tests
+CASES = [pytest.param(c, id=c[:60], marks=[pytest.mark.slow] if c.startswith("armpa run") else [])
+         for c in COMMANDS]
+
+
+@pytest.mark.parametrize("command", CASES)
 def test_readme_command_runs(command, user_folder):
     tmp_path = user_folder
     args = shlex.split(command)[1:]
@@ -77,3 +82,10 @@ def test_readme_python_snippet_runs(snippet, tmp_path):
                           text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip()
+
+
+def test_ci_runs_the_readme_test_command():
+    lines = [ln.strip() for b in _blocks("bash") for ln in b.splitlines()]
+    test_cmd = next(ln for ln in lines if ln.startswith("pip install") and "pytest" in ln)
+    ci = (README.parent / ".ci" / "run").read_text(encoding="utf-8")
+    assert test_cmd in ci.splitlines()
