@@ -180,7 +180,9 @@ SMALL_MISSION = {
         "mission_options": {"pop_size": 10, "iterations": 10},
         "motion_options": {"pop_size": 10, "iterations": 10},
     },
-    "loop": {"replan_iterations": 5},
+    # measured planning time in the clock makes times machine-dependent; off, a seed
+    # fixes every number
+    "loop": {"replan_iterations": 5, "planning_time_in_clock": False},
 }
 
 
@@ -194,7 +196,7 @@ def test_run_mission_matches_the_harness_and_draws_fig_7_8(tmp_path):
     _, _, harness = build_mission(ArmpaConfig.model_validate(SMALL_MISSION), seed=1)
     reference = harness.run(seed=1)
     assert result.route == reference.route
-    assert result.route_time == pytest.approx(reference.route_time)
+    assert result.route_time == reference.route_time
     assert len(events) == len(result.events) > 0
     assert (tmp_path / "fig.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
