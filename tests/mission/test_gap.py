@@ -20,14 +20,16 @@ CORPUS = [Instance(c.name, c.group, c.network, c.optimum) for c in load_corpus()
 MEASURED = {
     "de": (0.0509, 0.669),
     "pso": (0.0835, 0.666),
-    "bbo": (0.0879, 0.669),
-    "de-ls": (0.0219, 0.253),
-    "pso-ls": (0.0250, 0.328),
-    "bbo-ls": (0.0224, 0.250),
-    "nsga2": (0.0829, 0.307),
-    "nsga3": (0.1265, 0.669),
+    "bbo": (0.0878, 0.669),
+    "de-ls": (0.0021, 0.019),
+    "pso-ls": (0.0004, 0.006),
+    "bbo-ls": (0.0009, 0.011),
+    "nsga2": (0.0407, 0.255),
+    "nsga3": (0.0588, 0.669),
     "cpsat-anytime": (0.0, 0.0),
 }
+# the target for the memetic variants: mean <= 1 %, worst <= 5 %
+MEMETIC_TARGET = (0.01, 0.05)
 MEAN_MARGIN, WORST_MARGIN = 0.005, 0.02
 QUICK = ["de", "de-ls"]
 _RUNS: dict = {}
@@ -45,6 +47,8 @@ def _check(name):
     assert g.min() >= -1e-9  # nobody beats a proven optimum
     assert g.mean() <= mean + MEAN_MARGIN, f"{name}: mean gap {g.mean():.2%}"
     assert g.max() <= worst + WORST_MARGIN, f"{name}: worst gap {g.max():.2%}"
+    if name.endswith("-ls"):
+        assert g.mean() <= MEMETIC_TARGET[0] and g.max() <= MEMETIC_TARGET[1]
 
 
 @pytest.mark.parametrize("name", QUICK)
@@ -60,4 +64,5 @@ def test_gap(name):
 
 def test_local_search_closes_most_of_the_gap():
     plain, memetic = gaps("de"), gaps("de-ls")
-    assert memetic.mean() < 0.5 * plain.mean()
+    assert memetic.mean() < 0.1 * plain.mean()
+    assert (memetic <= plain + 1e-9).mean() >= 0.9  # rarely worse than the plain run

@@ -96,3 +96,20 @@ def test_anytime_settings():
         get_solver("cpsat-anytime", heuristic="cpsat-anytime")
     with pytest.raises(ConfigError, match="time_limit"):
         get_solver("cpsat-anytime", time_limit=0.0)
+
+
+def test_anytime_keeps_the_heuristic_route_when_cpsat_finds_none(monkeypatch):
+    from armpa_opt.mission.solvers import cpsat
+    from armpa_opt.mission.solvers.base import route_result
+
+    def no_route(self, problem, **kwargs):
+        return route_result(
+            "milp-cpsat", MissionProblem(problem.network), None, status=Status.TIME_LIMIT
+        )
+
+    monkeypatch.setattr(cpsat.CPSATSolver, "solve", no_route)
+    net = small_network(4, 20, frac=0.2)
+    res = get_solver("cpsat-anytime", iterations=10).solve(net, seed=0, time_limit=2.0)
+    assert res.status is Status.TIME_LIMIT
+    assert res.objective == pytest.approx(res.extra["heuristic_objective"])
+    assert res.metrics["feasible"]

@@ -80,7 +80,7 @@ class AnytimeCPSAT(MissionSolver):
         overrides = {"iterations": cfg.iterations} if heuristic.stochastic else {}
         first = heuristic(**overrides).solve(problem, seed=seed, time_limit=limit)
         hints = problem.hints
-        if first.status.has_solution:
+        if _has_route(first):
             hints = (tuple(first.solution), *hints)
         left = max(limit - timer.elapsed(), 0.1)
         from armpa_opt.mission.solvers.cpsat import CPSATSolver
@@ -88,11 +88,16 @@ class AnytimeCPSAT(MissionSolver):
         exact = CPSATSolver(num_workers=cfg.num_workers).solve(
             MissionProblem(net, hints=hints), seed=seed, time_limit=left
         )
-        candidates = [r for r in (exact, first) if r.status.has_solution]
+        # a time-limited CP-SAT run may stop before its first route (TIME_LIMIT, no route)
+        candidates = [r for r in (exact, first) if _has_route(r)]
         if not candidates:
             return route_result(self.name, problem, None, status=exact.status)
         best = max(candidates, key=lambda r: r.objective)
-        proven = exact.status is Status.OPTIMAL and best.objective >= exact.objective - 1e-9
+        proven = (
+            exact.status is Status.OPTIMAL
+            and _has_route(exact)
+            and best.objective >= exact.objective - 1e-9
+        )
         status = Status.OPTIMAL if proven else exact.status
         if not status.has_solution:
             status = Status.TIME_LIMIT
@@ -112,3 +117,12 @@ class AnytimeCPSAT(MissionSolver):
                 "cpsat_status": exact.status.value,
             },
         )
+
+
+def _has_route(result: SolveResult) -> bool:
+    """The result carries a route with a finite objective."""
+    return (
+        result.status.has_solution
+        and result.solution is not None
+        and math.isfinite(result.objective)
+    )
