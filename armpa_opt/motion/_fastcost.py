@@ -106,6 +106,56 @@ def sample_path(x, basis, start, goal, out):
 
 
 @K.jit
+def _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor):
+    """(6-11, 6-12) surge, ground speed and feasibility of the crab or book model."""
+    along = cu * tx + cv * ty + cw * tz
+    cross2 = max(cu * cu + cv * cv + cw * cw - along * along, 0.0)
+    if crab:
+        disc = speed * speed - cross2
+        surge = math.sqrt(max(disc, 0.0))
+        vg = along + surge
+        return surge, vg, disc > 0.0 and vg > floor
+    vg = speed + along
+    return speed, vg, vg > floor
+
+
+@K.jit
+def _yaw_violation(heading, dt, m, yaw_max):
+    """(6-10) summed excess of the yaw rate at the interior samples."""
+    v_yaw = 0.0
+    for k in range(m - 2):
+        # heading change wrapped to (-π, π] (numpy: angle(exp(i·Δψ)))
+        dpsi = heading[k + 1] - heading[k]
+        if dpsi > math.pi:
+            dpsi -= 2.0 * math.pi
+        elif dpsi <= -math.pi:
+            dpsi += 2.0 * math.pi
+        node = max(0.5 * (dt[k + 1] + dt[k]), 1e-9)
+        v_yaw += max(abs(dpsi / node) - yaw_max, 0.0)
+    return v_yaw
+
+
+@K.jit
+def _coast_excess(x, y, has_grid, clr, ox, oy, res, xmin, xmax, ymin, ymax, margin):
+    """Shortfall of the coast clearance from its margin at one sample (0 without a map)."""
+    if not has_grid:
+        return 0.0
+    c_clr = K.grid_clearance_point(x, y, clr, ox, oy, res, xmin, xmax, ymin, ymax)
+    return max(margin - c_clr, 0.0)
+
+
+@K.jit
+def _obstacle_excess(x, y, z, t, n_times, o_times, o_centres, o_radius, o_growth, o_t0,
+                     margin):
+    """Shortfall of the obstacle clearance at time ``t`` from its margin (0 without any)."""
+    if n_times.shape[0] == 0:
+        return 0.0
+    o_clr = K.obstacle_clearance_point(x, y, z, t, n_times, o_times, o_centres, o_radius,
+                                       o_growth, o_t0)
+    return max(margin - o_clr, 0.0)
+
+
+@K.jit
 def _cost_kernel(X, basis, start, goal, t0, speed, crab, floor, mode, cpre,
                  depths, cx, cy, g2pi, inv_ell2, wfac, period,
                  n_times, o_times, o_centres, o_radius, o_growth, o_t0,
@@ -123,30 +173,16 @@ def _cost_kernel(X, basis, start, goal, t0, speed, crab, floor, mode, cpre,
     dt = np.empty(m - 1)
     for q in range(pop):
         sample_path(X[q], basis, start, goal, pts[0])
-        p = 0
-        cum = 0.0
-        t_k = t0
-        length = 0.0
-        v_surge = 0.0
-        v_sway = 0.0
-        v_ground = 0.0
-        v_depth = 0.0
-        v_coast = 0.0
-        v_obs = 0.0
-        v_pitch = 0.0
+        p, cum, t_k, length = 0, 0.0, t0, 0.0
+        v_surge = v_sway = v_ground = v_depth = v_coast = v_obs = v_pitch = 0.0
         for k in range(m):
-            x = pts[p, k, 0]
-            y = pts[p, k, 1]
-            z = pts[p, k, 2]
+            x, y, z = pts[p, k, 0], pts[p, k, 1], pts[p, k, 2]
             # (6-14) depth window, coast and obstacle clearance of sample k at time t_k
             v_depth += max(depth_min - z, 0.0) + max(z - depth_max, 0.0)
-            if has_grid:
-                c_clr = K.grid_clearance_point(x, y, clr, ox, oy, res, xmin, xmax, ymin, ymax)
-                v_coast += max(coast_margin - c_clr, 0.0)
-            if n_times.shape[0] > 0:
-                o_clr = K.obstacle_clearance_point(x, y, z, t_k, n_times, o_times, o_centres,
-                                                   o_radius, o_growth, o_t0)
-                v_obs += max(obstacle_margin - o_clr, 0.0)
+            v_coast += _coast_excess(x, y, has_grid, clr, ox, oy, res, xmin, xmax, ymin, ymax,
+                                     coast_margin)
+            v_obs += _obstacle_excess(x, y, z, t_k, n_times, o_times, o_centres, o_radius,
+                                      o_growth, o_t0, obstacle_margin)
             if k == m - 1:
                 break
             dx = pts[p, k + 1, 0] - x
@@ -154,9 +190,7 @@ def _cost_kernel(X, basis, start, goal, t0, speed, crab, floor, mode, cpre,
             dz = pts[p, k + 1, 2] - z
             ds = math.sqrt(dx * dx + dy * dy + dz * dz)
             inv = max(ds, 1e-12)
-            tx = dx / inv
-            ty = dy / inv
-            tz = dz / inv
+            tx, ty, tz = dx / inv, dy / inv, dz / inv
             if mode == 1:
                 # snapshot in force when the segment is entered, field at its midpoint
                 ks = min(max(math.floor(t_k / period), 0.0), n_snap - 1.0)
@@ -165,25 +199,10 @@ def _cost_kernel(X, basis, start, goal, t0, speed, crab, floor, mode, cpre,
                     0.5 * (pts[p, k + 1, 2] + z), int(ks), depths, cx, cy, g2pi, inv_ell2,
                     wfac)
             elif mode == 2:
-                cu = 0.0
-                cv = 0.0
-                cw = 0.0
+                cu, cv, cw = 0.0, 0.0, 0.0
             else:
-                cu = cpre[q, k, 0]
-                cv = cpre[q, k, 1]
-                cw = cpre[q, k, 2]
-            # (6-11, 6-12) ground speed of the crab or book model
-            along = cu * tx + cv * ty + cw * tz
-            cross2 = max(cu * cu + cv * cv + cw * cw - along * along, 0.0)
-            if crab:
-                disc = speed * speed - cross2
-                surge = math.sqrt(max(disc, 0.0))
-                vg = along + surge
-                ok = disc > 0.0 and vg > floor
-            else:
-                surge = speed
-                vg = speed + along
-                ok = vg > floor
+                cu, cv, cw = cpre[q, k, 0], cpre[q, k, 1], cpre[q, k, 2]
+            surge, vg, ok = _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor)
             step = max(vg, floor) if ok else floor
             # (6-13) t_{k+1} = t_k + ds / v_g
             cum += ds / step
@@ -201,29 +220,13 @@ def _cost_kernel(X, basis, start, goal, t0, speed, crab, floor, mode, cpre,
             pitch = math.atan2(-dz, math.sqrt(dx * dx + dy * dy))
             v_pitch += max(abs(pitch) - pitch_max, 0.0)
             heading[k] = math.atan2(dy, dx)
-        # (6-10) yaw rate at interior samples
-        v_yaw = 0.0
-        for k in range(m - 2):
-            # heading change wrapped to (-π, π] (numpy: angle(exp(i·Δψ)))
-            dpsi = heading[k + 1] - heading[k]
-            if dpsi > math.pi:
-                dpsi -= 2.0 * math.pi
-            elif dpsi <= -math.pi:
-                dpsi += 2.0 * math.pi
-            node = max(0.5 * (dt[k + 1] + dt[k]), 1e-9)
-            v_yaw += max(abs(dpsi / node) - yaw_max, 0.0)
+        v_yaw = _yaw_violation(heading, dt, m, yaw_max)
         nseg = m - 1.0
-        viol0 = v_depth / m
-        viol1 = v_surge / nseg
-        viol2 = v_sway / nseg
         viol3 = v_yaw / (m - 2.0) if m > 2 else 0.0
-        viol4 = v_coast / m
-        viol5 = v_obs / m
-        viol6 = v_ground / nseg
-        viol7 = v_pitch / nseg
-        penalty = (0.0 + weights[0] * viol0 + weights[1] * viol1 + weights[2] * viol2
-                   + weights[3] * viol3 + weights[4] * viol4 + weights[5] * viol5
-                   + weights[6] * viol6 + weights[7] * viol7)
+        penalty = (0.0 + weights[0] * (v_depth / m) + weights[1] * (v_surge / nseg)
+                   + weights[2] * (v_sway / nseg) + weights[3] * viol3
+                   + weights[4] * (v_coast / m) + weights[5] * (v_obs / m)
+                   + weights[6] * (v_ground / nseg) + weights[7] * (v_pitch / nseg))
         base = (t_k - t0) if objective_time else length
         c = base + reference * penalty
         out[q] = c if math.isfinite(c) else np.inf

@@ -130,6 +130,25 @@ def _clear(problem: LegProblem, points: np.ndarray) -> bool:
     return bool(ev.coast_clearance.min() >= 0 and ev.obstacle_clearance.min() >= 0)
 
 
+@dataclass
+class _Flown:
+    """The running state of one leg's flight."""
+
+    path: Path
+    plans: list
+    traj: list
+    times: list
+    events: list
+    pos: np.ndarray
+    t: float
+    n_sensed: int
+    cpu: float
+    evals: int
+    reached: bool = False
+    failure: str = ""
+    stalls: int = 0
+
+
 def fly(
     flight: LegFlight,
     start: np.ndarray,
@@ -144,94 +163,118 @@ def fly(
     Returns:
         The flight; ``info["failure"]`` says why a leg that did not reach ``goal`` ended.
     """
-    world, know = flight.world, flight.knowledge
-    speed, model = world.vehicle.speed, flight.problem_options.get("kinematics", "crab")
     a, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    path: Path = initial.solution
-    plans, traj, times = [path], [a.copy()], [float(t0)]
-    events = [ReplanEvent(t0, tuple(a), "initial", True, math.nan, float(initial.objective),
-                          initial.stats.evaluations, initial.stats.cpu_time,
-                          initial.status.value)]
-    pos, t = a.copy(), float(t0)
-    n_sensed = len(world.sonar.sense(truth, a, t0, rng))
-    cpu, evals = initial.stats.cpu_time, initial.stats.evaluations
-    reached, failure, stalls = False, "", 0
+    st = _Flown(
+        path=initial.solution, plans=[initial.solution], traj=[a.copy()], times=[float(t0)],
+        events=[ReplanEvent(t0, tuple(a), "initial", True, math.nan, float(initial.objective),
+                            initial.stats.evaluations, initial.stats.cpu_time,
+                            initial.status.value)],
+        pos=a.copy(), t=float(t0), n_sensed=len(flight.world.sonar.sense(truth, a, t0, rng)),
+        cpu=initial.stats.cpu_time, evals=initial.stats.evaluations,
+    )
     for _ in range(MAX_STEPS):
-        ahead = densify(remaining_points(path, pos))
-        # the vehicle follows its path in the true current
-        kin = march(ahead[None], world.current, t, speed, model)
-        tt, blocked = kin.times[0], kin.infeasible[0]
-        j = max(int(np.searchsorted(tt, t + flight.update_period, side="right")) - 1, 1)
-        j = min(j, len(ahead) - 1)
-        stuck = bool(blocked[:j].any())
-        if stuck:  # it stops where the first segment it cannot make good begins
-            j = int(np.argmax(blocked[:j]))
-        traj.extend(ahead[1 : j + 1])
-        times.extend(tt[1 : j + 1])
-        if not stuck and j == len(ahead) - 1:
-            reached = True
+        stuck, ahead, j = _fly_period(flight, st)
+        if st.reached or st.failure:
             break
-        if j > 0:
-            pos, t = ahead[j].copy(), float(tt[j])
-            stalls = 0
-        if stuck:
-            stalls += 1
-            if stalls > MAX_STALLS:
-                failure = "the current beats the vehicle on every path tried"
-                break
-        elif np.linalg.norm(b - pos) < STOP_DISTANCE:
+        if not stuck and np.linalg.norm(b - st.pos) < STOP_DISTANCE:
             continue
-        heading = ahead[min(j + 1, len(ahead) - 1)] - pos
-        reasons = ["cannot make good"] if stuck else []
-        if know.update(t):
-            reasons.append("current step")
-        if know.measure(pos, heading, t, rng) > know.threshold:
-            reasons.append("current measured")
-        sensed = world.sonar.sense(truth, pos, t, rng)
-        if len(sensed) > 0 or n_sensed > 0:
-            reasons.append("obstacle measurement")
-        if not reasons:
-            continue
-        try:
-            problem_now = flight.problem(pos, b, t, sensed)
-        except ArmpaError as exc:  # e.g. the forecast current beats the vehicle everywhere
-            events.append(ReplanEvent(t, tuple(pos), f"skipped: {exc}", False))
-            if stuck:
-                failure = f"no path can be planned from where the vehicle is stuck: {exc}"
-                break
-            continue
-        out = replan(problem_now, path, flight.motion, seed=int(rng.integers(2**31 - 1)),
-                     budget=flight.budget)
-        n_sensed = len(problem_now.obstacles)
-        cpu += out.result.stats.cpu_time
-        evals += out.result.stats.evaluations
-        adopted = out.adopted
-        if adopted and not bool(out.result.metrics.get("collision_free", True)):
-            # a path across what the sonar sees is never taken over a clear one
-            adopted = not _clear(problem_now, remaining_points(path, pos))
-        events.append(ReplanEvent(t, tuple(pos), " + ".join(reasons), adopted,
-                                  out.previous_cost, out.new_cost,
-                                  out.result.stats.evaluations, out.result.stats.cpu_time,
-                                  out.result.status.value))
-        if adopted:
-            path = out.path
-            plans.append(path)
-        elif stuck and not bool(out.result.metrics.get("feasible", False)):
-            failure = "no path the vehicle can make good against the current"
+        heading = ahead[min(j + 1, len(ahead) - 1)] - st.pos
+        reasons, sensed = _replan_reasons(flight, st, truth, heading, stuck, rng)
+        if reasons and _replan(flight, st, b, sensed, reasons, stuck, rng):
             break
     else:
-        failure = f"the goal was not reached within {MAX_STEPS} update periods"
-    traj_arr, times_arr = np.array(traj), np.array(times)
+        st.failure = f"the goal was not reached within {MAX_STEPS} update periods"
+    return _execution(flight.world, st, initial, truth, t0)
+
+
+def _fly_period(flight: LegFlight, st: _Flown) -> tuple[bool, np.ndarray, int]:
+    """Follow the path in the true current for one update period (or to where it is stuck)."""
+    world = flight.world
+    model = flight.problem_options.get("kinematics", "crab")
+    ahead = densify(remaining_points(st.path, st.pos))
+    kin = march(ahead[None], world.current, st.t, world.vehicle.speed, model)
+    tt, blocked = kin.times[0], kin.infeasible[0]
+    j = max(int(np.searchsorted(tt, st.t + flight.update_period, side="right")) - 1, 1)
+    j = min(j, len(ahead) - 1)
+    stuck = bool(blocked[:j].any())
+    if stuck:  # it stops where the first segment it cannot make good begins
+        j = int(np.argmax(blocked[:j]))
+    st.traj.extend(ahead[1 : j + 1])
+    st.times.extend(tt[1 : j + 1])
+    if not stuck and j == len(ahead) - 1:
+        st.reached = True
+        return stuck, ahead, j
+    if j > 0:
+        st.pos, st.t = ahead[j].copy(), float(tt[j])
+        st.stalls = 0
+    if stuck:
+        st.stalls += 1
+        if st.stalls > MAX_STALLS:
+            st.failure = "the current beats the vehicle on every path tried"
+    return stuck, ahead, j
+
+
+def _replan_reasons(flight: LegFlight, st: _Flown, truth: ObstacleSet, heading: np.ndarray,
+                    stuck: bool, rng: np.random.Generator) -> tuple[list[str], ObstacleSet]:
+    """Why the vehicle re-plans now (if at all), and what its sonar sees."""
+    know = flight.knowledge
+    reasons = ["cannot make good"] if stuck else []
+    if know.update(st.t):
+        reasons.append("current step")
+    if know.measure(st.pos, heading, st.t, rng) > know.threshold:
+        reasons.append("current measured")
+    sensed = flight.world.sonar.sense(truth, st.pos, st.t, rng)
+    if len(sensed) > 0 or st.n_sensed > 0:
+        reasons.append("obstacle measurement")
+    return reasons, sensed
+
+
+def _replan(flight: LegFlight, st: _Flown, goal: np.ndarray, sensed: ObstacleSet,
+            reasons: list[str], stuck: bool, rng: np.random.Generator) -> bool:
+    """Re-plan from where the vehicle is; ``True`` when the leg has failed."""
+    try:
+        problem_now = flight.problem(st.pos, goal, st.t, sensed)
+    except ArmpaError as exc:  # e.g. the forecast current beats the vehicle everywhere
+        st.events.append(ReplanEvent(st.t, tuple(st.pos), f"skipped: {exc}", False))
+        if stuck:
+            st.failure = f"no path can be planned from where the vehicle is stuck: {exc}"
+        return stuck
+    out = replan(problem_now, st.path, flight.motion, seed=int(rng.integers(2**31 - 1)),
+                 budget=flight.budget)
+    st.n_sensed = len(problem_now.obstacles)
+    st.cpu += out.result.stats.cpu_time
+    st.evals += out.result.stats.evaluations
+    adopted = out.adopted
+    if adopted and not bool(out.result.metrics.get("collision_free", True)):
+        # a path across what the sonar sees is never taken over a clear one
+        adopted = not _clear(problem_now, remaining_points(st.path, st.pos))
+    st.events.append(ReplanEvent(st.t, tuple(st.pos), " + ".join(reasons), adopted,
+                                 out.previous_cost, out.new_cost,
+                                 out.result.stats.evaluations, out.result.stats.cpu_time,
+                                 out.result.status.value))
+    if adopted:
+        st.path = out.path
+        st.plans.append(st.path)
+    elif stuck and not bool(out.result.metrics.get("feasible", False)):
+        st.failure = "no path the vehicle can make good against the current"
+        return True
+    return False
+
+
+def _execution(world, st: _Flown, initial: SolveResult, truth: ObstacleSet, t0: float
+               ) -> LegExecution:
+    """The flown leg as a :class:`LegExecution`, its clearances checked densely."""
+    traj_arr, times_arr = np.array(st.traj), np.array(st.times)
     if len(traj_arr) == 1:  # stuck at the start: a zero-length trajectory
         traj_arr, times_arr = np.vstack([traj_arr, traj_arr]), np.r_[times_arr, times_arr]
     clr_c, clr_o, n_dense = dense_clearances(world, truth, traj_arr, times_arr)
     return LegExecution(
         trajectory=traj_arr, times=times_arr, path_time=float(times_arr[-1] - t0),
-        reached=reached, events=tuple(events), plans=tuple(plans), initial=initial,
+        reached=st.reached, events=tuple(st.events), plans=tuple(st.plans), initial=initial,
         collision_free=bool(clr_c >= 0 and clr_o >= 0),
         min_clearance_coast=clr_c, min_clearance_obstacles=clr_o,
-        truth=truth, cpu_time=cpu, evaluations=evals,
-        info={"failure": failure, "dense_samples": n_dense, "final_position": pos.tolist()},
+        truth=truth, cpu_time=st.cpu, evaluations=st.evals,
+        info={"failure": st.failure, "dense_samples": n_dense, "final_position": st.pos.tolist()},
     )
 
 
