@@ -1,4 +1,4 @@
-"""Performance benchmark of issue 11: every row as median and IQR over seeds.
+"""Performance benchmark: every row as median and IQR over seeds.
 
 Comparisons are measured side by side in one process (A and B alternating),
 and reported as ratios. CPU times are process times (``time.process_time``);
@@ -358,7 +358,7 @@ def machine() -> dict[str, str]:
 
 
 def run_all(quick: bool = False) -> list[dict]:
-    """Every row of the issue: the full set, or a small smoke set (``quick``)."""
+    """Every benchmark row: the full set, or a small smoke set (``quick``)."""
     seeds = [1, 2] if quick else [1, 2, 3, 4, 5]
     rows: list[dict] = []
     rows += bench_path_cost(seeds[:1] if quick else seeds, reps=2 if quick else 20)
