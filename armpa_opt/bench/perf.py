@@ -396,7 +396,8 @@ def render(rows: list[dict], info: dict[str, str], command: str = COMMAND) -> st
     lines = [
         "# Performance",
         "",
-        f"Regenerate with `{command}` (add `--quick` for a smoke run). Medians and",
+        f"Regenerated with `{command}` (`--quick`: the smoke set of one seed and small "
+        "sizes; without it, the full set). Medians and",
         "interquartile ranges over seeds; each comparison was measured side by side in",
         "the same run and is given as a ratio. CPU times are process times; whole",
         "missions run as child processes measured by the operating system.",
