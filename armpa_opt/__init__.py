@@ -18,6 +18,7 @@ They are imported on first use, so ``import armpa_opt`` stays light.
 from typing import Any
 
 from armpa_opt.core.version import __version__
+
 __all__ = [
     "__version__",
     "generate_network",

@@ -396,8 +396,8 @@ def leg_row(execution: LegExecution, *, solver: Any, instance: str, seed: int | 
     ``collision_free``, clearances, ``replans``), the initial plan's status and
     cost, the effort over all plans and the package ``version``.
     """
-    from armpa_opt.core.version import __version__
     from armpa_opt.core.result import row_header
+    from armpa_opt.core.version import __version__
 
     row = row_header(layer="leg", solver=solver.name, instance=instance, seed=seed,
                      settings=solver.config)

@@ -338,8 +338,8 @@ class Store:
     def write(self, cell: Any, outcome: dict[str, Any], metrics: list[str],
               spec_hash: str) -> None:
         """Commit one finished cell (replacing an earlier row of the same cell)."""
-        from armpa_opt.core.version import __version__
         from armpa_opt.core.jsonio import dumps
+        from armpa_opt.core.version import __version__
 
         row = outcome["row"]
         values = {m: row.get(m) for m in metrics}

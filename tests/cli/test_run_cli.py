@@ -1,8 +1,6 @@
 """``armpa run`` as a user runs it."""
 
 import json
-import subprocess
-import sys
 import textwrap
 
 import pytest
