@@ -199,40 +199,35 @@ def make_solver(cls: type, settings: dict[str, Any]) -> Any:
         raise ConfigError("--set", f"solver {cls.name!r}: {exc}") from None
 
 
+def _writable_folder(folder: Path, out: Path, option: str) -> None:
+    """Create ``folder`` (for ``out``) and check it can be written; one message if not."""
+    import os
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise InputError(f"{option} {out}: {folder} or a parent of it is not a folder") \
+            from None
+    except PermissionError:
+        raise InputError(f"{option} {out}: cannot create folder {folder} (permission denied)") \
+            from None
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"{option} {out}: folder {folder} is not writable")
+
+
 def check_out_path(out: Path, option: str = "--out") -> Path:
     """Create ``out``'s folder; refuse a folder or an unwritable place with one message."""
     if out.exists() and out.is_dir():
         raise InputError(f"{option} {out}: is a folder; give a file name")
-    parent = out.parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except (FileExistsError, NotADirectoryError):
-        raise InputError(f"{option} {out}: {parent} is not a folder") from None
-    except PermissionError:
-        raise InputError(f"{option} {out}: cannot create folder {parent} (permission denied)") \
-            from None
-    import os
-
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"{option} {out}: folder {parent} is not writable")
+    _writable_folder(out.parent, out, option)
     return out
 
 
 def check_out_dir(out: Path, option: str = "--out") -> Path:
     """Create the output folder ``out``; refuse a file or an unwritable place."""
-    import os
-
     if out.exists() and not out.is_dir():
         raise InputError(f"{option} {out}: is a file; give a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except (FileExistsError, NotADirectoryError):
-        raise InputError(f"{option} {out}: a parent of it is not a folder") from None
-    except PermissionError:
-        raise InputError(f"{option} {out}: cannot create the folder (permission denied)") \
-            from None
-    if not os.access(out, os.W_OK):
-        raise InputError(f"{option} {out}: folder is not writable")
+    _writable_folder(out, out, option)
     return out
 
 
