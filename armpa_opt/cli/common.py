@@ -193,10 +193,7 @@ def make_solver(cls: type, settings: dict[str, Any]) -> Any:
         raise ConfigError(
             nested[0], f"is not a setting of solver {cls.name!r} (a table is not allowed here)"
         )
-    try:
-        return cls(**settings)
-    except TypeError as exc:
-        raise ConfigError("--set", f"solver {cls.name!r}: {exc}") from None
+    return cls(**settings)  # the solver names a bad setting itself
 
 
 def _writable_folder(folder: Path, out: Path, option: str) -> None:

@@ -51,10 +51,6 @@ class Timer:
         """Wall seconds since entering (usable inside the block)."""
         return time.perf_counter() - self._w0
 
-    def left(self, limit: float | None) -> float | None:
-        """Seconds left of ``limit`` (``None``: no limit)."""
-        return None if limit is None else limit - self.elapsed()
-
 
 @dataclass(frozen=True, kw_only=True)
 class SolverConfig:

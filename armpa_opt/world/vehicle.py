@@ -70,11 +70,6 @@ class Vehicle(BaseModel):
                    depth_max=depth_max)
 
     @property
-    def limited(self) -> bool:
-        """Whether any of surge, sway or yaw rate is limited."""
-        return any(math.isfinite(v) for v in (self.u_max, self.sway_max, self.yaw_rate_max_deg))
-
-    @property
     def yaw_rate_max(self) -> float:
         """Largest yaw rate magnitude in rad/s."""
         return math.radians(self.yaw_rate_max_deg)

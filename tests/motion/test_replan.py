@@ -118,3 +118,17 @@ def test_simulate_leg_scenario_1_replans_on_current_steps(s1):
     assert ex.reached
     assert any("current step" in e.reason for e in ex.events)
     assert ex.collision_free
+
+
+def test_leg_row_has_the_common_header_and_the_flight(s1):
+    from armpa_opt.core.jsonio import dumps
+    from armpa_opt.motion.replan import leg_row
+
+    solver = get_solver("de", pop_size=20, iterations=10)
+    ex = s1.simulate(solver, budget=5, samples=40)
+    row = leg_row(ex, solver=solver, instance="ch6-s1:0", seed=0)
+    assert list(row)[:5] == ["layer", "solver", "instance", "seed", "settings_hash"]
+    assert row["layer"] == "leg" and row["solver"] == "de"
+    assert row["reached"] == ex.reached and row["path_time"] == ex.path_time
+    assert row["replans"] == ex.n_replans and row["evaluations"] == ex.evaluations
+    assert dumps(row)  # strict JSON
