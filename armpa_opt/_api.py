@@ -61,7 +61,7 @@ def generate_network(
             (``n_tasks``, ``neighbours_mean``, ``keep_land_edges``, ``speed``, ...).
 
     Returns:
-        The :class:`~armpa_opt.mission.OperationNetwork`.
+        The network, an :class:`~armpa_opt.mission.OperationNetwork`.
 
     Raises:
         ConfigError: For an unknown setting or an out-of-range value.
@@ -137,8 +137,8 @@ def solve_mission(
             ``de`` or ``num_workers=1`` for ``milp-cpsat``.
 
     Returns:
-        A :class:`~armpa_opt.core.result.SolveResult` whose ``solution`` is the route
-        (node ids from S to D) and whose ``objective`` is W_R (or C_R).
+        The result, a :class:`~armpa_opt.core.result.SolveResult` whose ``solution`` is
+        the route (node ids from S to D) and whose ``objective`` is W_R (or C_R).
 
     Raises:
         UnknownNameError: If no solver is registered as ``solver``.
@@ -208,7 +208,7 @@ def solve_leg(
             or ``n_starts=2, max_iter=100`` for ``nlp-ipopt``.
 
     Returns:
-        A :class:`~armpa_opt.core.result.SolveResult` whose ``solution`` is a
+        The result, a :class:`~armpa_opt.core.result.SolveResult` whose ``solution`` is a
         :class:`~armpa_opt.motion.Path` and whose metrics include ``path_time`` (s),
         ``length`` (m) and ``feasible``.
 
@@ -307,7 +307,7 @@ def load_world(
         seed: Root seed of the random parts (overrides the file's ``seed``).
 
     Returns:
-        The :class:`~armpa_opt.world.World`.
+        The world, a :class:`~armpa_opt.world.World`.
 
     Raises:
         InputError: If the file does not exist or is not valid TOML.
@@ -379,7 +379,7 @@ def run_mission(
         on_event: Called with each timeline event as it happens.
 
     Returns:
-        The :class:`~armpa_opt.synchron.MissionResult` (plans, legs, events,
+        The mission's :class:`~armpa_opt.synchron.MissionResult` (plans, legs, events,
         ``success``, route time, weight, CPU times).
 
     Raises:
