@@ -32,6 +32,19 @@ def default_store(name: str, quick: bool) -> Path:
     return folder / f"{name}{'.quick' if quick else ''}.sqlite"
 
 
+def parse_only(items: list[str] | None) -> dict[str, list[str]] | None:
+    """``["pair=de:de,pso:pso", ...]`` as ``{"pair": ["de:de", "pso:pso"]}``."""
+    if not items:
+        return None
+    out: dict[str, list[str]] = {}
+    for item in items:
+        name, sep, levels = item.partition("=")
+        if not sep or not name.strip() or not levels.strip():
+            raise ConfigError("--only", f"expected FACTOR=LEVEL[,LEVEL...], got {item!r}")
+        out.setdefault(name.strip(), []).extend(v.strip() for v in levels.split(","))
+    return out
+
+
 class RichProgress:
     """Cells done / failed / running, elapsed and ETA, on a terminal."""
 
@@ -94,6 +107,11 @@ def run(
     limit: Annotated[
         int | None, typer.Option("--limit", help="Run only the first N cells.")
     ] = None,
+    only: Annotated[
+        list[str] | None,
+        typer.Option("--only", help="Only the cells at these levels: FACTOR=LEVEL[,LEVEL...] "
+                     "(repeatable); the rows are those of a full run."),
+    ] = None,
     quick: QuickOpt = False,
     json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
 ) -> None:
@@ -107,7 +125,8 @@ def run(
     progress = RichProgress(spec.name) if is_terminal() and not json else None
     summary = run_study(spec, path, workers=workers, executor=value_of(executor),
                         scheduler=scheduler, resume=resume, force=force,
-                        retry_errors=retry_errors, limit=limit, quick=quick, progress=progress)
+                        retry_errors=retry_errors, limit=limit, only=parse_only(only),
+                        quick=quick, progress=progress)
     facts = {"study": spec.name, "store": str(path), "cells": summary.total,
              "skipped": summary.skipped, "run": summary.run, "failed": summary.failed,
              "lost": summary.lost, "wall_time": summary.wall_time,

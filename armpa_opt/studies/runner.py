@@ -11,7 +11,7 @@ still lost after that stay missing and ``--resume`` runs them.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -69,10 +69,45 @@ class _Silent:
         pass
 
 
-def plan_cells(spec: StudySpec, limit: int | None = None) -> list[Cell]:
-    """The study's cells in order (the first ``limit`` of them if given)."""
+def plan_cells(
+    spec: StudySpec,
+    limit: int | None = None,
+    only: Mapping[str, Sequence[Any]] | None = None,
+) -> list[Cell]:
+    """The study's cells in order: those whose factors match ``only``, the first ``limit``.
+
+    Args:
+        spec: The study.
+        limit: Keep only the first ``limit`` cells (after ``only``).
+        only: Factor name -> the levels to keep (a cell matches when each named factor
+            is at one of its listed levels); a cell's seed and key do not depend on it,
+            so a filtered run stores exactly the rows a full run would.
+
+    Raises:
+        ConfigError: For a factor the spec does not have or a level it does not list.
+    """
     cells = expand_cells(spec, TASKS.get(spec.task).expander(spec))
+    if only:
+        keep = _check_only(spec, only)
+        cells = [c for c in cells
+                 if all(str(c.factors[name]) in levels for name, levels in keep.items())]
     return cells[:limit] if limit is not None else cells
+
+
+def _check_only(spec: StudySpec, only: Mapping[str, Sequence[Any]]) -> dict[str, set[str]]:
+    keep: dict[str, set[str]] = {}
+    for name, levels in only.items():
+        if name not in spec.factors:
+            raise ConfigError("--only", f"study {spec.name} has no factor {name!r}; its "
+                              f"factors: {', '.join(spec.factors)}")
+        known = [str(v) for v in spec.factors[name]]
+        wanted = {str(v) for v in levels}
+        unknown = sorted(wanted - set(known))
+        if unknown:
+            raise ConfigError("--only", f"factor {name} has no level {', '.join(unknown)}; "
+                              f"its levels: {', '.join(known)}")
+        keep[name] = wanted
+    return keep
 
 
 def _inputs(spec: StudySpec, cells: list[Cell]) -> dict[str, CellInput]:
@@ -180,6 +215,7 @@ def run_study(
     force: bool = False,
     retry_errors: bool = False,
     limit: int | None = None,
+    only: Mapping[str, Sequence[Any]] | None = None,
     quick: bool = False,
     progress: Progress | None = None,
 ) -> RunSummary:
@@ -195,6 +231,7 @@ def run_study(
         force: Re-run every cell; also replaces a store of another spec version.
         retry_errors: With ``resume``, also re-run the cells stored as errors.
         limit: Only the first ``limit`` cells.
+        only: Only the cells at these factor levels (see :func:`plan_cells`).
         quick: Recorded in the store (the spec is already the quick version).
         progress: Display to update.
 
@@ -206,7 +243,7 @@ def run_study(
     _check_options(executor, workers, scheduler, limit)
     task = TASKS.get(spec.task)
     task.preflight()
-    cells = plan_cells(spec, limit)
+    cells = plan_cells(spec, limit, only)
     progress = progress or _Silent()
     store = Store.for_writing(store_path)
     t0 = time.perf_counter()

@@ -302,6 +302,7 @@ class Synchron:
         state.plan_net = net
         route = tuple(int(n) for n in res.solution)
         remaining = self.network.budget - state.time
+        state.plan_deadline = self.network.budget - self.config.time_reserve * remaining
         kind = EventKind.MISSION_PLAN if not state.plans else EventKind.MISSION_REPLAN
         state.plans.append(
             PlanRecord(
@@ -452,17 +453,28 @@ class Synchron:
             state.emit(Event(state.time, EventKind.ARRIVAL, leg.i, {"returned": True}))
 
     def _lateness(self, state: MissionState) -> float | None:
-        """Seconds the last leg ran over T_eps if that makes it late, else ``None``.
+        """Seconds the last leg ran over T_eps if that re-plans the mission, else ``None``.
 
-        Lateness only counts on the way: not at D, and not on the fallback route (where
-        the loop tries to plan again anyway).
+        A leg is late when T_p + delta exceeds T_eps by more than ``late_tolerance``; with
+        ``replan_trigger = "slack"`` a late leg re-plans only once the route ahead, at the
+        plan's t_ij, would end after the plan's deadline. Lateness only counts on the way:
+        not at D, and not on the fallback route (where the loop tries to plan again anyway).
         """
         if state.at_destination or state.fallback:
             return None
         last = state.legs[-1]
-        if last.total_time > last.expected_time + self.config.late_tolerance:
-            return last.total_time - last.expected_time
-        return None
+        overrun = last.total_time - last.expected_time
+        if overrun <= self.config.late_tolerance:
+            return None
+        if self.config.replan_trigger == "slack":
+            # the late leg matters once the route ahead no longer fits the plan's time
+            net, ahead = state.plan_net, state.route_ahead
+            needed = sum(
+                float(net.times[net.edge_index[(u, v)]]) for u, v in zip(ahead, ahead[1:])
+            )
+            if state.time + needed <= state.plan_deadline:
+                return None
+        return overrun
 
     # ------------------------------------------------------------------ the outcome
     def _conclude(self, state: MissionState) -> bool:

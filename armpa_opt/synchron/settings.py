@@ -30,6 +30,7 @@ class LoopSection(FromFormulation):
 
     objective: Literal["book", "orienteering"]
     late_tolerance: float = Field(ge=0)
+    replan_trigger: Literal["slack", "late"]
     time_reserve: float = Field(ge=0, lt=1)
     adapt_speed: bool
     obstacle_margin: float = Field(ge=0, le=1000)
@@ -66,6 +67,10 @@ class SynchronConfig:
     Attributes:
         objective: Mission objective handed to the mission planner ("book" or "orienteering").
         late_tolerance: Seconds a leg may exceed T_eps before it counts as late.
+        replan_trigger: When a late leg re-plans the mission: "slack" (default) once the
+            route ahead, at the plan's t_ij, no longer fits the time the plan was made for
+            (T_nabla less the reserve withheld at that plan); "late" at every late leg, the
+            book's strict reading (T_p + delta > T_eps + ``late_tolerance``).
         time_reserve: Fraction of the remaining time withheld from the mission planner: the
             mission model's t_ij ignores currents and detours, so a route planned to the
             last second of T_nabla overruns it.
@@ -100,6 +105,7 @@ class SynchronConfig:
 
     objective: str = _loop_default("objective")
     late_tolerance: float = _loop_default("late_tolerance")
+    replan_trigger: str = _loop_default("replan_trigger")
     time_reserve: float = _loop_default("time_reserve")
     adapt_speed: bool = _loop_default("adapt_speed")
     obstacle_margin: float = _loop_default("obstacle_margin")

@@ -25,6 +25,8 @@ class MissionState:
         plan_net: The network the current plan was made on; its ``times`` are the t_ij
             the plan expects (``None`` before the first plan).
         kappa: Observed-speed factor the current plan's travel times were scaled by.
+        plan_deadline: Mission time the current plan was made to end by (T_nabla less the
+            reserve withheld at that plan).
         fallback: Whether the vehicle is heading for D the fastest way, tasks skipped.
         message: Why the mission ended badly, if it did.
         flown: Waypoints visited, in order, the start included.
@@ -49,6 +51,7 @@ class MissionState:
     position: int = 0
     plan_net: TimedNetwork | None = None
     kappa: float = 1.0
+    plan_deadline: float = float("inf")
     fallback: bool = False
     message: str = ""
     flown: list[int] = field(default_factory=list)

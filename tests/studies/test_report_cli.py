@@ -72,6 +72,8 @@ def test_cli_run_status_export_report(write_spec, tmp_path):
     (["study", "run", "SPEC", "--store", "no/such/dir/s.sqlite"], "does not exist"),
     (["study", "run", "SPEC", "--executor", "spark"], "'spark' is not one of"),
     (["study", "run", "BAD"], "factors.solver[1]: unknown mission solver 'simplex'"),
+    (["study", "run", "SPEC", "--only", "solver"], "--only: expected FACTOR=LEVEL"),
+    (["study", "run", "SPEC", "--only", "solver=z"], "--only: factor solver has no level z"),
 ])
 def test_cli_bad_input_is_one_error_line(write_spec, tmp_path, args, message):
     spec_file = write_spec()

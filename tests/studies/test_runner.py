@@ -141,3 +141,22 @@ def test_lease_of_a_dead_runner_is_taken_over(write_spec, tmp_path):
     conn.commit()
     conn.close()
     assert run_study(spec, path, resume=True).run == 15
+
+
+def test_only_filter_runs_the_rows_of_a_full_run_and_resume_fills_the_rest(write_spec, tmp_path):
+    from armpa_opt.core.errors import ConfigError
+
+    spec = load_spec(write_spec())
+    full, part = tmp_path / "full.sqlite", tmp_path / "part.sqlite"
+    run_study(spec, full)
+    first = run_study(spec, part, only={"solver": ["b"], "x": [0.0, 2.0]})
+    assert first.run == first.total == 6  # 3 replicates x 1 solver x 2 levels of x
+    rows_full, rows_part = stable_rows(full), stable_rows(part)
+    assert set(rows_part) < set(rows_full)
+    assert all(rows_part[k] == rows_full[k] for k in rows_part)
+    assert run_study(spec, part, resume=True).run == 12
+    assert stable_rows(part) == rows_full
+    with pytest.raises(ConfigError, match="no factor 'solverr'"):
+        plan_cells(spec, only={"solverr": ["a"]})
+    with pytest.raises(ConfigError, match="factor solver has no level c; its levels: a, b"):
+        plan_cells(spec, only={"solver": ["a", "c"]})

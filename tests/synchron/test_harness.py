@@ -79,6 +79,20 @@ def test_late_leg_triggers_exactly_one_mission_replan():
     assert res.success and res.route == (0, 1, 3)
 
 
+@pytest.mark.parametrize("trigger, replans", [("slack", 0), ("late", 1)])
+def test_a_late_leg_the_plan_can_absorb_replans_only_on_the_strict_trigger(trigger, replans):
+    # the same late first leg, with 400 s more: the route ahead still ends by T_nabla
+    world = open_water({"kind": "uniform", "u": -0.45, "v": 0.0})
+    res = harness(world, square_network(budget=3200.0), replan_trigger=trigger).run(seed=3)
+    assert res.plans[0].route == (0, 1, 2, 3)
+    assert res.legs[0].late and res.late_legs >= 1
+    assert res.mission_replans == replans and res.success
+    if trigger == "slack":  # the first plan is flown to its end
+        assert res.route == (0, 1, 2, 3)
+    else:  # re-planned at A, on the slower observed speed
+        assert res.plans[1].start == 1
+
+
 def test_benign_world_keeps_the_first_plan():
     world = open_water()
     net = square_network()
