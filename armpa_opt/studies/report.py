@@ -189,6 +189,14 @@ def draw_figure(df: Any, fig_spec: FigureSpec, path: Path) -> Path:
     from matplotlib.figure import Figure
 
     df = _ok(df)
+    if fig_spec.kind in ("profiles", "paths"):
+        fig = Figure(figsize=(6.4, 6.4 if fig_spec.kind == "profiles" else 5.2),
+                     layout="constrained")
+        draw = _draw_profiles if fig_spec.kind == "profiles" else _draw_paths
+        draw(fig, df, fig_spec)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=110)
+        return path
     fig = Figure(figsize=(6.4, 4.0), layout="constrained")
     ax = fig.add_subplot()
     metric = fig_spec.metric
@@ -231,6 +239,76 @@ def draw_figure(df: Any, fig_spec: FigureSpec, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     return path
+
+
+def _title(fig_spec: FigureSpec, default: str) -> str:
+    title = fig_spec.title or default
+    return f"{title} (cf. book {fig_spec.book})" if fig_spec.book else title
+
+
+_PROFILE_PANELS = (("surge", "s", "surge u (m/s)", "u_max", False),
+                   ("sway", "s", "sway v (m/s)", "sway_max", True),
+                   ("yaw_rate", "s_yaw", "yaw rate (rad/s)", "yaw_rate_max", True))
+
+
+def _draw_profiles(fig: Any, df: Any, fig_spec: FigureSpec) -> None:
+    """Median and IQR of each profile over the group's cells, on a common path fraction."""
+    axes = fig.subplots(len(_PROFILE_PANELS), 1, sharex=True)
+    grid = np.linspace(0.0, 1.0, 101)
+    limits: dict[str, float] = {}
+    for g, (label, sub) in enumerate(_groups(df, fig_spec.by)):
+        cells = [p for p in sub[fig_spec.metric] if isinstance(p, dict)]
+        for ax, (key, s_key, _, lim, _) in zip(axes, _PROFILE_PANELS, strict=True):
+            curves = [np.interp(grid, p[s_key], p[key]) for p in cells
+                      if len(p.get(s_key, ())) > 1 and len(p[s_key]) == len(p[key])]
+            if not curves:
+                continue
+            q = np.percentile(np.vstack(curves), [25, 50, 75], axis=0)
+            ax.plot(grid, q[1], color=f"C{g}", label=label)
+            ax.fill_between(grid, q[0], q[2], color=f"C{g}", alpha=0.15)
+            values = [p[lim] for p in cells if p.get(lim) is not None]
+            if values:
+                limits[lim] = float(np.min(values))
+    for ax, (_, _, ylabel, lim, both) in zip(axes, _PROFILE_PANELS, strict=True):
+        if lim in limits:
+            for sign in (1, -1) if both else (1,):
+                ax.axhline(sign * limits[lim], color="k", ls="--", lw=0.8)
+        ax.set_ylabel(ylabel)
+    axes[0].legend(title=fig_spec.by, fontsize="small")
+    axes[-1].set_xlabel("fraction of the path (median, IQR; dashed: the vehicle's limits)")
+    axes[0].set_title(_title(fig_spec, "Profiles along the path"))
+
+
+def _draw_paths(fig: Any, df: Any, fig_spec: FigureSpec) -> None:
+    """The first replicate's leg: every group's path, the obstacles, start and goal."""
+    from matplotlib.patches import Circle
+
+    ax = fig.add_subplot()
+    first = df[df["replicate"] == df["replicate"].min()] if len(df) else df
+    ends = None
+    for g, (label, sub) in enumerate(_groups(first, fig_spec.by)):
+        for p in sub[fig_spec.metric]:
+            if not isinstance(p, dict):
+                continue
+            ax.plot(p["x"], p["y"], color=f"C{g}", label=label)
+            if ends is None:
+                ends = p
+            break
+    if ends is not None:
+        land = ends.get("land")
+        if land:
+            mask = np.array([[c == "1" for c in row] for row in land["rows"]], dtype=float)
+            ax.imshow(np.ma.masked_equal(mask, 0), origin="lower", extent=land["extent"],
+                      cmap="Greys", vmin=0, vmax=2.5, interpolation="nearest")
+        for x, y, r in ends.get("obstacles", []):
+            ax.add_patch(Circle((x, y), r, color="tab:red", alpha=0.35, zorder=3))
+        ax.plot(*ends["start"], "ks")
+        ax.plot(*ends["goal"], "k*", ms=10)
+        ax.legend(title=fig_spec.by, fontsize="small")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(_title(fig_spec, "Paths of the first leg"))
 
 
 def _timing(store: Store) -> str:

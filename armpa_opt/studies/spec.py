@@ -68,9 +68,13 @@ class FigureSpec(_Strict):
     ``boxplot``: ``metric`` per ``by`` group (Figs 5.6-5.8, 7.3-7.7).
     ``line``: median ``metric`` (IQR band) against the factor ``x`` per ``by`` group (Fig 5.5).
     ``convergence``: median best objective per iteration per ``by`` group (Fig 6.10).
+    ``profiles``: surge, sway and yaw rate along the path (median and IQR per ``by``
+    group) against the vehicle's limits (Fig 6.12); ``metric`` is a motion ``profiles``.
+    ``paths``: the paths of the first replicate, one per ``by`` group, with the
+    obstacles at departure (Figs 6.8-6.9); ``metric`` is a motion ``path``.
     """
 
-    kind: Literal["boxplot", "line", "convergence"]
+    kind: Literal["boxplot", "line", "convergence", "profiles", "paths"]
     metric: str
     by: str = "solver"
     x: str | None = None

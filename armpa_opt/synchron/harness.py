@@ -470,7 +470,7 @@ class Synchron:
             # the late leg matters once the route ahead no longer fits the plan's time
             net, ahead = state.plan_net, state.route_ahead
             needed = sum(
-                float(net.times[net.edge_index[(u, v)]]) for u, v in zip(ahead, ahead[1:])
+                float(net.times[net.edge_index[(u, v)]]) for u, v in zip(ahead, ahead[1:], strict=False)
             )
             if state.time + needed <= state.plan_deadline:
                 return None

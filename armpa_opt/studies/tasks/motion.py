@@ -119,6 +119,8 @@ class MotionLeg(Task):
         "scenario_noise": "the current's random-walk noise drawn for this leg",
         "zermelo_time": "closed-form minimum time, s",
         "time_ratio": "path_time / zermelo_time",
+        "profiles": "surge, sway and yaw rate along the path with their limits (Fig 6.12)",
+        "path": "the path's x, y (and the obstacles at departure, the ends) (Figs 6.8-6.9)",
     }
 
     @classmethod
@@ -160,4 +162,67 @@ class MotionLeg(Task):
             row["below_expected"] = bool(t <= facts["expected_time"])
         if t is not None and "zermelo_time" in facts:
             row["time_ratio"] = t / facts["zermelo_time"]
+        if result.solution is not None:
+            row.update(path_figures(problem, result.solution))
         return metric_row(row)
+
+
+PROFILE_POINTS = 60
+"""Points kept of a path's profiles and outline for the study figures."""
+
+
+def path_figures(problem: Any, path: Any) -> dict[str, Any]:
+    """The ``profiles`` and ``path`` metrics of a planned path, thinned for the store."""
+    import numpy as np
+
+    from armpa_opt.motion.metrics import profiles
+
+    prof = profiles(problem, path)
+    length = float(prof["s"][-1]) if len(prof["s"]) else 1.0
+
+    def thin(a: Any) -> list[float]:
+        a = np.asarray(a, dtype=float)
+        idx = np.unique(np.linspace(0, len(a) - 1, min(PROFILE_POINTS, len(a))).astype(int))
+        return [round(float(v), 6) for v in a[idx]]
+
+    def limit(v: Any) -> float | None:
+        v = float(v)
+        return v if np.isfinite(v) else None
+
+    t0 = float(path.times[0])
+    obstacles = [[*map(float, np.asarray(o.centre_at(t0))[:2]), float(o.radius_at(t0))]
+                 for o in problem.obstacles]
+    return {
+        "profiles": {
+            "s": thin(prof["s"] / max(length, 1e-9)),
+            "surge": thin(prof["surge"]), "sway": thin(prof["sway"]),
+            "s_yaw": thin(prof["s"][1:] / max(length, 1e-9)),
+            "yaw_rate": thin(prof["yaw_rate"]),
+            "u_max": limit(prof["u_max"]), "sway_max": limit(prof["sway_max"]),
+            "yaw_rate_max": limit(prof["yaw_rate_max"]),
+        },
+        "path": {
+            "x": thin(path.points[:, 0]), "y": thin(path.points[:, 1]),
+            "start": [float(v) for v in problem.start[:2]],
+            "goal": [float(v) for v in problem.goal[:2]],
+            "obstacles": obstacles,
+            "land": _coarse_land(problem.grid),
+        },
+    }
+
+
+def _coarse_land(grid: Any, cells: int = 80) -> dict[str, Any] | None:
+    """The leg window's non-water cells, at most ``cells`` a side (any of a block) for a figure."""
+    import numpy as np
+
+    from armpa_opt.world.grid import WATER_MIN
+
+    if grid is None:
+        return None
+    ny, nx = grid.shape
+    step = max(1, int(np.ceil(max(ny, nx) / cells)))
+    v = np.asarray(grid.values) < WATER_MIN
+    pad = np.pad(v, ((0, (-ny) % step), (0, (-nx) % step)))
+    pooled = pad.reshape(pad.shape[0] // step, step, pad.shape[1] // step, step).max(axis=(1, 3))
+    return {"extent": [float(e) for e in grid.extent],
+            "rows": ["".join("1" if c else "0" for c in row) for row in pooled]}
