@@ -469,9 +469,8 @@ class Synchron:
         if self.config.replan_trigger == "slack":
             # the late leg matters once the route ahead no longer fits the plan's time
             net, ahead = state.plan_net, state.route_ahead
-            needed = sum(
-                float(net.times[net.edge_index[(u, v)]]) for u, v in zip(ahead, ahead[1:], strict=False)
-            )
+            legs = zip(ahead, ahead[1:], strict=False)
+            needed = sum(float(net.times[net.edge_index[(u, v)]]) for u, v in legs)
             if state.time + needed <= state.plan_deadline:
                 return None
         return overrun
