@@ -68,7 +68,7 @@ from armpa_opt.synchron.result import MissionResult, PlanRecord
 from armpa_opt.synchron.seeds import SeedStreams, Stream
 from armpa_opt.synchron.settings import SynchronConfig
 from armpa_opt.synchron.state import MissionState
-from armpa_opt.synchron.timing import timed_network
+from armpa_opt.synchron.timing import KAPPA_RANGE, timed_network
 from armpa_opt.world.world import World
 
 __all__ = ["Synchron", "SynchronConfig"]
@@ -251,7 +251,7 @@ class Synchron:
         event) if no such network exists.
         """
         cfg, net0 = self.config, self.network
-        usable = (net0.budget - state.time) * (1.0 - cfg.time_reserve)
+        usable = (net0.budget - state.time) - self._reserve(net0.budget - state.time)
         try:
             net = net0.restrict(
                 start=state.node,
@@ -266,6 +266,11 @@ class Synchron:
                 state.message = f"leg {failed} failed; {exc}" if failed else str(exc)
             return None
         return timed_network(net, state, knowledge, cfg)
+
+    def _reserve(self, remaining: float) -> float:
+        """Seconds of the ``remaining`` time withheld from the mission planner."""
+        cfg = self.config
+        return min(max(cfg.time_reserve * remaining, cfg.reserve_min), max(remaining, 0.0))
 
     def _solve_mission(
         self,
@@ -302,7 +307,7 @@ class Synchron:
         state.plan_net = net
         route = tuple(int(n) for n in res.solution)
         remaining = self.network.budget - state.time
-        state.plan_deadline = self.network.budget - self.config.time_reserve * remaining
+        state.plan_deadline = self.network.budget - self._reserve(remaining)
         kind = EventKind.MISSION_PLAN if not state.plans else EventKind.MISSION_REPLAN
         state.plans.append(
             PlanRecord(
@@ -466,14 +471,24 @@ class Synchron:
         overrun = last.total_time - last.expected_time
         if overrun <= self.config.late_tolerance:
             return None
-        if self.config.replan_trigger == "slack":
-            # the late leg matters once the route ahead no longer fits the plan's time
-            net, ahead = state.plan_net, state.route_ahead
-            legs = zip(ahead, ahead[1:], strict=False)
-            needed = sum(float(net.times[net.edge_index[(u, v)]]) for u, v in legs)
-            if state.time + needed <= state.plan_deadline:
-                return None
+        if self.config.replan_trigger == "slack" and self._route_ahead_fits(state):
+            return None
         return overrun
+
+    def _route_ahead_fits(self, state: MissionState) -> bool:
+        """Whether the route ahead still ends by the plan's deadline.
+
+        Its travel times are the plan's, rescaled from the plan's observed-speed factor
+        to the one observed now (so legs that keep running late are projected late).
+        """
+        net, ahead = state.plan_net, state.route_ahead
+        low, high = KAPPA_RANGE
+        rescale = state.slowdown(self.config.adapt_speed, low, high) / state.kappa
+        needed = 0.0
+        for u, v in zip(ahead, ahead[1:], strict=False):
+            e = net.edge_index[(u, v)]
+            needed += float(net.travel[e]) * max(rescale, 1.0) + float(net.durations[e])
+        return state.time + needed <= state.plan_deadline
 
     # ------------------------------------------------------------------ the outcome
     def _conclude(self, state: MissionState) -> bool:

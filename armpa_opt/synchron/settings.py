@@ -32,6 +32,7 @@ class LoopSection(FromFormulation):
     late_tolerance: float = Field(ge=0)
     replan_trigger: Literal["slack", "late"]
     time_reserve: float = Field(ge=0, lt=1)
+    reserve_min: float = Field(ge=0)
     adapt_speed: bool
     obstacle_margin: float = Field(ge=0, le=1000)
     update_period: float = Field(gt=0)
@@ -74,6 +75,10 @@ class SynchronConfig:
         time_reserve: Fraction of the remaining time withheld from the mission planner: the
             mission model's t_ij ignores currents and detours, so a route planned to the
             last second of T_nabla overruns it.
+        reserve_min: Seconds always withheld with ``time_reserve`` (the larger of the two,
+            at most the time left): near the end of a mission 3 % of what is left no
+            longer covers one late leg, and a plan ending a few seconds before T_nabla is
+            then overrun.
         adapt_speed: Re-plan with the effective speed observed on the legs flown so far
             (travel time over straight-line time at |v|), so the new plan's t_ij anticipate
             what the first plan's could not.
@@ -107,6 +112,7 @@ class SynchronConfig:
     late_tolerance: float = _loop_default("late_tolerance")
     replan_trigger: str = _loop_default("replan_trigger")
     time_reserve: float = _loop_default("time_reserve")
+    reserve_min: float = _loop_default("reserve_min")
     adapt_speed: bool = _loop_default("adapt_speed")
     obstacle_margin: float = _loop_default("obstacle_margin")
     update_period: float = _loop_default("update_period")

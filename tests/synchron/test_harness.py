@@ -44,6 +44,7 @@ def harness(world, net, mission="milp-cpsat", motion="de", **cfg):
         "objective": "orienteering",
         "late_tolerance": 1.0,
         "time_reserve": 0.0,
+        "reserve_min": 0.0,
         "samples": 40,
         **cfg,
     }
@@ -81,9 +82,10 @@ def test_late_leg_triggers_exactly_one_mission_replan():
 
 @pytest.mark.parametrize("trigger, replans", [("slack", 0), ("late", 1)])
 def test_a_late_leg_the_plan_can_absorb_replans_only_on_the_strict_trigger(trigger, replans):
-    # the same late first leg, with 400 s more: the route ahead still ends by T_nabla
+    # the same late first leg, with 600 s more: the route ahead, projected at the speed
+    # observed on it, still ends by T_nabla
     world = open_water({"kind": "uniform", "u": -0.45, "v": 0.0})
-    res = harness(world, square_network(budget=3200.0), replan_trigger=trigger).run(seed=3)
+    res = harness(world, square_network(budget=3400.0), replan_trigger=trigger).run(seed=3)
     assert res.plans[0].route == (0, 1, 2, 3)
     assert res.legs[0].late and res.late_legs >= 1
     assert res.mission_replans == replans and res.success
@@ -213,6 +215,15 @@ def test_time_reserve_is_withheld_from_the_mission_planner():
     res = harness(world, square_network(), time_reserve=0.05).run(seed=1)
     assert res.plans[0].route != (0, 1, 2, 3)
     assert res.plans[0].route_time <= 0.95 * 2800
+    assert res.success
+
+
+def test_reserve_floor_is_withheld_when_the_fraction_is_smaller():
+    # no fractional reserve, but 150 s always held back: S-A-B-D (2700 s) no longer fits
+    world = open_water()
+    res = harness(world, square_network(), time_reserve=0.0, reserve_min=150.0).run(seed=1)
+    assert res.plans[0].route != (0, 1, 2, 3)
+    assert res.plans[0].route_time <= 2800 - 150
     assert res.success
 
 

@@ -40,6 +40,7 @@ def make_harness(world, net, concurrent):
             objective="orienteering",
             late_tolerance=1.0,
             time_reserve=0.0,
+            reserve_min=0.0,
             samples=40,
             concurrent=concurrent,
             # CPU seconds in the clock vary from run to run; keep them out to compare runs
