@@ -20,7 +20,8 @@ from armpa_opt.core.errors import InputError
 from armpa_opt.studies.spec import FigureSpec, StudySpec, TableSpec
 from armpa_opt.studies.store import Store
 
-__all__ = ["frame", "markdown_table", "ranking_table", "summary_table", "write_report"]
+__all__ = ["frame", "markdown_table", "ranking_table", "render_table", "summary_table",
+           "write_report"]
 
 ALPHA = 0.05
 
@@ -178,6 +179,11 @@ def ranking_table(df: Any, table: TableSpec) -> str:
         rows.append([metric, table.book.get(metric, ""), ours, tests["kruskal_p"],
                      ", ".join(real) or "none"])
     return markdown_table(header, rows, ["l", "l", "l", "r", "l"])
+
+
+def render_table(df: Any, table: TableSpec) -> str:
+    """One table of a spec as Markdown (a summary or a ranking)."""
+    return summary_table(df, table) if table.kind == "summary" else ranking_table(df, table)
 
 
 def _groups(df: Any, by: str) -> list[tuple[str, Any]]:
@@ -365,8 +371,7 @@ def write_report(spec: StudySpec, store_path: str | Path, out: str | Path,
     for table in spec.tables:
         title = table.title or ("Summary" if table.kind == "summary" else "Ranking")
         lines += [f"## {title}", ""]
-        text = summary_table(df, table) if table.kind == "summary" else ranking_table(df, table)
-        lines += [text, ""]
+        lines += [render_table(df, table), ""]
         if table.caption:
             lines += [table.caption, ""]
     fig_dir = out.parent / out.stem

@@ -99,3 +99,29 @@ def test_docs_build_regenerates_pages_from_committed_stores(write_spec, tmp_path
     index = (root / "docs" / "studies" / "index.md").read_text()
     assert "[probe](probe_small.md)" in index and "not run yet" in index
     assert "## Summary" in (root / "docs" / "studies" / "probe_small.md").read_text()
+
+
+def test_docs_build_splices_study_tables_into_hand_written_pages(write_spec, tmp_path):
+    from armpa_opt.core.errors import InputError
+    from armpa_opt.studies.pages import build_pages, splice_tables
+
+    root = tmp_path / "project"
+    (root / "studies").mkdir(parents=True)
+    (root / "docs" / "results").mkdir(parents=True)
+    spec_file = shutil.copy(write_spec(), root / "studies" / "probe_small.toml")
+    shutil.copy(Path("studies") / "zermelo.toml", root / "studies" / "zermelo.toml")
+    run_study(load_spec(spec_file), root / "docs" / "results" / "probe_small.sqlite")
+    page = root / "docs" / "loop.md"
+    page.write_text("# Loop\n\nBefore.\n\n<!-- study-table: probe_small 1 -->\nstale 42\n"
+                    "<!-- end study-table -->\n\n<!-- study-table: zermelo 1 -->\n"
+                    "<!-- end study-table -->\n\nAfter.\n", encoding="utf-8")
+    assert page in build_pages(root)
+    text = page.read_text()
+    assert "stale 42" not in text and text.startswith("# Loop\n\nBefore.")
+    assert text.rstrip().endswith("After.")
+    assert "| solver |" in text and "(18 cells)" in text  # the probe's summary table
+    assert "Study `zermelo` not run yet" in text
+    assert not splice_tables(page, root)  # regenerating again changes nothing
+    page.write_text("<!-- study-table: probe_small 9 -->\n<!-- end study-table -->\n")
+    with pytest.raises(InputError, match="probe_small has 2 tables, not 9"):
+        splice_tables(page, root)
