@@ -54,7 +54,7 @@ def _stats(values: list[float]) -> dict[str, float]:
 def _row(row: str, variant: str, unit: str, values: list[float], target: str = "",
          **extra: object) -> dict:
     return {"row": row, "variant": variant, "unit": unit, **_stats(values), "target": target,
-            **extra}
+            "values": [float(v) for v in values], **extra}
 
 
 @contextlib.contextmanager
@@ -380,6 +380,65 @@ def run_all(quick: bool = False) -> list[dict]:
     return rows
 
 
+# ---------------------------------------------------------------- study cells
+CASES: dict[str, tuple[Callable[[int], list[dict]], str, str]] = {
+    "path_cost": (lambda s: bench_path_cost([s]), "compiled", "µs/path"),
+    "motion": (lambda s: bench_motion([s], numpy_seeds=1), "compiled cost", "s CPU/leg"),
+    "nlp": (lambda s: bench_nlp([s]), "default starts", "s CPU/leg"),
+    "mission": (lambda s: bench_mission([s]), "de", "s CPU/solve"),
+    "decode": (lambda s: bench_decode([s], n=5000), "compiled", "routes/s"),
+    "cpsat": (lambda s: bench_cpsat([s], time_limit=30.0), "milp-cpsat", "s wall"),
+    "whole_mission": (lambda s: bench_whole_mission([s, s + 1]), "armpa_ch7 CPU",
+                      "s CPU/mission"),
+    "parallel": (lambda s: bench_parallel([s, s + 1]), "speed-up (1 → 2 workers)", "×"),
+    "numba": (lambda s: bench_numba_cold_warm(), "cold (compile)", "s CPU first call"),
+}
+"""Study cases (``studies/perf.toml``): the benchmark of each row for one seed, its
+headline variant and unit."""
+
+
+def list_cases() -> list[str]:
+    """The case names a ``perf`` study cell may run."""
+    return list(CASES)
+
+
+def run_case(name: str, *, seed: int) -> dict:
+    """One study cell: the rows of case ``name`` for one seed, and its headline number.
+
+    Raises:
+        ValueError: For an unknown case (the message lists the known ones).
+    """
+    if name not in CASES:
+        raise ValueError(f"unknown perf case {name!r}; known: {', '.join(CASES)}")
+    fn, headline, unit = CASES[name]
+    seed = int(seed) % 2**31
+    rows = fn(seed)
+    top = next((r for r in rows if r["variant"] == headline), rows[0])
+    return {"headline": top["median"], "headline_unit": unit, "rows": rows}
+
+
+def rows_from_store(store_path: str | Path) -> list[dict]:
+    """The benchmark rows of a ``perf`` study store: each row's values over every cell."""
+    from armpa_opt.studies import Store
+
+    merged: dict[tuple[str, str], dict] = {}
+    with Store.for_reading(store_path) as store:
+        for cell in store.cells():
+            if cell.status != "ok":
+                continue
+            for r in cell.row.get("rows", []):
+                key = (r["row"], r["variant"])
+                if key not in merged:
+                    merged[key] = {**r, "values": []}
+                merged[key]["values"] += r.get("values", [])
+    order = {name: i for i, name in enumerate(ROWS)}
+    out = [
+        {**r, **_stats(r["values"])}
+        for r in sorted(merged.values(), key=lambda r: order.get(r["row"], len(order)))
+    ]
+    return out
+
+
 def _fmt(v: float) -> str:
     if v != v:  # nan
         return "–"
@@ -396,8 +455,9 @@ def render(rows: list[dict], info: dict[str, str], command: str = COMMAND) -> st
     lines = [
         "# Performance",
         "",
-        f"Regenerated with `{command}` (`--quick`: the smoke set of one seed and small "
-        "sizes; without it, the full set). Medians and",
+        f"Regenerated with `{command}`"
+        + (" (the smoke set: one seed, small sizes)." if "--quick" in command else "."),
+        "Medians and",
         "interquartile ranges over seeds; each comparison was measured side by side in",
         "the same run and is given as a ratio. CPU times are process times; whole",
         "missions run as child processes measured by the operating system.",
@@ -443,9 +503,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="small smoke run")
     parser.add_argument("--out", default="docs/performance.md", help="markdown page to write")
     parser.add_argument("--json", default=None, help="also write the rows as JSON")
+    parser.add_argument("--from-store", default=None, metavar="STORE",
+                        help="render the page from a perf study store instead of measuring")
     args = parser.parse_args(argv)
-    rows = run_all(quick=args.quick)
-    command = COMMAND + (" --quick" if args.quick else "")
+    if args.from_store:
+        if args.quick:
+            parser.error("--quick and --from-store exclude each other")
+        if not Path(args.from_store).is_file():
+            parser.error(f"--from-store {args.from_store}: file does not exist")
+        rows = rows_from_store(args.from_store)
+        command = (f"armpa study run perf --workers 1 --store {args.from_store}` and "
+                   f"`{COMMAND} --from-store {args.from_store}")
+    else:
+        rows = run_all(quick=args.quick)
+        command = COMMAND + (" --quick" if args.quick else "")
     Path(args.out).write_text(render(rows, machine(), command), encoding="utf-8")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1), encoding="utf-8")

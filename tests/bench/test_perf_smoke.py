@@ -21,3 +21,38 @@ def test_render_is_separate_from_measuring():
     rows = [perf._row("path cost", "compiled", "µs/path", [1.0, 2.0, 3.0], "≤ 20")]
     page = perf.render(rows, {"cores": "2"})
     assert "| path cost | compiled | 2 | 1.5–2.5 | µs/path | 3 | ≤ 20 |" in page
+
+
+def test_study_cases_render_the_page_from_a_store(tmp_path):
+    from armpa_opt.studies import load_spec, run_study
+
+    spec = load_spec("perf", quick=True)
+    assert set(spec.factors["case"]) <= set(perf.list_cases())
+    store = tmp_path / "perf.sqlite"
+    assert run_study(spec, store).complete
+    out = tmp_path / "performance.md"
+    assert perf.main(["perf", "--from-store", str(store), "--out", str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    assert f"--from-store {store}" in text
+    for row in ("path cost", "priority decoding", "mission solvers"):
+        assert f"| {row} |" in text
+    merged = {(r["row"], r["variant"]): r for r in perf.rows_from_store(store)}
+    speedup = merged[("path cost", "speed-up (numpy/compiled)")]
+    assert speedup["n"] == 1 and speedup["median"] > 1.0  # compiled beats numpy
+    assert merged[("path cost", "max relative difference")]["median"] <= 1e-9
+
+
+def test_unknown_case_is_refused():
+    with pytest.raises(ValueError, match="unknown perf case 'nope'; known: path_cost"):
+        perf.run_case("nope", seed=1)
+
+
+def test_perf_spec_with_an_unknown_case_names_the_field(tmp_path):
+    from armpa_opt.core.errors import ConfigError
+    from armpa_opt.studies import load_spec
+
+    bad = tmp_path / "p.toml"
+    bad.write_text('name = "p"\ntitle = "p"\ntask = "perf"\nmetrics = ["headline"]\n'
+                   '[factors]\ncase = ["decode", "warp"]\n', encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"factors.case\[1\].*unknown perf case 'warp'"):
+        load_spec(bad)

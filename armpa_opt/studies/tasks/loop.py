@@ -206,6 +206,15 @@ class Perf(Task):
     metrics = None
 
     @classmethod
+    def check(cls, spec: Any) -> None:
+        check_options(spec, cls)
+        known = _perf_module().list_cases()
+        for i, case in enumerate(levels(spec, "case")):
+            if case not in known:
+                raise ConfigError(f"factors.case[{i}]", f"unknown perf case {case!r}; "
+                                  f"known: {', '.join(known)}")
+
+    @classmethod
     def preflight(cls) -> None:
         module = _perf_module()
         for fn in ("run_case", "list_cases"):
