@@ -224,9 +224,20 @@ def _replan_reasons(flight: LegFlight, st: _Flown, truth: ObstacleSet, heading: 
     if know.measure(st.pos, heading, st.t, rng) > know.threshold:
         reasons.append("current measured")
     sensed = flight.world.sonar.sense(truth, st.pos, st.t, rng)
-    if len(sensed) > 0 or st.n_sensed > 0:
+    # a measurement re-plans when it changes what the plan knew: an obstacle appears or
+    # leaves the sonar's view, or the path ahead crosses what is sensed now
+    if len(sensed) != st.n_sensed or (len(sensed) > 0 and not _ahead_clear(flight, st, sensed)):
         reasons.append("obstacle measurement")
     return reasons, sensed
+
+
+def _ahead_clear(flight: LegFlight, st: _Flown, sensed: ObstacleSet) -> bool:
+    """Whether the path ahead keeps off the coast and the obstacles sensed now."""
+    try:
+        problem = flight.problem(st.pos, st.path.points[-1], st.t, sensed)
+    except ArmpaError:
+        return False
+    return _clear(problem, remaining_points(st.path, st.pos))
 
 
 def _replan(flight: LegFlight, st: _Flown, goal: np.ndarray, sensed: ObstacleSet,
