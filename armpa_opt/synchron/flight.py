@@ -232,12 +232,14 @@ def _replan_reasons(flight: LegFlight, st: _Flown, truth: ObstacleSet, heading: 
 
 
 def _ahead_clear(flight: LegFlight, st: _Flown, sensed: ObstacleSet) -> bool:
-    """Whether the path ahead keeps off the coast and the obstacles sensed now."""
+    """Whether the path ahead keeps its margins from the coast and the obstacles sensed now."""
     try:
         problem = flight.problem(st.pos, st.path.points[-1], st.t, sensed)
     except ArmpaError:
         return False
-    return _clear(problem, remaining_points(st.path, st.pos))
+    ev = evaluate_points(problem, remaining_points(st.path, st.pos)[None])
+    return bool(ev.coast_clearance.min() >= problem.coast_margin
+                and ev.obstacle_clearance.min() >= problem.obstacle_margin)
 
 
 def _replan(flight: LegFlight, st: _Flown, goal: np.ndarray, sensed: ObstacleSet,
