@@ -8,9 +8,23 @@ sample is reached, the violation means and the weighted cost. The numpy code
 stays the reference; the results agree to rounding (the tests hold them to
 1e-9 relative).
 
-A leg's constant tables (vortex parameters, padded obstacle tracks, the map
-window's clearance field) are built once per :class:`LegProblem` and kept
-while the problem lives.
+A leg's constant tables (vortex parameters, padded obstacle tracks and their
+slopes, the map window's clearance field) are built once per
+:class:`LegProblem` and kept while the problem lives.
+
+Where the time goes and how it is kept small (each step gives the values of
+the straightforward loop, so the results do not depend on it):
+
+* the vortex field is evaluated for runs of consecutive segments that share
+  the snapshot and the depth layers, with SIMD code over the run's midpoints
+  (:func:`armpa_opt.world._kernels.vortex_layer_add`); the run ends where the
+  march is predicted to enter the next snapshot, and a segment entered in
+  another snapshot than predicted starts a new run from itself;
+* what does not depend on the march (tangents, normals, midpoints, pitch) is
+  computed in a pass of its own before it, the clearances after it, when the
+  time of every sample is known;
+* the arctangents of the pitch and yaw-rate terms are only taken where a
+  bound without them cannot show that the excess is exactly zero.
 """
 
 from __future__ import annotations
@@ -32,6 +46,9 @@ _STEADY, _VORTEX, _STILL = 0, 1, 2
 _NO_CPRE = np.zeros((1, 1, 3))
 _TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _EMPTY_OBS = K.obstacle_tables(())
+_inline = K.jit(inline="always")  # helpers compiled into the kernel (no reference counting)
+_RUN = 32  # most segments whose field is evaluated in one run
+_RUN_MARGIN = 1  # segments a run goes on past the predicted snapshot change
 _NO_GRID = (np.zeros((1, 1)), 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
 _NO_VORTEX = (np.zeros(1), np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), np.zeros((1, 1, 1)),
               np.ones((1, 1, 1)), np.zeros((1, 1, 1)), 1.0)
@@ -59,11 +76,16 @@ def _tables(problem: LegProblem) -> tuple:
         w = problem.weights.as_dict()
         from armpa_opt.motion.cost import VIOLATION_KINDS
 
+        # |dz| <= h·tan_pitch proves |atan2(dz, h)| below pitch_max (room left for rounding)
+        tan_pitch = (math.tan(v.pitch_max) * (1.0 - 1e-9) if v.pitch_max < 0.5 * math.pi
+                     else math.inf)
         limits = np.array([v.depth_min, v.depth_max, v.u_max, v.sway_max, v.yaw_rate_max,
-                           problem.coast_margin, problem.obstacle_margin, v.pitch_max],
-                          dtype=float)
+                           problem.coast_margin, problem.obstacle_margin, v.pitch_max,
+                           tan_pitch], dtype=float)
         weights = np.array([w[k] for k in VIOLATION_KINDS], dtype=float)
-        tab = (mode, vortex, obs, problem.grid is not None, grid, limits, weights)
+        basis_t = np.ascontiguousarray(problem.basis.matrix.T, dtype=float)
+        tab = (mode, vortex, obs + (K.obstacle_slopes(*obs[:3]),), problem.grid is not None,
+               grid, limits, weights, basis_t)
         _TABLES[problem] = tab
     return tab
 
@@ -71,16 +93,15 @@ def _tables(problem: LegProblem) -> tuple:
 def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
     """Cost (6-14) of decision vectors ``(pop, 3n)`` with the compiled kernel."""
     X = np.ascontiguousarray(X, dtype=float)
-    mode, vortex, obs, has_grid, grid, limits, weights = _tables(problem)
+    mode, vortex, obs, has_grid, grid, limits, weights, basis_t = _tables(problem)
     if mode == _STEADY:
         pts = problem.sample(X)
         mid = 0.5 * (pts[:, 1:] + pts[:, :-1])
         cpre = np.ascontiguousarray(problem.current.velocity(mid, problem.t0), dtype=float)
     else:
         cpre = _NO_CPRE
-    basis = problem.basis
     return _cost_kernel(
-        X, basis.matrix, problem.start, problem.goal, float(problem.t0), float(problem.speed),
+        X, basis_t, problem.start, problem.goal, float(problem.t0), float(problem.speed),
         problem.kinematics == "crab",
         MIN_GROUND_FRACTION * problem.speed, mode, cpre, *vortex, *obs, has_grid, *grid,
         limits, weights, float(problem.reference), problem.objective == "time",
@@ -88,21 +109,178 @@ def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
 
 
 @K.jit
-def sample_path(x, basis, start, goal, out):
-    """(6-9) sample points ``(m, 3)`` of one decision vector (the spline's sparse rows)."""
-    m = basis.shape[0]
-    n_free = basis.shape[1] - 2
+def _sample_axis(X, q, c, basis_t, start, goal, pts):
+    """(6-9) coordinate ``c`` of the samples of decision vector ``X[q]`` into ``pts[c]``.
+
+    ``basis_t`` is the ``(n+2, m)`` transposed basis; the terms are added in the order
+    free control points, start, goal (zero entries add exactly ±0), with SIMD code
+    over the samples.
+    """
+    n_free = basis_t.shape[0] - 2
+    m = basis_t.shape[1]
     for k in range(m):
+        pts[c, k] = 0.0
+    for j in range(n_free):
+        a = X[q, 3 * j + c]
+        for k in range(m):
+            pts[c, k] += basis_t[j + 1, k] * a
+    a = start[c]
+    for k in range(m):
+        pts[c, k] += basis_t[0, k] * a
+    a = goal[c]
+    for k in range(m):
+        pts[c, k] += basis_t[n_free + 1, k] * a
+    pts[c, 0] = start[c]
+    pts[c, m - 1] = goal[c]
+
+
+@K.jit
+def _segments(px, py, pz, seg):
+    """Differences, length, unit tangent, left normal and midpoint of every segment.
+
+    Rows of ``seg``: dx, dy, dz, ds, tx, ty, tz, nx, ny, mx, my, mz and the horizontal
+    length. (Loops of a few rows each: one loop writing them all is not compiled to
+    SIMD code.)
+    """
+    n = px.shape[0] - 1
+    for k in range(n):
+        seg[0, k] = px[k + 1] - px[k]
+        seg[1, k] = py[k + 1] - py[k]
+        seg[2, k] = pz[k + 1] - pz[k]
+    for k in range(n):
+        seg[12, k] = math.sqrt(seg[0, k] * seg[0, k] + seg[1, k] * seg[1, k])
+    for k in range(n):
+        dx = seg[0, k]
+        dy = seg[1, k]
+        dz = seg[2, k]
+        ds = math.sqrt(dx * dx + dy * dy + dz * dz)
+        inv = max(ds, 1e-12)
+        seg[3, k] = ds
+        seg[4, k] = dx / inv
+        seg[5, k] = dy / inv
+        seg[6, k] = dz / inv
+    for k in range(n):
+        tx = seg[4, k]
+        ty = seg[5, k]
+        hh = max(math.sqrt(tx * tx + ty * ty), 1e-12)
+        seg[7, k] = -ty / hh
+        seg[8, k] = tx / hh
+    for k in range(n):
+        seg[9, k] = 0.5 * (px[k + 1] + px[k])
+        seg[10, k] = 0.5 * (py[k + 1] + py[k])
+        seg[11, k] = 0.5 * (pz[k + 1] + pz[k])
+
+
+@_inline
+def _pitch_excess(dz, h, pitch_max, tan_pitch):
+    """(7-1) excess of the track pitch over ``pitch_max``, ``h`` the horizontal length.
+
+    (Scalar helpers hold the library calls: a compiled function that takes arrays
+    and makes a call pays reference counting on every array.)
+    """
+    if abs(dz) <= h * tan_pitch:
+        return 0.0  # |pitch| < pitch_max: the excess is exactly 0
+    pitch = math.atan2(-dz, h)
+    return max(abs(pitch) - pitch_max, 0.0)
+
+
+@K.jit
+def _layer_weights(seg, nseg, depths, lay, lw, d_lo, d_hi):
+    """Lower layer ``l0`` and its weight ``w0`` at every midpoint, as :func:`K.vortex_point`.
+
+    ``l0`` is ``searchsorted(depths, z, "right") − 1`` clipped to ``[0, L−2]``: the number
+    of inner layer depths ``<= z`` (``z`` clipped to the layers), found in SIMD loops over
+    the midpoints (``d_lo, d_hi``: work arrays).
+    """
+    n_layers = depths.shape[0]
+    top = depths[n_layers - 1]
+    second = depths[min(1, n_layers - 1)]
+    for k in range(nseg):
+        lay[k] = 0
+        lw[k] = min(max(seg[11, k], depths[0]), top)  # the clipped depth, until the weights
+        d_lo[k] = depths[0]
+        d_hi[k] = second
+    for layer in range(1, n_layers - 1):
+        here = depths[layer]
+        below = depths[layer + 1]
+        for k in range(nseg):
+            deeper = here <= lw[k]
+            lay[k] = layer if deeper else lay[k]
+            d_lo[k] = here if deeper else d_lo[k]
+            d_hi[k] = below if deeper else d_hi[k]
+    for k in range(nseg if n_layers > 1 else 0):
+        lw[k] = (d_hi[k] - lw[k]) / (d_hi[k] - d_lo[k])
+    for k in range(0 if n_layers > 1 else nseg):
+        lw[k] = 1.0
+
+
+@K.jit
+def _run_end(k, ks, t_k, v_pred, seg, lay, nseg, period, n_snap):
+    """End of the run of segments from ``k`` predicted to share snapshot ``ks`` and layers."""
+    t_change = (ks + 1.0) * period if ks < n_snap - 1 else np.inf
+    inv_v = 1.0 / v_pred  # (a prediction: the march itself divides)
+    t = t_k + seg[3, k] * inv_v  # predicted time segment j is entered
+    j = k + 1
+    while j < nseg and j - k < _RUN and lay[j] == lay[k] and t < t_change:
+        t += seg[3, j] * inv_v
+        j += 1
+    extra = 0
+    while j < nseg and j - k < _RUN and lay[j] == lay[k] and extra < _RUN_MARGIN:
+        j += 1
+        extra += 1
+    return j
+
+
+@K.jit
+def _field_run(k0, k1, ks, seg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, bx, by, box, acc,
+               cu, cv, cw):
+    """Vortex current at the midpoints of segments ``k0 .. k1-1`` in snapshot ``ks``.
+
+    All share the layers ``l0, l0+1``; per point the result is that of
+    :func:`armpa_opt.world._kernels.vortex_point` with the same ``expm1`` as
+    :func:`armpa_opt.world._kernels.vortex_layer_add`.
+    """
+    n = k1 - k0
+    npad = (n + 3) & ~3  # whole SIMD lanes: the last point repeated
+    for i in range(npad):
+        src = min(k0 + i, k1 - 1)
+        bx[i] = seg[9, src]
+        by[i] = seg[10, src]
+    box[0] = box[1] = bx[0]
+    box[2] = box[3] = by[0]
+    for i in range(1, n):
+        box[0] = min(box[0], bx[i])
+        box[1] = max(box[1], bx[i])
+        box[2] = min(box[2], by[i])
+        box[3] = max(box[3], by[i])
+    l0 = lay[k0]
+    n_used = 2 if depths.shape[0] > 1 else 1
+    for s in range(n_used):
+        need = False  # a layer of weight 0 at every point adds exactly 0: skip it
+        for i in range(n):
+            wt = lw[k0 + i] if s == 0 else 1.0 - lw[k0 + i]
+            need = need or wt != 0.0
+        # (no branch around the inlined call: it would cost reference counting on every array)
+        n_eval = npad if need else 0
         for c in range(3):
-            acc = 0.0
-            for j in range(n_free):  # zero entries add exactly ±0
-                acc += basis[k, j + 1] * x[3 * j + c]
-            acc += basis[k, 0] * start[c]
-            acc += basis[k, n_free + 1] * goal[c]
-            out[k, c] = acc
-    for c in range(3):
-        out[0, c] = start[c]
-        out[m - 1, c] = goal[c]
+            for i in range(n_eval):
+                acc[s, c, i] = 0.0
+        K.vortex_layer_add(bx, by, n_eval, box, ks, l0 + s, cx, cy, g2pi, inv_ell2, wfac, acc,
+                           s)
+    for i in range(n):
+        w0 = lw[k0 + i]
+        u = 0.0
+        v = 0.0
+        w = 0.0
+        for s in range(n_used):
+            wt = w0 if s == 0 else 1.0 - w0
+            if wt != 0.0:
+                u += wt * acc[s, 0, i]
+                v += wt * acc[s, 1, i]
+                w += wt * acc[s, 2, i]
+        cu[k0 + i] = u
+        cv[k0 + i] = v
+        cw[k0 + i] = w
 
 
 @K.jit
@@ -119,109 +297,184 @@ def _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor):
     return speed, vg, vg > floor
 
 
-@K.jit
-def _yaw_violation(heading, dt, m, yaw_max):
-    """(6-10) summed excess of the yaw rate at the interior samples."""
-    v_yaw = 0.0
-    for k in range(m - 2):
-        # heading change wrapped to (-π, π] (numpy: angle(exp(i·Δψ)))
-        dpsi = heading[k + 1] - heading[k]
-        if dpsi > math.pi:
-            dpsi -= 2.0 * math.pi
-        elif dpsi <= -math.pi:
-            dpsi += 2.0 * math.pi
-        node = max(0.5 * (dt[k + 1] + dt[k]), 1e-9)
-        v_yaw += max(abs(dpsi / node) - yaw_max, 0.0)
-    return v_yaw
-
-
-@K.jit
-def _coast_excess(x, y, has_grid, clr, ox, oy, res, xmin, xmax, ymin, ymax, margin):
-    """Shortfall of the coast clearance from its margin at one sample (0 without a map)."""
-    if not has_grid:
+@_inline
+def _yaw_excess(ax, ay, bx, by, dt_in, dt_out, yaw_max):
+    """(6-10) yaw-rate excess at the sample between segments ``(ax, ay)`` and ``(bx, by)``."""
+    node = max(0.5 * (dt_out + dt_in), 1e-9)
+    # the turn θ between the segments has tan θ = |cross| / dot; a bound on it below
+    # the limit (with room for rounding) shows that the excess is exactly 0
+    lim = yaw_max * node
+    room = 1e-12 * ((abs(ax) + abs(ay)) * (abs(bx) + abs(by)))
+    dot = ax * bx + ay * by - room
+    cross = abs(ax * by - ay * bx) + room
+    if lim >= 1e-5 and dot > 0.0 and cross <= dot * (lim * (1.0 - 1e-9)):
         return 0.0
-    c_clr = K.grid_clearance_point(x, y, clr, ox, oy, res, xmin, xmax, ymin, ymax)
-    return max(margin - c_clr, 0.0)
+    # heading change wrapped to (-π, π] (numpy: angle(exp(i·Δψ)))
+    dpsi = math.atan2(by, bx) - math.atan2(ay, ax)
+    if dpsi > math.pi:
+        dpsi -= 2.0 * math.pi
+    elif dpsi <= -math.pi:
+        dpsi += 2.0 * math.pi
+    return max(abs(dpsi / node) - yaw_max, 0.0)
 
 
 @K.jit
-def _obstacle_excess(x, y, z, t, n_times, o_times, o_centres, o_radius, o_growth, o_t0,
-                     margin):
-    """Shortfall of the obstacle clearance at time ``t`` from its margin (0 without any)."""
-    if n_times.shape[0] == 0:
-        return 0.0
-    o_clr = K.obstacle_clearance_point(x, y, z, t, n_times, o_times, o_centres, o_radius,
-                                       o_growth, o_t0)
-    return max(margin - o_clr, 0.0)
+def _obstacle_violation(px, py, pz, tt, m, n_times, o_times, o_centres, o_radius, o_growth,
+                        o_t0, o_slopes, best, margin):
+    """Summed shortfall of the obstacle clearance (at the time each sample is reached)."""
+    n_obs = n_times.shape[0]
+    for k in range(m if n_obs else 0):  # (one return: an early one costs reference counting)
+        best[k] = np.inf
+    for i in range(n_obs):
+        n = n_times[i]
+        rad = o_radius[i]
+        grow = o_growth[i]
+        t0i = o_t0[i]
+        if n == 1:  # a fixed obstacle: SIMD over the samples
+            ax, ay, az = o_centres[i, 0, 0], o_centres[i, 0, 1], o_centres[i, 0, 2]
+            for k in range(m):
+                dx = px[k] - ax
+                dy = py[k] - ay
+                dz = pz[k] - az
+                d = math.sqrt(dx * dx + dy * dy + dz * dz) - (rad + grow * max(tt[k] - t0i, 0.0))
+                best[k] = d if d < best[k] else best[k]
+        elif n == 2:  # one straight track: K.obstacle_distance_one's branches as selects
+            ta = o_times[i, 0]
+            tb = o_times[i, 1]
+            ax, ay, az = o_centres[i, 0, 0], o_centres[i, 0, 1], o_centres[i, 0, 2]
+            bx, by, bz = o_centres[i, 1, 0], o_centres[i, 1, 1], o_centres[i, 1, 2]
+            sx, sy, sz = o_slopes[i, 0, 0], o_slopes[i, 0, 1], o_slopes[i, 0, 2]
+            for k in range(m):
+                t = tt[k]
+                after = t > tb
+                on_end = t == tb
+                s = t - tb if after else t - ta
+                cxo = bx if on_end else (bx if after else ax) + s * sx
+                cyo = by if on_end else (by if after else ay) + s * sy
+                czo = bz if on_end else (bz if after else az) + s * sz
+                dx = px[k] - cxo
+                dy = py[k] - cyo
+                dz = pz[k] - czo
+                d = math.sqrt(dx * dx + dy * dy + dz * dz) - (rad + grow * max(t - t0i, 0.0))
+                best[k] = d if d < best[k] else best[k]
+        else:
+            for k in range(m):
+                d = K.obstacle_distance_one(px[k], py[k], pz[k], tt[k], i, n, o_times,
+                                            o_centres, o_slopes, rad, grow, t0i)
+                best[k] = d if d < best[k] else best[k]
+    v = 0.0
+    for k in range(m if n_obs else 0):
+        v += max(margin - best[k], 0.0)
+    return v
 
 
 @K.jit
-def _cost_kernel(X, basis, start, goal, t0, speed, crab, floor, mode, cpre,
+def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
                  depths, cx, cy, g2pi, inv_ell2, wfac, period,
-                 n_times, o_times, o_centres, o_radius, o_growth, o_t0,
+                 n_times, o_times, o_centres, o_radius, o_growth, o_t0, o_slopes,
                  has_grid, clr, ox, oy, res, xmin, xmax, ymin, ymax,
                  limits, weights, reference, objective_time):
     pop = X.shape[0]
-    m = basis.shape[0]
-    pts = np.empty((1, m, 3))
+    m = basis_t.shape[1]
+    nseg = m - 1
     n_snap = cx.shape[0]
     depth_min, depth_max, u_max, sway_max, yaw_max = (limits[0], limits[1], limits[2],
                                                       limits[3], limits[4])
-    coast_margin, obstacle_margin, pitch_max = limits[5], limits[6], limits[7]
+    coast_margin, obstacle_margin, pitch_max, tan_pitch = (limits[5], limits[6], limits[7],
+                                                           limits[8])
+    # work arrays, once per call (few kinds of array: each kind compiles its own np.empty)
     out = np.empty(pop)
-    heading = np.empty(m - 1)
-    dt = np.empty(m - 1)
+    pts = np.empty((3, m))
+    px = pts[0]
+    py = pts[1]
+    pz = pts[2]
+    tt = np.empty(m)
+    best = np.empty(m)
+    ix = np.empty(m, dtype=np.int64)
+    iy = np.empty(m, dtype=np.int64)
+    fx = np.empty(m)
+    fy = np.empty(m)
+    seg = np.empty((13, nseg))
+    dt = np.empty(nseg)
+    lay = np.empty(nseg, dtype=np.int64)
+    lw = np.empty(nseg)
+    d_lo = np.empty(nseg)
+    d_hi = np.empty(nseg)
+    cu = np.empty(nseg)
+    cv = np.empty(nseg)
+    cw = np.empty(nseg)
+    bx = np.empty(nseg + 3)
+    by = np.empty(nseg + 3)
+    acc = np.empty((2, 3, nseg + 3))
+    box = np.empty(4)
     for q in range(pop):
-        sample_path(X[q], basis, start, goal, pts[0])
-        p, cum, t_k, length = 0, 0.0, t0, 0.0
-        v_surge = v_sway = v_ground = v_depth = v_coast = v_obs = v_pitch = 0.0
+        for c in range(3):
+            _sample_axis(X, q, c, basis_t, start, goal, pts)
+        _segments(px, py, pz, seg)
+        v_depth = 0.0
         for k in range(m):
-            x, y, z = pts[p, k, 0], pts[p, k, 1], pts[p, k, 2]
-            # (6-14) depth window, coast and obstacle clearance of sample k at time t_k
+            z = pz[k]
             v_depth += max(depth_min - z, 0.0) + max(z - depth_max, 0.0)
-            v_coast += _coast_excess(x, y, has_grid, clr, ox, oy, res, xmin, xmax, ymin, ymax,
-                                     coast_margin)
-            v_obs += _obstacle_excess(x, y, z, t_k, n_times, o_times, o_centres, o_radius,
-                                      o_growth, o_t0, obstacle_margin)
-            if k == m - 1:
-                break
-            dx = pts[p, k + 1, 0] - x
-            dy = pts[p, k + 1, 1] - y
-            dz = pts[p, k + 1, 2] - z
-            ds = math.sqrt(dx * dx + dy * dy + dz * dz)
-            inv = max(ds, 1e-12)
-            tx, ty, tz = dx / inv, dy / inv, dz / inv
+        v_pitch = 0.0
+        for k in range(nseg):
+            v_pitch += _pitch_excess(seg[2, k], seg[12, k], pitch_max, tan_pitch)
+        if mode == 1:
+            _layer_weights(seg, nseg, depths, lay, lw, d_lo, d_hi)
+        cum, t_k, length = 0.0, t0, 0.0
+        v_surge = v_sway = v_ground = 0.0
+        tt[0] = t0
+        run_end, run_snap, v_pred = 0, -1, speed
+        ks, ks_until = 0, -np.inf
+        for k in range(nseg):
+            ds = seg[3, k]
+            tx, ty, tz = seg[4, k], seg[5, k], seg[6, k]
             if mode == 1:
                 # snapshot in force when the segment is entered, field at its midpoint
-                ks = min(max(math.floor(t_k / period), 0.0), n_snap - 1.0)
-                cu, cv, cw = K.vortex_point(
-                    0.5 * (pts[p, k + 1, 0] + x), 0.5 * (pts[p, k + 1, 1] + y),
-                    0.5 * (pts[p, k + 1, 2] + z), int(ks), depths, cx, cy, g2pi, inv_ell2,
-                    wfac)
+                if t_k >= ks_until:
+                    ks = int(min(max(math.floor(t_k / period), 0.0), n_snap - 1.0))
+                    # t only grows: below this the index stays ks (room left for rounding)
+                    ks_until = ((ks + 1.0) * period * (1.0 - 1e-12) if ks < n_snap - 1
+                                else np.inf)
+                if k >= run_end or ks != run_snap:
+                    run_end = _run_end(k, ks, t_k, v_pred, seg, lay, nseg, period, n_snap)
+                    run_snap = ks
+                    _field_run(k, run_end, ks, seg, lay, lw, depths, cx, cy, g2pi, inv_ell2,
+                               wfac, bx, by, box, acc, cu, cv, cw)
+                c_u, c_v, c_w = cu[k], cv[k], cw[k]
             elif mode == 2:
-                cu, cv, cw = 0.0, 0.0, 0.0
+                c_u, c_v, c_w = 0.0, 0.0, 0.0
             else:
-                cu, cv, cw = cpre[q, k, 0], cpre[q, k, 1], cpre[q, k, 2]
-            surge, vg, ok = _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor)
+                c_u, c_v, c_w = cpre[q, k, 0], cpre[q, k, 1], cpre[q, k, 2]
+            surge, vg, ok = _ground_speed(c_u, c_v, c_w, tx, ty, tz, speed, crab, floor)
             step = max(vg, floor) if ok else floor
+            v_pred = step
             # (6-13) t_{k+1} = t_k + ds / v_g
             cum += ds / step
             t_next = t0 + cum
             dt[k] = t_next - t_k
             t_k = t_next
+            tt[k + 1] = t_k
             length += ds
             v_surge += max(surge - u_max, 0.0)
-            hh = max(math.sqrt(tx * tx + ty * ty), 1e-12)
-            sway = cu * (-ty / hh) + cv * (tx / hh)
+            sway = c_u * seg[7, k] + c_v * seg[8, k]
             v_sway += max(abs(sway) - sway_max, 0.0)
             if not ok:
                 v_ground += 1.0
-            # (7-1) track pitch |theta| <= theta_max
-            pitch = math.atan2(-dz, math.sqrt(dx * dx + dy * dy))
-            v_pitch += max(abs(pitch) - pitch_max, 0.0)
-            heading[k] = math.atan2(dy, dx)
-        v_yaw = _yaw_violation(heading, dt, m, yaw_max)
-        nseg = m - 1.0
+        # (6-14) coast and obstacle clearance of every sample at the time it is reached
+        v_coast = 0.0
+        if has_grid:
+            K.grid_axis(px, m, ox, res, clr.shape[1], ix, fx)
+            K.grid_axis(py, m, oy, res, clr.shape[0], iy, fy)
+            for k in range(m):
+                c_clr = K.grid_value(clr, ix[k], iy[k], fx[k], fy[k]) - K.outside_distance(
+                    px[k], py[k], xmin, xmax, ymin, ymax)
+                v_coast += max(coast_margin - c_clr, 0.0)
+        v_obs = _obstacle_violation(px, py, pz, tt, m, n_times, o_times, o_centres, o_radius,
+                                    o_growth, o_t0, o_slopes, best, obstacle_margin)
+        v_yaw = 0.0
+        for k in range(m - 2):
+            v_yaw += _yaw_excess(seg[0, k], seg[1, k], seg[0, k + 1], seg[1, k + 1], dt[k],
+                                 dt[k + 1], yaw_max)
         viol3 = v_yaw / (m - 2.0) if m > 2 else 0.0
         penalty = (0.0 + weights[0] * (v_depth / m) + weights[1] * (v_surge / nseg)
                    + weights[2] * (v_sway / nseg) + weights[3] * viol3

@@ -14,6 +14,12 @@ Lamb–Oseen factor ``expm1(−x)`` rounds to exactly ``−1`` in double precisi
 (``e^{−38} < 2^{−54}``), so it is not computed there, and the vertical bump
 ``sqrt(1 + expm1(−x))`` is exactly 0.
 
+The fused path cost evaluates the field for runs of points with
+:func:`vortex_layer_add`, a loop over points that the compiler turns into SIMD
+code; it needs an ``expm1`` without library calls or branches,
+:func:`expm1_neg` (within an ulp of the library's, and rounded once where the
+result is next to −1, where ``sqrt(1 + expm1(−x))`` is most sensitive).
+
 Set the environment variable ``ARMPA_OPT_NO_NUMBA=1`` (or :data:`ENABLED` to
 False) to run the numpy reference code everywhere.
 """
@@ -49,11 +55,24 @@ def enabled() -> bool:
     return ENABLED and AVAILABLE
 
 
-def jit(fn):
-    """Compile ``fn`` with numba (no Python objects, cached on disk); identity without it."""
+def jit(fn=None, *, inline="never"):
+    """Compile ``fn`` with numba (no Python objects, cached on disk); identity without it.
+
+    ``@jit(inline="always")`` compiles the body into each caller instead (numba's
+    IR inlining, under the caller's options): for small helpers in hot loops.
+
+    Two things keep compiled helpers cheap: a helper that takes arrays must not
+    call another compiled function or the library, nor return early, nor call an
+    inlined helper under a condition — else numba keeps a reference-count
+    update (an atomic operation) per array argument and call; and loops meant
+    for SIMD code run ``for i in range(n)`` over whole arrays with no offset in
+    the index.
+    """
+    if fn is None:
+        return lambda f: jit(f, inline=inline)
     if _numba is None:
         return fn
-    return _numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+    return _numba.njit(cache=True, nogil=True, error_model="numpy", inline=inline)(fn)
 
 
 # ---------------------------------------------------------------- vortex current
@@ -157,6 +176,94 @@ def vortex_velocity(pts, kk, depths, cx, cy, g2pi, inv_ell2, wfac):
     return out
 
 
+# expm1 of a negative argument, branch-free: e^{−q} = 2^{−n}·e^{s} with n = round(q/ln 2),
+# s = n·ln 2 − q in [−ln2/2, ln2/2] (Cody–Waite: n·LN2_HI is exact), e^{s} − 1 by its Taylor
+# series to s^13 (truncation below 2e-17 relative)
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_INV_LN2 = 1.44269504088896338700e+00
+_E2, _E3, _E4, _E5, _E6, _E7, _E8, _E9, _E10, _E11, _E12, _E13 = (
+    1.0 / math.factorial(k) for k in range(2, 14))
+Q_MAX = 40.0
+"""Largest argument of :func:`expm1_neg` (callers clamp ``r²/ℓ²`` to it; beyond 38 the
+value is −1 exactly either way)."""
+
+
+if _numba is not None:
+    from llvmlite import ir as _ir
+    from numba.core import types as _types
+    from numba.extending import intrinsic as _intrinsic
+
+    @_intrinsic
+    def _pow2_neg(typingctx, n):
+        """``2^−n`` for ``0 <= n <= 1022`` from its IEEE-754 bits (exact, no branch)."""
+
+        def codegen(context, builder, signature, args):
+            i64 = _ir.IntType(64)
+            bits = builder.shl(builder.sub(_ir.Constant(i64, 1023), args[0]),
+                               _ir.Constant(i64, 52))
+            return builder.bitcast(bits, _ir.DoubleType())
+
+        return _types.float64(_types.int64), codegen
+else:  # pragma: no cover - exercised only where numba is missing
+    def _pow2_neg(n):
+        return 2.0 ** -n
+
+
+@jit(inline="always")
+def expm1_neg(q):
+    """``expm1(−q)`` for ``0 ≤ q ≤ Q_MAX`` without branches or library calls."""
+    n = int(q * _INV_LN2 + 0.5)
+    s = (n * _LN2_HI - q) + n * _LN2_LO
+    p = s * (1.0 + s * (_E2 + s * (_E3 + s * (_E4 + s * (_E5 + s * (_E6 + s * (
+        _E7 + s * (_E8 + s * (_E9 + s * (_E10 + s * (_E11 + s * (_E12 + s * _E13))))))))))))
+    sc = _pow2_neg(n)
+    near_zero = (sc - 1.0) + sc * p  # 2^−n − 1 is exact for n <= 53: one rounding
+    near_minus_one = (sc + sc * p) - 1.0  # 2^−n − 1 would round first: round once here
+    return near_zero if n <= 53 else near_minus_one
+
+
+@jit(inline="always")
+def vortex_layer_add(xs, ys, n, box, k, layer, cx, cy, g2pi, inv_ell2, wfac, acc, s):
+    """(6-2) add layer ``layer`` of snapshot ``k`` to ``acc[s, 0:3, :n]`` at the points ``[:n]``.
+
+    ``cx, cy, g2pi, inv_ell2, wfac`` are the ``(K, L, n_vortices)`` tables of
+    :func:`vortex_tables`; the sums run over the vortices in order, as in
+    :func:`vortex_point`. The loops over points have no branches, so they are
+    compiled to SIMD code. ``box = (xmin, xmax, ymin, ymax)`` bounds the points: a
+    vortex with ``r²/ℓ² > FAR`` at the whole box adds the exact far field (``expm1 = −1``,
+    no vertical term) without the exponential. (Whole tables and indices rather than
+    row views: a view costs two reference-count updates.)
+    """
+    for j in range(cx.shape[2]):
+        cxj = cx[k, layer, j]
+        cyj = cy[k, layer, j]
+        gj = g2pi[k, layer, j]
+        ij = inv_ell2[k, layer, j]
+        wj = wfac[k, layer, j]
+        gx = max(box[0] - cxj, cxj - box[1], 0.0)
+        gy = max(box[2] - cyj, cyj - box[3], 0.0)
+        # (room for the rounding of the box distance and of r² at every point)
+        far = (gx * gx + gy * gy) * ij > FAR * (1.0 + 1e-12)
+        for p in range(n if far else 0):
+            dx = xs[p] - cxj
+            dy = ys[p] - cyj
+            r2 = dx * dx + dy * dy + 1e-30
+            f = gj / r2  # (−expm1)·ℑ/2π with expm1 = −1 exactly
+            acc[s, 0, p] -= dy * f
+            acc[s, 1, p] += dx * f
+        for p in range(0 if far else n):
+            dx = xs[p] - cxj
+            dy = ys[p] - cyj
+            r2 = dx * dx + dy * dy + 1e-30
+            em1 = expm1_neg(min(r2 * ij, Q_MAX))
+            f = (-em1) * gj / r2
+            acc[s, 0, p] -= dy * f
+            acc[s, 1, p] += dx * f
+            # (γ = 0: wfac = 0 and w stays exactly 0, as when numpy skips the term)
+            acc[s, 2, p] += wj * math.sqrt(em1 + 1.0)
+
+
 # ---------------------------------------------------------------- obstacles
 def obstacle_tables(obstacles) -> tuple:
     """Padded trajectory arrays of an :class:`~armpa_opt.world.obstacles.ObstacleSet`.
@@ -194,6 +301,67 @@ def cached_obstacle_tables(obstacles) -> tuple:
     if tab is None:
         tab = _OBSTACLE_TABLES[obstacles] = obstacle_tables(obstacles)
     return tab
+
+
+def obstacle_slopes(n_times, times, centres) -> np.ndarray:
+    """``(n_obs, max(T−1, 1), 3)`` velocity of every track segment, ``Δc / Δt``.
+
+    The same divisions as :func:`obstacle_clearance_point` makes, done once (0 for a
+    fixed obstacle and past a track's last sample).
+    """
+    n_obs, t_max = times.shape[:2]
+    out = np.zeros((n_obs, max(t_max - 1, 1), 3))
+    for i in range(n_obs):
+        n = int(n_times[i])
+        if n > 1:
+            h = times[i, 1:n] - times[i, :n - 1]
+            out[i, :n - 1] = (centres[i, 1:n] - centres[i, :n - 1]) / h[:, None]
+    return out
+
+
+@jit(inline="always")
+def obstacle_distance_one(x, y, z, t, i, n, times, centres, slopes, radius, growth, t0):
+    """Signed distance to obstacle ``i`` (track of ``n`` samples) at time ``t``.
+
+    The value of :func:`obstacle_clearance_point` for this obstacle, with the
+    track's slopes taken from :func:`obstacle_slopes`.
+    """
+    if n == 1:
+        ox = centres[i, 0, 0]
+        oy = centres[i, 0, 1]
+        oz = centres[i, 0, 2]
+    elif t < times[i, 0]:  # constant-velocity extrapolation before the track
+        s = t - times[i, 0]
+        ox = centres[i, 0, 0] + s * slopes[i, 0, 0]
+        oy = centres[i, 0, 1] + s * slopes[i, 0, 1]
+        oz = centres[i, 0, 2] + s * slopes[i, 0, 2]
+    elif t > times[i, n - 1]:  # ... and after it
+        s = t - times[i, n - 1]
+        ox = centres[i, n - 1, 0] + s * slopes[i, n - 2, 0]
+        oy = centres[i, n - 1, 1] + s * slopes[i, n - 2, 1]
+        oz = centres[i, n - 1, 2] + s * slopes[i, n - 2, 2]
+    elif t == times[i, n - 1]:
+        ox = centres[i, n - 1, 0]
+        oy = centres[i, n - 1, 1]
+        oz = centres[i, n - 1, 2]
+    else:  # np.interp: slope·(t − t_j) + c_j on [t_j, t_{j+1})
+        lo = 0
+        hi = n - 1
+        while hi - lo > 1:
+            mid = (lo + hi) >> 1
+            if times[i, mid] <= t:
+                lo = mid
+            else:
+                hi = mid
+        s = t - times[i, lo]
+        ox = slopes[i, lo, 0] * s + centres[i, lo, 0]
+        oy = slopes[i, lo, 1] * s + centres[i, lo, 1]
+        oz = slopes[i, lo, 2] * s + centres[i, lo, 2]
+    dx = x - ox
+    dy = y - oy
+    dz = z - oz
+    r = radius + growth * max(t - t0, 0.0)
+    return math.sqrt(dx * dx + dy * dy + dz * dz) - r
 
 
 @jit
@@ -265,23 +433,36 @@ def grid_tables(grid) -> tuple:
             float(ymin), float(ymax))
 
 
-@jit
-def grid_clearance_point(x, y, clr, ox, oy, res, xmin, xmax, ymin, ymax):
-    """Bilinear map clearance at ``(x, y)``, minus the distance outside the map."""
-    ny = clr.shape[0]
-    nx = clr.shape[1]
-    fx = (x - ox) / res - 0.5
-    fy = (y - oy) / res - 0.5
-    fxc = min(max(fx, 0.0), nx - 1.0)
-    fyc = min(max(fy, 0.0), ny - 1.0)
-    i0 = min(int(math.floor(fxc)), max(nx - 2, 0))
-    j0 = min(int(math.floor(fyc)), max(ny - 2, 0))
-    i1 = min(i0 + 1, nx - 1)
-    j1 = min(j0 + 1, ny - 1)
-    tx = fxc - i0
-    ty = fyc - j0
-    val = (clr[j0, i0] * (1 - tx) * (1 - ty) + clr[j0, i1] * tx * (1 - ty)
-           + clr[j1, i0] * (1 - tx) * ty + clr[j1, i1] * tx * ty)
+@jit(inline="always")
+def grid_axis(xs, n, origin, res, size, idx, frac):
+    """Cell index and fraction along one axis of the bilinear lookup, points ``[:n]``.
+
+    The steps of :meth:`~armpa_opt.world.grid.GridMap.clearance_at`; no branches,
+    so the loop is compiled to SIMD code.
+    """
+    top = size - 1.0
+    last = max(size - 2, 0)
+    for k in range(n):
+        f = (xs[k] - origin) / res - 0.5
+        fc = min(max(f, 0.0), top)
+        i0 = min(int(math.floor(fc)), last)
+        idx[k] = i0
+        frac[k] = fc - i0
+
+
+@jit(inline="always")
+def grid_value(clr, i0, j0, tx, ty):
+    """Bilinear value in cell ``(i0, j0)`` at fractions ``(tx, ty)`` (see :func:`grid_axis`)."""
+    i1 = min(i0 + 1, clr.shape[1] - 1)
+    j1 = min(j0 + 1, clr.shape[0] - 1)
+    return (clr[j0, i0] * (1 - tx) * (1 - ty) + clr[j0, i1] * tx * (1 - ty)
+            + clr[j1, i0] * (1 - tx) * ty + clr[j1, i1] * tx * ty)
+
+
+@jit(inline="always")
+def outside_distance(x, y, xmin, xmax, ymin, ymax):
+    """Distance of ``(x, y)`` from the map rectangle (0 inside)."""
     dx = max(xmin - x, x - xmax, 0.0)
     dy = max(ymin - y, y - ymax, 0.0)
-    return val - math.hypot(dx, dy)
+    # hypot(d, 0) is d exactly; inside the map both are 0
+    return dx if dy == 0.0 else (dy if dx == 0.0 else math.hypot(dx, dy))

@@ -16,6 +16,12 @@ pytestmark = pytest.mark.skipif(not _kernels.AVAILABLE, reason="numba not instal
 RTOL = 1e-9
 
 
+@pytest.fixture(autouse=True)
+def _compiled(monkeypatch):
+    """These tests are about the compiled kernel: on even under ARMPA_OPT_NO_NUMBA=1."""
+    monkeypatch.setattr(_kernels, "ENABLED", True)
+
+
 def _population(problem, rng, n=60):
     lo, hi = problem.lower, problem.upper
     X = lo + rng.random((n, problem.n_var)) * (hi - lo)
@@ -71,3 +77,58 @@ def test_switch_off_is_the_reference(monkeypatch):
     monkeypatch.setattr(_kernels, "ENABLED", False)
     assert not _fastcost.supported(problem)
     np.testing.assert_array_equal(cost(problem, X), reference_cost(problem, X))
+
+
+def _check_numpy(problem, X, monkeypatch):
+    """The compiled cost against the numpy reference with every compiled kernel off."""
+    fast = cost(problem, X)
+    with monkeypatch.context() as mp:
+        mp.setattr(_kernels, "ENABLED", False)
+        ref = reference_cost(problem, X)
+    assert np.array_equal(np.isinf(fast), np.isinf(ref))
+    fin = np.isfinite(ref)
+    np.testing.assert_allclose(fast[fin], ref[fin], rtol=RTOL)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_scenario_legs_against_pure_numpy(seed, monkeypatch):
+    problem = build_scenario("ch6-s2", seed=seed).problem()
+    for t0 in (0.0, 1234.5, 2900.0):  # the last one runs into the field's final snapshot
+        leg = problem.replace(t0=t0)
+        _check_numpy(leg, _population(leg, np.random.default_rng(seed)), monkeypatch)
+
+
+def test_paths_off_the_map_and_on_the_layers(monkeypatch):
+    """Samples outside the map and the depth window; control points on the layer depths."""
+    problem = build_scenario("ch6-s2", seed=2).problem()
+    rng = np.random.default_rng(8)
+    lo, hi = problem.lower, problem.upper
+    span = hi - lo
+    wide = lo - 0.3 * span + rng.random((40, problem.n_var)) * 1.6 * span
+    flat = _population(problem, rng, 40)
+    flat[:, 2::3] = rng.choice([0.0, 50.0, 100.0], size=(40, problem.n_var // 3))
+    _check_numpy(problem, np.vstack([wide, flat]), monkeypatch)
+
+
+@pytest.mark.parametrize("n_layers,gamma", [(1, 0.02), (3, 0.0)])
+def test_one_layer_and_no_vertical_term(n_layers, gamma, monkeypatch):
+    field = VortexCurrent.random((-2000.0, 6000.0, -2000.0, 6000.0), speed_max=1.5,
+                                 n_layers=n_layers, gamma=gamma, seed=3)
+    problem = make_leg_problem((0.0, 0.0, 10.0), (3000.0, 2000.0, 50.0), current=field,
+                               t0=500.0, check_reachable=False)
+    _check_numpy(problem, _population(problem, np.random.default_rng(6)), monkeypatch)
+
+
+def test_expm1_without_library_calls():
+    """The branch-free expm1 of the SIMD field loop: within an ulp, −1 exactly far out."""
+    rng = np.random.default_rng(0)
+    q = np.concatenate([np.geomspace(1e-40, _kernels.Q_MAX, 20000),
+                        rng.random(20000) * _kernels.Q_MAX, np.linspace(36.0, 39.0, 3001),
+                        [0.0, _kernels.Q_MAX]])
+    got = np.array([_kernels.expm1_neg(v) for v in q])
+    ref = np.expm1(-q)
+    assert np.all(np.abs(got - ref) <= np.spacing(np.abs(ref)))
+    # next to −1, where sqrt(1 + expm1) is most sensitive, rounded once like −1 + e^{−q}
+    far = q > 20.0
+    np.testing.assert_array_equal(got[far], np.exp(-q[far]) - 1.0)
+    assert np.all(got[q > 37.5] == -1.0)  # so the vertical term is 0 there
