@@ -84,8 +84,16 @@ def _leg(seed: int):
 
 # ---------------------------------------------------------------- motion layer
 def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[dict]:
-    """µs per path evaluation on ch6-s2 legs: compiled kernel vs the numpy reference."""
+    """µs per path evaluation on ch6-s2 legs: compiled kernel vs the numpy reference.
+
+    The reference runs with every compiled kernel off (the whole-array numpy code,
+    what ``ARMPA_OPT_NO_NUMBA=1`` gives), i.e. the cost as it was before compilation.
+    """
     from armpa_opt.motion.cost import cost, reference_cost
+
+    def numpy_cost(p, X):
+        with _numba(False):
+            return reference_cost(p, X)
 
     fast, ref, ratio, err = [], [], [], []
     for seed in seeds:
@@ -96,12 +104,12 @@ def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[di
         a, b = [], []
         for _ in range(3):  # alternate A B A B ...
             a.append(_cpu(lambda p=p, X=X: cost(p, X), reps))
-            b.append(_cpu(lambda p=p, X=X: reference_cost(p, X), max(reps // 10, 1)))
+            b.append(_cpu(lambda p=p, X=X: numpy_cost(p, X), max(reps // 10, 1)))
         fa, fb = min(a) / pop * 1e6, min(b) / pop * 1e6
         fast.append(fa)
         ref.append(fb)
         ratio.append(fb / fa)
-        ca, cb = cost(p, X), reference_cost(p, X)
+        ca, cb = cost(p, X), numpy_cost(p, X)
         fin = np.isfinite(cb)
         err.append(float(np.max(np.abs(ca[fin] - cb[fin]) / np.abs(cb[fin]))))
     return [
