@@ -400,6 +400,12 @@ class Synchron:
             why = str(initial) if isinstance(initial, ArmpaError) else initial.status.value
             self._fail(state, planner, leg, f"no path could be planned: {why}", depart, wait)
             return False
+        crossing = _crossing(initial)
+        if crossing:
+            # the vehicle does not set out along a path into land or a sensed obstacle
+            state.cpu_motion += cpu_plan
+            self._fail(state, planner, leg, f"no collision-free path: {crossing}", depart, wait)
+            return False
         detail = {"to": leg.j, "expected": leg.expected, "planned_time": planned_duration(initial)}
         state.emit(Event(depart, EventKind.LEG_START, leg.i, detail))
         if prefetch is not None and state.position + 2 < len(state.route):
@@ -550,6 +556,17 @@ class Synchron:
             waiting_time=state.waiting,
             message=state.message,
         )
+
+
+def _crossing(res: SolveResult) -> str:
+    """What a planned path crosses (the coast, a sensed obstacle), or ``""`` if nothing."""
+    what = []
+    for key, name in (("min_clearance_coast", "the coast"),
+                      ("min_clearance_obstacles", "a sensed obstacle")):
+        clearance = res.metrics.get(key)
+        if clearance is not None and float(clearance) < 0:
+            what.append(f"{name} by {-float(clearance):.0f} m")
+    return " and ".join(what)
 
 
 def _fits(res: SolveResult | None) -> bool:

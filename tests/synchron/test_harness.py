@@ -239,3 +239,23 @@ def test_objective_follows_the_mission_solver_capabilities():
 def test_unknown_solver_setting_names_the_field():
     with pytest.raises(ConfigError, match="popsize"):
         Synchron(open_water(), square_network(), mission_options={"popsize": 3})
+
+
+def test_a_leg_with_no_collision_free_path_fails_before_departure_and_is_replanned():
+    # a land wall across the whole map at x = 2 km: A (and B) cannot be reached from S
+    # without crossing it, so the vehicle must not set out; the mission goes S -> D
+    from dataclasses import replace
+
+    from armpa_opt.world.grid import GridMap
+
+    world = open_water()
+    values = np.ones(world.grid.shape)
+    values[:, 195:205] = 0.0
+    world = replace(world, grid=GridMap(values, origin=world.grid.origin,
+                                        resolution=world.grid.resolution))
+    res = harness(world, square_network()).run(seed=2)
+    failed = [e for e in res.events if e.kind is EventKind.LEG_FAILED]
+    assert failed and failed[0].node == 0 and failed[0].detail["to"] == 1
+    assert failed[0].detail["reason"].startswith("no collision-free path: the coast by")
+    assert res.collisions == 0 and not any(lg.collision for lg in res.legs)
+    assert res.route == (0, 3) and res.success
