@@ -16,6 +16,7 @@ import contextlib
 import json
 import os
 import platform
+import re
 import subprocess
 import sys
 import tempfile
@@ -425,6 +426,9 @@ def run_case(name: str, *, seed: int) -> dict:
     return {"headline": top["median"], "headline_unit": unit, "rows": rows}
 
 
+_PROVEN = re.compile(r"proven optimal in (\d+)/(\d+)$")
+
+
 def rows_from_store(store_path: str | Path) -> list[dict]:
     """The benchmark rows of a ``perf`` study store: each row's values over every cell."""
     from armpa_opt.studies import Store
@@ -437,13 +441,23 @@ def rows_from_store(store_path: str | Path) -> list[dict]:
             for r in cell.row.get("rows", []):
                 key = (r["row"], r["variant"])
                 if key not in merged:
-                    merged[key] = {**r, "values": []}
-                merged[key]["values"] += r.get("values", [])
+                    merged[key] = {**r, "values": [], "notes": [], "proven": []}
+                m = merged[key]
+                m["values"] += r.get("values", [])
+                counted = _PROVEN.match(r.get("note") or "")
+                if counted:  # "proven optimal in a/b" adds up over the cells
+                    m["proven"].append((int(counted[1]), int(counted[2])))
+                elif r.get("note"):
+                    m["notes"].append(r["note"])
     order = {name: i for i, name in enumerate(ROWS)}
-    out = [
-        {**r, **_stats(r["values"])}
-        for r in sorted(merged.values(), key=lambda r: order.get(r["row"], len(order)))
-    ]
+    out = []
+    for r in sorted(merged.values(), key=lambda r: order.get(r["row"], len(order))):
+        note = "; ".join(dict.fromkeys(r.pop("notes")))
+        proven = r.pop("proven")
+        if proven:
+            note = (f"proven optimal in {sum(a for a, _ in proven)}/"
+                    f"{sum(b for _, b in proven)}")
+        out.append({**r, **_stats(r["values"]), "note": note})
     return out
 
 
