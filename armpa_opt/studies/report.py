@@ -317,8 +317,31 @@ def _draw_paths(fig: Any, df: Any, fig_spec: FigureSpec) -> None:
     ax.set_title(_title(fig_spec, "Paths of the first leg"))
 
 
+def _runs_with_cells(store: Store) -> list[dict[str, Any]]:
+    """The runs that stored cells.
+
+    A run killed before it could book itself (``cells_run`` still 0) is counted from its
+    cells: their number, and its start to its last cell.
+    """
+    from datetime import datetime
+
+    by_run: dict[Any, list[str]] = {}
+    for c in store.cells():
+        by_run.setdefault(c.run_id, []).append(c.finished)
+    out = []
+    for r in store.runs():
+        if not r["cells_run"] and by_run.get(r["id"]):
+            done = by_run[r["id"]]
+            wall = (datetime.fromisoformat(max(done))
+                    - datetime.fromisoformat(r["started"])).total_seconds()
+            r = {**r, "cells_run": len(done), "wall_time": wall}
+        if r["cells_run"]:
+            out.append(r)
+    return out
+
+
 def _timing(store: Store) -> str:
-    runs = [r for r in store.runs() if r["cells_run"]]
+    runs = _runs_with_cells(store)
     if not runs:
         return "No run recorded."
     wall = sum(r["wall_time"] or 0.0 for r in runs)

@@ -10,6 +10,7 @@ still lost after that stay missing and ``--resume`` runs them.
 
 from __future__ import annotations
 
+import signal
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -249,6 +250,7 @@ def run_study(
     t0 = time.perf_counter()
     summary = RunSummary(total=len(cells), skipped=0)
     status = "refused"
+    previous = _terminate_as_interrupt()
     try:
         store.acquire(executor=executor, workers=workers)
         store.bind_spec(spec, quick=quick, force=force)
@@ -264,6 +266,8 @@ def run_study(
         summary = _execute(spec, store, todo, summary, workers, executor, scheduler, progress)
         status = "complete" if summary.complete else "incomplete"
     finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
         progress.stop()
         summary.wall_time = time.perf_counter() - t0
         if store.token is not None:
@@ -271,6 +275,22 @@ def run_study(
                           lost=summary.lost, wall=summary.wall_time)
         store.close()
     return summary
+
+
+def _terminate_as_interrupt() -> Any:
+    """Let SIGTERM end a run like Ctrl-C, so its lease and run record are closed.
+
+    Returns the previous handler, or ``None`` off the main thread (no handlers there).
+    """
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    return signal.signal(signal.SIGTERM, interrupt)
 
 
 def _check_options(executor: str, workers: int, scheduler: str | None,

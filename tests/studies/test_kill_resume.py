@@ -86,3 +86,28 @@ def test_two_runners_on_one_store(write_spec, tmp_path):
     with Store.for_reading(store) as s:
         keys = [c.key for c in s.cells()]
     assert len(keys) == len(set(keys)) == 18
+
+
+def test_sigterm_closes_the_run_record_and_the_lease(write_spec, tmp_path):
+    from armpa_opt.studies.report import _timing
+
+    spec_file = _slow_spec(write_spec)
+    store = tmp_path / "term.sqlite"
+    proc = subprocess.Popen([str(installed_script()), "study", "run", str(spec_file),
+                             "--store", str(store)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while _count(store) < 3 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGTERM)
+    assert proc.wait(timeout=30) != 0
+    done = _count(store)
+    with Store.for_reading(store) as s:
+        run = s.runs()[-1]
+        timing = _timing(s)
+    assert run["status"] == "interrupted" and run["cells_run"] == done and done >= 3
+    assert f"{done} cells run in 1 run(s)" in timing
+    # the lease is free at once: --resume runs the rest without waiting for a stale lease
+    res = run_installed("study", "run", str(spec_file), "--store", str(store), "--resume")
+    assert res.returncode == 0, res.stderr
+    assert f"ran {18 - done} cells" in res.stdout
