@@ -10,6 +10,7 @@ still lost after that stay missing and ``--resume`` runs them.
 
 from __future__ import annotations
 
+import os
 import signal
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -130,6 +131,21 @@ def _run_inline(inputs: list[CellInput], tick: Tick) -> Iterator[dict[str, Any]]
     tick(0)
 
 
+def _exit_with_parent(parent: int) -> None:
+    """Pool-worker initializer: end the worker once the runner that started it is gone.
+
+    A SIGKILLed runner would otherwise leave its workers computing cells nobody stores.
+    """
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(2.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
 def _run_pool(inputs: list[CellInput], workers: int, tick: Tick,
               lost: list[CellInput]) -> Iterator[dict[str, Any]]:
     import multiprocessing as mp
@@ -141,7 +157,8 @@ def _run_pool(inputs: list[CellInput], workers: int, tick: Tick,
         if not todo:
             return
         broken: list[CellInput] = []
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                                   initializer=_exit_with_parent, initargs=(os.getpid(),))
         try:
             pending = {pool.submit(execute_cell, c): c for c in todo}
             while pending:

@@ -111,3 +111,47 @@ def test_sigterm_closes_the_run_record_and_the_lease(write_spec, tmp_path):
     res = run_installed("study", "run", str(spec_file), "--store", str(store), "--resume")
     assert res.returncode == 0, res.stderr
     assert f"ran {18 - done} cells" in res.stdout
+
+
+def _children(pid: int) -> set[int]:
+    from pathlib import Path
+
+    kids = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            kids.add(int(stat.parent.name))
+    return kids
+
+
+def test_pool_workers_end_with_a_killed_runner(write_spec, tmp_path):
+    from pathlib import Path
+
+    import pytest
+
+    if not Path("/proc/self/stat").exists():
+        pytest.skip("needs /proc to find the pool's worker processes")
+    spec_file = _slow_spec(write_spec)
+    store = tmp_path / "pool.sqlite"
+    proc = subprocess.Popen([str(installed_script()), "study", "run", str(spec_file),
+                             "--store", str(store), "--workers", "2"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while _count(store) < 2 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    def cmdline(pid: int) -> str:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
+
+    workers = {k for k in _children(proc.pid) if "multiprocessing" in cmdline(k)}
+    assert workers, "the pool's workers were not found"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and any(Path(f"/proc/{w}").exists() for w in workers):
+        time.sleep(0.2)
+    alive = [w for w in workers if Path(f"/proc/{w}").exists()
+             and "Z" not in Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0]]
+    assert not alive, f"workers {alive} outlived their runner"
