@@ -257,14 +257,18 @@ def bench_cpsat(seeds: list[int], time_limit: float = 30.0) -> list[dict]:
 
 # ---------------------------------------------------------------- whole missions
 def _child(args: list[str], env: dict | None = None) -> tuple[float, float, float]:
-    """Run a child; return (CPU s, wall s, peak RSS MB) from its own accounting."""
+    """Run a child; return (CPU s, wall s, peak RSS MB) from its own accounting.
+
+    A mission that ran but failed (exit 1) counts like any other; an error (exit 2 or a
+    crash) raises.
+    """
     t = time.perf_counter()
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env=env)
     _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
     wall = time.perf_counter() - t
-    if proc.returncode != 0:
+    if proc.returncode not in (0, 1):  # `armpa run` exits 1 for a mission that failed
         raise RuntimeError(f"{' '.join(args)} exited with {proc.returncode}")
     return usage.ru_utime + usage.ru_stime, wall, usage.ru_maxrss / 1024.0
 
