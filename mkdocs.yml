@@ -80,6 +80,7 @@ nav:
       - studies/exact_gap.md
       - studies/motion_vs_nlp.md
       - studies/orienteering_benchmarks.md
+      - studies/perf.md
       - studies/synchron_ablation.md
       - studies/zermelo.md
   - API reference:
