@@ -10,11 +10,19 @@ from armpa_opt.core.result import Status
 from armpa_opt.motion.problem import make_leg_problem
 from armpa_opt.motion.solvers import REGISTRY, get_solver
 from armpa_opt.world import ShearCurrent, Vehicle, VortexCurrent
+from armpa_opt.world.obstacles import Obstacle, ObstacleSet
 
 ca = pytest.importorskip("casadi")
 
 from armpa_opt.motion.solvers import casadi_model  # noqa: E402
-from armpa_opt.motion.solvers.nlp import DEADLINE_STATUS, NLPConfig, _Model  # noqa: E402
+from armpa_opt.motion.solvers.nlp import (  # noqa: E402
+    AGGREGATE_SHARPNESS,
+    DEADLINE_STATUS,
+    NLPConfig,
+    _Constraints,
+    _Model,
+    march_basis,
+)
 
 
 @pytest.fixture(scope="module")
@@ -99,3 +107,66 @@ def test_strong_current_leg_ends_feasible_or_infeasible(name, strong_leg):
     assert r.metrics["feasible"] is (r.status is Status.FEASIBLE)
     assert np.isfinite(r.solution.x).all() and math.isfinite(r.metrics["path_time"])
     assert "Invalid_Number" not in r.message
+
+
+def test_merged_rows_are_never_weaker_than_their_samples():
+    g = _Constraints()
+    margin = ca.SX.sym("m", 30)
+    g.add_soft(margin, AGGREGATE_SHARPNESS, 12)
+    rows = ca.Function("rows", [margin], [ca.vertcat(*g.blocks)])
+    assert g.lbg == [0.0] * 3
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        m = rng.normal(0.0, 20.0, 30)
+        r = np.asarray(rows(m)).ravel()
+        tightest = np.array([m[a:a + 12].min() for a in range(0, 30, 12)])
+        assert np.all(r <= tightest + 1e-12)  # never weaker than the tightest sample
+        assert np.all(r >= tightest - np.log(12) / AGGREGATE_SHARPNESS - 1e-12)
+
+
+def test_coarse_march_keeps_the_travel_time(vortex_leg):
+    leg = make_leg_problem([200, 200, 30], [2800, 2600, 30], current=vortex_leg.current,
+                           samples=120)
+    assert march_basis(leg, NLPConfig()).samples == 30
+    coarse, full = _Model(leg, NLPConfig()), _Model(leg, NLPConfig(march_samples=0))
+    f_c, f_f = (ca.Function("f", [m.nlp["x"]], [m.nlp["f"]]) for m in (coarse, full))
+    rng = np.random.default_rng(3)
+    # smooth detours (as optimal paths are): 30 march segments resolve them
+    for x in [leg.straight()] + [leg.straight() + rng.normal(0.0, 60.0, leg.n_var)
+                                 for _ in range(4)]:
+        x = np.clip(x, leg.lower, leg.upper)
+        assert float(f_c(x)) == pytest.approx(float(f_f(x)), rel=1e-3)
+
+
+def test_legs_with_few_samples_march_over_their_own(strong_leg, vortex_leg):
+    for leg in (strong_leg, vortex_leg):  # 60 and 40 samples: not worth a coarser march
+        assert march_basis(leg, NLPConfig()) is leg.basis
+
+
+def test_depth_interpolation_is_exact_away_from_the_inner_layers(vortex_leg):
+    field = vortex_leg.current
+    depths = np.asarray(field.layers(0).depths)
+    assert len(depths) == 3
+    rounding = casadi_model.DEPTH_ROUNDING * np.diff(depths).min()
+    rng = np.random.default_rng(5)
+    z = rng.uniform(depths[0] - 10.0, depths[-1] + 10.0, 400)
+    pts = np.c_[rng.uniform(0, 3000, 400), rng.uniform(0, 3000, 400), z]
+    c = np.asarray(casadi_model.snapshot_function(vortex_leg, 0).map(400)(pts.T)[0]).T
+    ref = field.velocity(pts, 0.0)
+    far = np.abs(z - depths[1]) > rounding
+    np.testing.assert_allclose(c[far], ref[far], rtol=1e-9, atol=1e-9)
+    # within the rounding it stays close to the linear interpolation
+    assert np.abs(c[~far] - ref[~far]).max() <= 0.05 * np.abs(ref).max()
+
+
+def test_obstacle_tracks_are_written_as_the_obstacles_extend_them():
+    obstacles = ObstacleSet([
+        Obstacle.static([500.0, 400.0, 30.0], 80.0, growth=0.01),
+        Obstacle("buoyant", [10.0, 20.0], [[900.0, 100.0, 60.0], [901.0, 100.5, 59.8]], 50.0),
+    ])
+    leg = make_leg_problem([0, 0, 30], [1500, 1200, 30], obstacles=obstacles, samples=40)
+    t = ca.SX.sym("t", 6)
+    tv = np.array([-30.0, 0.0, 15.0, 60.0, 400.0, 3000.0])
+    for cen, obs in casadi_model.obstacle_centres(leg, 3600.0, t):
+        np.testing.assert_allclose(np.asarray(ca.Function("c", [t], [cen])(tv)),
+                                   obs.centre_at(tv), rtol=0, atol=1e-9)

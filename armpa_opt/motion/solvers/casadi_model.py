@@ -8,7 +8,9 @@ metrics report:
   points (6-9);
 * the current of each snapshot is one CasADi function of a point, written
   once per field (uniform and shear exactly, the Lamb–Oseen vortex field
-  (6-2) with linear interpolation between depth layers) and kept for every
+  (6-2) with linear interpolation between depth layers, its kinks at the
+  inner layers rounded over :data:`DEPTH_ROUNDING` of the layer gap so the
+  NLP stays twice differentiable there) and kept for every
   later leg and re-plan in that field, then mapped over the segment
   midpoints; a time-stepped vortex field's snapshots are blended by the
   arrival time of each segment with a smoothed step (width
@@ -17,8 +19,9 @@ metrics report:
   snapshot at the leg's start instead); any other field is tabulated on the
   window at the start time and read through a B-spline interpolant;
 * the coast clearance is a CasADi interpolant of the map's distance field;
-* obstacle centres and radii are interpolants over time, evaluated at the
-  arrival time of each sample.
+* obstacle centres and radii are functions of time (closed form for the
+  static and constant-velocity tracks), evaluated at the arrival time of each
+  sample.
 """
 
 from __future__ import annotations
@@ -44,6 +47,10 @@ from armpa_opt.world.current import (
 SWITCH_WIDTH = 10.0
 """Time scale (s) of the smoothed switch between current snapshots."""
 
+DEPTH_ROUNDING = 0.1
+"""Half-width of the rounding of the current's depth interpolation at each inner
+layer, as a fraction of the smallest layer gap (the metrics interpolate linearly)."""
+
 MAX_INTERP_CELLS = 180
 """Largest interpolant grid side; finer maps are subsampled for the NLP."""
 
@@ -65,9 +72,15 @@ def _lamb_oseen(x, y, centres, circulation, radius, gamma):
     return u, v, w
 
 
+def _ramp(u, e: float):
+    """``max(u, 0)`` with the corner rounded over ``|u| < e`` (C², exact elsewhere)."""
+    s = u / e
+    return ca.if_else(u <= -e, 0, ca.if_else(u >= e, u, e * (s + 1) ** 3 * (3 - s) / 16))
+
+
 def _vortex_expr(field: VortexCurrent, k: int, x, y, z):
     layers = field.layers(int(k))
-    d = layers.depths
+    d = [float(v) for v in layers.depths]
     vel = [
         _lamb_oseen(x, y, layers.centres[i], layers.circulation[i], layers.radius[i],
                     layers.gamma)
@@ -75,23 +88,19 @@ def _vortex_expr(field: VortexCurrent, k: int, x, y, z):
     ]
     if len(d) == 1:
         return vel[0]
-    zc = ca.fmin(ca.fmax(z, float(d[0])), float(d[-1]))
-    out = [0, 0, 0]
-    for i in range(len(d)):
-        # hat weight of layer i for linear interpolation in depth
-        wt = 0
-        if i > 0:
-            wt = wt + ca.if_else(
-                ca.logic_and(zc >= d[i - 1], zc <= d[i]), (zc - d[i - 1]) / (d[i] - d[i - 1]), 0
-            )
-        if i < len(d) - 1:
-            wt = wt + ca.if_else(
-                ca.logic_and(zc > d[i], zc < d[i + 1]), (d[i + 1] - zc) / (d[i + 1] - d[i]), 0
-            )
-            if i == 0:
-                wt = wt + ca.if_else(zc <= d[0], 1, 0)
+    # linear interpolation in depth, held beyond the outer layers, written as
+    # c_0 + Σ slope_i · clamp(z - d_i, 0, d_{i+1} - d_i); the kinks at the inner
+    # layers are rounded over ±DEPTH_ROUNDING (a fraction of the layer gap), so
+    # the NLP's functions stay twice differentiable where a path crosses a layer
+    zc = ca.fmin(ca.fmax(z, d[0]), d[-1])
+    e = DEPTH_ROUNDING * min(b - a for a, b in zip(d[:-1], d[1:], strict=True))
+    out = list(vel[0])
+    for i in range(len(d) - 1):
+        lo = zc - d[i] if i == 0 else _ramp(zc - d[i], e)
+        hi = 0 if i == len(d) - 2 else _ramp(zc - d[i + 1], e)
+        w = (lo - hi) / (d[i + 1] - d[i])
         for c in range(3):
-            out[c] = out[c] + wt * vel[i][c]
+            out[c] = out[c] + w * (vel[i + 1][c] - vel[i][c])
     return tuple(out)
 
 
@@ -264,20 +273,31 @@ def clearance_function(problem: LegProblem, method: str = "bspline") -> ca.Funct
     return ca.interpolant("clr", method, [xs, ys], clr.T.ravel(order="F"))
 
 
-def obstacle_functions(problem: LegProblem, horizon: float) -> list[tuple[ca.Function, object]]:
-    """Per obstacle, an interpolant ``t → centre(t)`` and the obstacle itself.
+def obstacle_centres(problem: LegProblem, horizon: float, times) -> list[tuple[object, object]]:
+    """Per obstacle, its centre (``k × 3``) at each of ``times`` (``k × 1``), and the obstacle.
 
-    The centre track is tabulated from ``problem.t0`` to ``t0 + horizon`` (linear
-    interpolation, which is exact for the sensed constant-velocity tracks).
+    A track of one or two samples (the static and the sensed constant-velocity
+    obstacles) is written in closed form, exactly as
+    :meth:`~armpa_opt.world.obstacles.Obstacle.centre_at` extends it; a longer
+    track is tabulated from ``problem.t0`` to ``t0 + horizon`` and read through a
+    linear interpolant (extrapolating linearly past the table).
     """
     out = []
     tgrid = problem.t0 + np.linspace(0.0, horizon, 64)
     for obs in problem.obstacles:
-        cen = np.asarray(obs.centre_at(tgrid))
-        # multi-output interpolant: values ordered output-fastest per grid point;
-        # CasADi's linear interpolant extrapolates linearly past the grid
-        f = ca.interpolant("obs", "linear", [tgrid], cen.ravel(order="C"))
-        out.append((f, obs))
+        ts, cs = np.asarray(obs.times, float), np.asarray(obs.centres, float)
+        if len(ts) == 1:
+            cen = ca.repmat(ca.DM(cs[0]).T, times.shape[0], 1)
+        elif len(ts) == 2:
+            vel = (cs[1] - cs[0]) / (ts[1] - ts[0])
+            cen = ca.repmat(ca.DM(cs[0]).T, times.shape[0], 1) + ca.mtimes(
+                times - ts[0], ca.DM(vel).T)
+        else:
+            cen_grid = np.asarray(obs.centre_at(tgrid))
+            # multi-output interpolant: values ordered output-fastest per grid point
+            f = ca.interpolant("obs", "linear", [tgrid], cen_grid.ravel(order="C"))
+            cen = f(times.T).T
+        out.append((cen, obs))
     return out
 
 
@@ -287,7 +307,9 @@ class DeadlineCallback(ca.Callback):
     IPOPT's own options are fixed when the solver is created; this callback
     lets one solver instance honour a different time limit on every call.
     :attr:`deadline` is a :func:`time.perf_counter` reading (``inf``: none);
-    :attr:`fired` tells afterwards whether the stop came from here.
+    :attr:`fired` tells afterwards whether the stop came from here. An optional
+    :attr:`monitor` sees every iterate (``monitor(x, f, g) -> bool``, numpy
+    arrays and a float) and may stop the run too (:attr:`halted`).
     """
 
     def __init__(self, n_x: int, n_g: int):
@@ -295,6 +317,8 @@ class DeadlineCallback(ca.Callback):
         self.n_x, self.n_g = int(n_x), int(n_g)
         self.deadline = math.inf
         self.fired = False
+        self.monitor = None
+        self.halted = False
         self.construct("deadline", {})
 
     def get_n_in(self):
@@ -323,5 +347,9 @@ class DeadlineCallback(ca.Callback):
         # a non-zero return asks IPOPT to stop (it ends with User_Requested_Stop)
         if time.perf_counter() >= self.deadline:
             self.fired = True
+            return [1]
+        if self.monitor is not None and self.monitor(
+                np.asarray(arg[0]).reshape(-1), float(arg[1]), np.asarray(arg[2]).reshape(-1)):
+            self.halted = True
             return [1]
         return [0]
