@@ -124,10 +124,14 @@ def dense_clearances(
     return float(clr_c.min()), float(clr_o.min()), len(pts)
 
 
-def _clear(problem: LegProblem, points: np.ndarray) -> bool:
-    """Whether sampled points keep off the coast and the sensed obstacles of ``problem``."""
+def _clear(problem: LegProblem, points: np.ndarray, *, margins: bool = False) -> bool:
+    """Whether sampled points keep off the coast and the sensed obstacles of ``problem``.
+
+    With ``margins`` they must keep the problem's coast and obstacle margins from them.
+    """
     ev = evaluate_points(problem, points[None])
-    return bool(ev.coast_clearance.min() >= 0 and ev.obstacle_clearance.min() >= 0)
+    coast, obstacle = (problem.coast_margin, problem.obstacle_margin) if margins else (0, 0)
+    return bool(ev.coast_clearance.min() >= coast and ev.obstacle_clearance.min() >= obstacle)
 
 
 @dataclass
@@ -179,8 +183,8 @@ def fly(
         if not stuck and np.linalg.norm(b - st.pos) < STOP_DISTANCE:
             continue
         heading = ahead[min(j + 1, len(ahead) - 1)] - st.pos
-        reasons, sensed = _replan_reasons(flight, st, truth, heading, stuck, rng)
-        if reasons and _replan(flight, st, b, sensed, reasons, stuck, rng):
+        reasons, sensed, built = _replan_reasons(flight, st, b, truth, heading, stuck, rng)
+        if reasons and _replan(flight, st, b, sensed, reasons, stuck, rng, built):
             break
     else:
         st.failure = f"the goal was not reached within {MAX_STEPS} update periods"
@@ -214,9 +218,14 @@ def _fly_period(flight: LegFlight, st: _Flown) -> tuple[bool, np.ndarray, int]:
     return stuck, ahead, j
 
 
-def _replan_reasons(flight: LegFlight, st: _Flown, truth: ObstacleSet, heading: np.ndarray,
-                    stuck: bool, rng: np.random.Generator) -> tuple[list[str], ObstacleSet]:
-    """Why the vehicle re-plans now (if at all), and what its sonar sees."""
+def _replan_reasons(flight: LegFlight, st: _Flown, goal: np.ndarray, truth: ObstacleSet,
+                    heading: np.ndarray, stuck: bool, rng: np.random.Generator
+                    ) -> tuple[list[str], ObstacleSet, LegProblem | None]:
+    """Why the vehicle re-plans now (if at all) and what its sonar sees.
+
+    Also the leg problem on what is sensed, when one was built to check the path ahead
+    (a re-plan then reuses it), else ``None``.
+    """
     know = flight.knowledge
     reasons = ["cannot make good"] if stuck else []
     if know.update(st.t):
@@ -226,27 +235,26 @@ def _replan_reasons(flight: LegFlight, st: _Flown, truth: ObstacleSet, heading: 
     sensed = flight.world.sonar.sense(truth, st.pos, st.t, rng)
     # a measurement re-plans when it changes what the plan knew: an obstacle appears or
     # leaves the sonar's view, or the path ahead crosses what is sensed now
-    if len(sensed) != st.n_sensed or (len(sensed) > 0 and not _ahead_clear(flight, st, sensed)):
+    built = None
+    if len(sensed) != st.n_sensed:
         reasons.append("obstacle measurement")
-    return reasons, sensed
-
-
-def _ahead_clear(flight: LegFlight, st: _Flown, sensed: ObstacleSet) -> bool:
-    """Whether the path ahead keeps its margins from the coast and the obstacles sensed now."""
-    try:
-        problem = flight.problem(st.pos, st.path.points[-1], st.t, sensed)
-    except ArmpaError:
-        return False
-    ev = evaluate_points(problem, remaining_points(st.path, st.pos)[None])
-    return bool(ev.coast_clearance.min() >= problem.coast_margin
-                and ev.obstacle_clearance.min() >= problem.obstacle_margin)
+    elif len(sensed) > 0:
+        try:
+            built = flight.problem(st.pos, goal, st.t, sensed)
+        except ArmpaError:  # the re-plan builds it again and reports why it cannot
+            reasons.append("obstacle measurement")
+        else:
+            if not _clear(built, remaining_points(st.path, st.pos), margins=True):
+                reasons.append("obstacle measurement")
+    return reasons, sensed, built
 
 
 def _replan(flight: LegFlight, st: _Flown, goal: np.ndarray, sensed: ObstacleSet,
-            reasons: list[str], stuck: bool, rng: np.random.Generator) -> bool:
-    """Re-plan from where the vehicle is; ``True`` when the leg has failed."""
+            reasons: list[str], stuck: bool, rng: np.random.Generator,
+            built: LegProblem | None = None) -> bool:
+    """Re-plan from where the vehicle is (on ``built`` if given); ``True`` when it failed."""
     try:
-        problem_now = flight.problem(st.pos, goal, st.t, sensed)
+        problem_now = built if built is not None else flight.problem(st.pos, goal, st.t, sensed)
     except ArmpaError as exc:  # e.g. the forecast current beats the vehicle everywhere
         st.events.append(ReplanEvent(st.t, tuple(st.pos), f"skipped: {exc}", False))
         if stuck:

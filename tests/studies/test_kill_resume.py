@@ -30,16 +30,22 @@ def _slow_spec(write_spec):
     return write_spec(text.replace("{", "{{").replace("}", "}}"), name="slow.toml")
 
 
+def _runner_with_cells(spec_file, store, n: int, *args: str) -> subprocess.Popen:
+    """``armpa study run`` in a subprocess, once it has stored ``n`` cells (or ended)."""
+    proc = subprocess.Popen([str(installed_script()), "study", "run", str(spec_file),
+                             "--store", str(store), *args], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while _count(store) < n and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    return proc
+
+
 def test_sigkill_runner_then_resume(write_spec, tmp_path):
     spec_file = _slow_spec(write_spec)
     spec = load_spec(spec_file)
     store = tmp_path / "killed.sqlite"
-    proc = subprocess.Popen([str(installed_script()), "study", "run", str(spec_file),
-                             "--store", str(store)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while _count(store) < 4 and time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.05)
+    proc = _runner_with_cells(spec_file, store, 4)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
     done = _count(store)
@@ -73,12 +79,7 @@ def test_killed_pool_worker_is_replaced_and_its_cells_rerun(write_spec, tmp_path
 def test_two_runners_on_one_store(write_spec, tmp_path):
     spec_file = _slow_spec(write_spec)
     store = tmp_path / "shared.sqlite"
-    proc = subprocess.Popen([str(installed_script()), "study", "run", str(spec_file),
-                             "--store", str(store)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while _count(store) < 1 and time.monotonic() < deadline:
-        time.sleep(0.05)
+    proc = _runner_with_cells(spec_file, store, 1)
     second = run_installed("study", "run", str(spec_file), "--store", str(store), "--resume")
     assert second.returncode == 2
     assert f"being written by another runner (pid {proc.pid}" in second.stderr
@@ -93,12 +94,7 @@ def test_sigterm_closes_the_run_record_and_the_lease(write_spec, tmp_path):
 
     spec_file = _slow_spec(write_spec)
     store = tmp_path / "term.sqlite"
-    proc = subprocess.Popen([str(installed_script()), "study", "run", str(spec_file),
-                             "--store", str(store)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while _count(store) < 3 and time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.05)
+    proc = _runner_with_cells(spec_file, store, 3)
     os.kill(proc.pid, signal.SIGTERM)
     assert proc.wait(timeout=30) != 0
     done = _count(store)
@@ -136,12 +132,8 @@ def test_pool_workers_end_with_a_killed_runner(write_spec, tmp_path):
         pytest.skip("needs /proc to find the pool's worker processes")
     spec_file = _slow_spec(write_spec)
     store = tmp_path / "pool.sqlite"
-    proc = subprocess.Popen([str(installed_script()), "study", "run", str(spec_file),
-                             "--store", str(store), "--workers", "2"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while _count(store) < 2 and time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.05)
+    proc = _runner_with_cells(spec_file, store, 2, "--workers", "2")
+
     def cmdline(pid: int) -> str:
         return Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
 

@@ -87,13 +87,19 @@ def test_cli_bad_input_is_one_error_line(write_spec, tmp_path, args, message):
     assert message in lines[0]
 
 
-def test_docs_build_regenerates_pages_from_committed_stores(write_spec, tmp_path):
+def _project(write_spec, tmp_path):
+    """A project folder with the probe study run into docs/results and zermelo not run."""
     root = tmp_path / "project"
     (root / "studies").mkdir(parents=True)
     (root / "docs" / "results").mkdir(parents=True)
     spec_file = shutil.copy(write_spec(), root / "studies" / "probe_small.toml")
     shutil.copy(Path("studies") / "zermelo.toml", root / "studies" / "zermelo.toml")
     run_study(load_spec(spec_file), root / "docs" / "results" / "probe_small.sqlite")
+    return root
+
+
+def test_docs_build_regenerates_pages_from_committed_stores(write_spec, tmp_path):
+    root = _project(write_spec, tmp_path)
     res = run_installed("docs", "build", "--root", str(root))
     assert res.returncode == 0, res.stderr
     index = (root / "docs" / "studies" / "index.md").read_text()
@@ -105,12 +111,7 @@ def test_docs_build_splices_study_tables_into_hand_written_pages(write_spec, tmp
     from armpa_opt.core.errors import InputError
     from armpa_opt.studies.pages import build_pages, splice_tables
 
-    root = tmp_path / "project"
-    (root / "studies").mkdir(parents=True)
-    (root / "docs" / "results").mkdir(parents=True)
-    spec_file = shutil.copy(write_spec(), root / "studies" / "probe_small.toml")
-    shutil.copy(Path("studies") / "zermelo.toml", root / "studies" / "zermelo.toml")
-    run_study(load_spec(spec_file), root / "docs" / "results" / "probe_small.sqlite")
+    root = _project(write_spec, tmp_path)
     page = root / "docs" / "loop.md"
     page.write_text("# Loop\n\nBefore.\n\n<!-- study-table: probe_small 1 -->\nstale 42\n"
                     "<!-- end study-table -->\n\n<!-- study-table: zermelo 1 -->\n"
