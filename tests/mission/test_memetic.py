@@ -91,11 +91,53 @@ def test_anytime_reports_a_bound_when_stopped():
     assert res.gap == pytest.approx((res.bound - res.objective) / res.objective)
 
 
+def test_anytime_never_reports_a_bound_below_its_route(monkeypatch):
+    # CP-SAT interrupted before it has a bound (as when the machine is loaded) must not
+    # leave the result with a "bound" below the route it reports
+    from armpa_opt.mission.solvers import cpsat
+    from armpa_opt.mission.solvers.base import route_result
+    from armpa_opt.mission.solvers.bounds import knapsack_bound
+
+    def broken(self, problem, **kwargs):
+        return route_result(
+            "milp-cpsat", MissionProblem(problem.network), None, status=Status.ERROR, bound=0.0
+        )
+
+    monkeypatch.setattr(cpsat.CPSATSolver, "solve", broken)
+    net = small_network(5, 30, frac=0.3)
+    res = get_solver("cpsat-anytime", iterations=10).solve(net, seed=1, time_limit=2.0)
+    assert res.status is Status.TIME_LIMIT
+    assert res.objective > 0
+    assert res.bound == pytest.approx(knapsack_bound(MissionProblem(net))[0])
+    assert res.bound >= res.objective
+
+
+def test_anytime_leaves_cpsat_its_share_of_the_limit(monkeypatch):
+    from armpa_opt.mission.solvers import cpsat
+
+    seen = {}
+    original = cpsat.CPSATSolver.solve
+
+    def spy(self, problem, *, seed=None, time_limit=None):
+        seen["limit"] = time_limit
+        return original(self, problem, seed=seed, time_limit=time_limit)
+
+    monkeypatch.setattr(cpsat.CPSATSolver, "solve", spy)
+    net = small_network(5, 30, frac=0.3)
+    get_solver("cpsat-anytime", iterations=2000, heuristic_share=0.4).solve(
+        net, seed=0, time_limit=1.0
+    )
+    assert seen["limit"] >= 0.3 - 1e-9
+
+
 def test_anytime_settings():
     with pytest.raises(ConfigError, match="heuristic"):
         get_solver("cpsat-anytime", heuristic="cpsat-anytime")
     with pytest.raises(ConfigError, match="time_limit"):
         get_solver("cpsat-anytime", time_limit=0.0)
+    for share in (0.0, 1.0, -0.2, True, "half"):
+        with pytest.raises(ConfigError, match="heuristic_share"):
+            get_solver("cpsat-anytime", heuristic_share=share)
 
 
 def test_anytime_keeps_the_heuristic_route_when_cpsat_finds_none(monkeypatch):

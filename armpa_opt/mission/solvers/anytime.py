@@ -6,6 +6,12 @@ solution hint, and CP-SAT searches for the rest of the time limit. The result
 is the better of the two routes with CP-SAT's proven upper bound, so ``gap``
 says how far from optimal the route can at most be; the status is ``OPTIMAL``
 when CP-SAT closed the gap, else ``TIME_LIMIT`` (or ``FEASIBLE``).
+
+The heuristic may use at most ``heuristic_share`` of the time limit, so CP-SAT
+always gets a real part of it. When CP-SAT stops without a usable bound (no
+bound, or one below the route found, as after an interrupted presolve) the
+reported bound is the knapsack relaxation's (:func:`knapsack_bound`), which
+holds for every route; a bound below the reported objective is never returned.
 """
 
 from __future__ import annotations
@@ -29,17 +35,23 @@ class AnytimeConfig(SolverConfig):
         iterations: Generations of the heuristic (if it is a metaheuristic).
         time_limit: Total seconds when ``solve()`` is given no limit.
         num_workers: CP-SAT search workers.
+        heuristic_share: Largest fraction of the time limit the heuristic may
+            use (0 < share < 1); CP-SAT gets the rest.
     """
 
     heuristic: str = "de-ls"
     iterations: int = 100
     time_limit: float = 10.0
     num_workers: int = 2
+    heuristic_share: float = 0.5
 
     def __post_init__(self) -> None:
         t = self.time_limit
         if not (isinstance(t, int | float) and math.isfinite(t) and t > 0):
             raise ConfigError("time_limit", f"must be a finite number of seconds > 0, got {t!r}")
+        share = self.heuristic_share
+        if not (isinstance(share, int | float) and not isinstance(share, bool) and 0 < share < 1):
+            raise ConfigError("heuristic_share", f"must be a number in (0, 1), got {share!r}")
         for name in ("iterations", "num_workers"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
@@ -78,11 +90,13 @@ class AnytimeCPSAT(MissionSolver):
         limit = cfg.time_limit if time_limit is None else time_limit
         heuristic = REGISTRY.get(cfg.heuristic)
         overrides = {"iterations": cfg.iterations} if heuristic.stochastic else {}
-        first = heuristic(**overrides).solve(problem, seed=seed, time_limit=limit)
+        first = heuristic(**overrides).solve(
+            problem, seed=seed, time_limit=cfg.heuristic_share * limit
+        )
         hints = problem.hints
         if _has_route(first):
             hints = (tuple(first.solution), *hints)
-        left = max(limit - timer.elapsed(), 0.1)
+        left = max(limit - timer.elapsed(), (1.0 - cfg.heuristic_share) * limit / 2)
         from armpa_opt.mission.solvers.cpsat import CPSATSolver
 
         exact = CPSATSolver(num_workers=cfg.num_workers).solve(
@@ -101,12 +115,17 @@ class AnytimeCPSAT(MissionSolver):
         status = Status.OPTIMAL if proven else exact.status
         if not status.has_solution:
             status = Status.TIME_LIMIT
+        bound = exact.bound
+        if not (exact.status.has_solution and math.isfinite(bound) and bound >= best.objective - 1e-9 * abs(bound)):
+            from armpa_opt.mission.solvers.bounds import knapsack_bound
+
+            bound, _ = knapsack_bound(problem, time_limit=max(0.1 * limit, 0.5))
         return route_result(
             self.name,
             problem,
             best.solution,
             status=status,
-            bound=exact.bound,
+            bound=bound,
             iterations=first.stats.iterations,
             evaluations=first.stats.evaluations,
             history=(*first.stats.history, best.objective),
