@@ -58,8 +58,11 @@ def root(
     """ARMPA mission-motion planning for autonomous underwater vehicles."""
     import matplotlib
 
+    from armpa_opt.core.threads import single_threaded_blas
+
     # the command line only ever writes image files
     matplotlib.use("Agg")
+    single_threaded_blas()  # small arrays: BLAS threads would only spin
     STATE.debug = debug
     STATE.verbose = verbose
     configure_logging(verbose)

@@ -37,12 +37,12 @@ import numpy as np
 
 from armpa_opt.motion.kinematics import MIN_GROUND_FRACTION
 from armpa_opt.world import _kernels as K
-from armpa_opt.world.current import NoCurrent, TimeVariation, VortexCurrent
+from armpa_opt.world.current import ForecastCurrent, NoCurrent, TimeVariation, VortexCurrent
 
 if TYPE_CHECKING:
     from armpa_opt.motion.problem import LegProblem
 
-_STEADY, _VORTEX, _STILL = 0, 1, 2
+_STEADY, _VORTEX, _STILL, _FORECAST = 0, 1, 2, 3
 _NO_CPRE = np.zeros((1, 1, 3))
 _TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _EMPTY_OBS = K.obstacle_tables(())
@@ -52,6 +52,26 @@ _RUN_MARGIN = 1  # segments a run goes on past the predicted snapshot change
 _NO_GRID = (np.zeros((1, 1)), 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
 _NO_VORTEX = (np.zeros(1), np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), np.zeros((1, 1, 1)),
               np.ones((1, 1, 1)), np.zeros((1, 1, 1)), 1.0)
+_NO_FORECAST = (np.zeros(3), np.zeros((0, 3)), np.zeros((0, 3)), 1.0, 1.0)
+
+
+def _is_forecast(cur) -> bool:
+    """A forecast whose pattern is a vortex snapshot (the loop's belief of the current)."""
+    return type(cur) is ForecastCurrent and type(cur.base) is VortexCurrent
+
+
+def _forecast_tables(cur: ForecastCurrent) -> tuple:
+    """Vortex tables of the pattern's one snapshot and the forecast's corrections."""
+    depths, cx, cy, g2pi, inv_ell2, wfac, _ = K.cached_vortex_tables(cur.base)
+    k = int(cur.base.snapshot_index(cur.base_time))
+    one = slice(k, k + 1)
+    vortex = (depths, *(np.ascontiguousarray(a[one]) for a in (cx, cy, g2pi, inv_ell2, wfac)),
+              math.inf)
+    extra = (np.ascontiguousarray(cur.bias, dtype=float).reshape(3),
+             np.ascontiguousarray(cur.sites, dtype=float).reshape(-1, 3),
+             np.ascontiguousarray(cur.residuals, dtype=float).reshape(-1, 3),
+             float(cur.length_scale) ** 2, float(cur.prior))
+    return vortex, extra
 
 
 def supported(problem: LegProblem) -> bool:
@@ -59,16 +79,19 @@ def supported(problem: LegProblem) -> bool:
     cur = problem.current
     return K.enabled() and (
         cur.time_variation is TimeVariation.STEADY or type(cur) is VortexCurrent
-    )
+    )  # (a ForecastCurrent is steady)
 
 
 def _tables(problem: LegProblem) -> tuple:
     tab = _TABLES.get(problem)
     if tab is None:
         cur = problem.current
-        mode = (_VORTEX if type(cur) is VortexCurrent
+        mode = (_VORTEX if type(cur) is VortexCurrent else _FORECAST if _is_forecast(cur)
                 else _STILL if type(cur) is NoCurrent else _STEADY)
         vortex = K.cached_vortex_tables(cur) if mode == _VORTEX else _NO_VORTEX
+        forecast = _NO_FORECAST
+        if mode == _FORECAST:
+            vortex, forecast = _forecast_tables(cur)
         obs = (K.cached_obstacle_tables(problem.obstacles) if len(problem.obstacles)
                else _EMPTY_OBS)
         grid = K.grid_tables(problem.grid) if problem.grid is not None else _NO_GRID
@@ -84,8 +107,8 @@ def _tables(problem: LegProblem) -> tuple:
                            tan_pitch], dtype=float)
         weights = np.array([w[k] for k in VIOLATION_KINDS], dtype=float)
         basis_t = np.ascontiguousarray(problem.basis.matrix.T, dtype=float)
-        tab = (mode, vortex, obs + (K.obstacle_slopes(*obs[:3]),), problem.grid is not None,
-               grid, limits, weights, basis_t)
+        tab = (mode, vortex, forecast, obs + (K.obstacle_slopes(*obs[:3]),),
+               problem.grid is not None, grid, limits, weights, basis_t)
         _TABLES[problem] = tab
     return tab
 
@@ -93,7 +116,7 @@ def _tables(problem: LegProblem) -> tuple:
 def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
     """Cost (6-14) of decision vectors ``(pop, 3n)`` with the compiled kernel."""
     X = np.ascontiguousarray(X, dtype=float)
-    mode, vortex, obs, has_grid, grid, limits, weights, basis_t = _tables(problem)
+    mode, vortex, forecast, obs, has_grid, grid, limits, weights, basis_t = _tables(problem)
     if mode == _STEADY:
         pts = problem.sample(X)
         mid = 0.5 * (pts[:, 1:] + pts[:, :-1])
@@ -103,7 +126,8 @@ def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
     return _cost_kernel(
         X, basis_t, problem.start, problem.goal, float(problem.t0), float(problem.speed),
         problem.kinematics == "crab",
-        MIN_GROUND_FRACTION * problem.speed, mode, cpre, *vortex, *obs, has_grid, *grid,
+        MIN_GROUND_FRACTION * problem.speed, mode, cpre, *vortex, *forecast, *obs, has_grid,
+        *grid,
         limits, weights, float(problem.reference), problem.objective == "time",
     )
 
@@ -284,6 +308,60 @@ def _field_run(k0, k1, ks, seg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, b
 
 
 @K.jit
+def _forecast_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, bias, sites,
+                    residuals, ell2, prior, bx, by, box, acc, cu, cv, cw, wsum):
+    """A forecast's velocity at every midpoint, as ``ForecastCurrent._velocity``.
+
+    The pattern (one vortex snapshot, in runs of midpoints sharing their layers) plus
+    the bias, plus the HADCP correction ``Σ_i w_i r_i / (prior + Σ_i w_i)`` with
+    ``w_i = exp(−½|p − s_i|² / ℓ²)``, in SIMD loops over the midpoints (the weight as
+    ``1 + expm1``, branch-free; its absolute error is an ulp, ``exp(−40)`` far out).
+    The forecast is steady, so the field does not depend on the march.
+    """
+    k = 0
+    while k < nseg:
+        j = k + 1
+        while j < nseg and j - k < _RUN and lay[j] == lay[k]:
+            j += 1
+        _field_run(k, j, 0, seg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, bx, by, box,
+                   acc, cu, cv, cw)
+        k = j
+    for k in range(nseg):
+        cu[k] += bias[0]
+        cv[k] += bias[1]
+        cw[k] += bias[2]
+    n_sites = sites.shape[0]
+    for k in range(nseg if n_sites else 0):
+        wsum[k] = 0.0
+        acc[0, 0, k] = 0.0
+        acc[0, 1, k] = 0.0
+        acc[0, 2, k] = 0.0
+    scale = -0.5 / ell2
+    for i in range(n_sites):
+        sx = sites[i, 0]
+        sy = sites[i, 1]
+        sz = sites[i, 2]
+        ru = residuals[i, 0]
+        rv = residuals[i, 1]
+        rw = residuals[i, 2]
+        for k in range(nseg):
+            dx = seg[9, k] - sx
+            dy = seg[10, k] - sy
+            dz = seg[11, k] - sz
+            q = min(-scale * (dx * dx + dy * dy + dz * dz), K.Q_MAX)
+            w = K.expm1_neg(q) + 1.0
+            acc[0, 0, k] += w * ru
+            acc[0, 1, k] += w * rv
+            acc[0, 2, k] += w * rw
+            wsum[k] += w
+    for k in range(nseg if n_sites else 0):
+        den = prior + wsum[k]
+        cu[k] += acc[0, 0, k] / den
+        cv[k] += acc[0, 1, k] / den
+        cw[k] += acc[0, 2, k] / den
+
+
+@K.jit
 def _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor):
     """(6-11, 6-12) surge, ground speed and feasibility of the crab or book model."""
     along = cu * tx + cv * ty + cw * tz
@@ -371,6 +449,7 @@ def _obstacle_violation(px, py, pz, tt, m, n_times, o_times, o_centres, o_radius
 @K.jit
 def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
                  depths, cx, cy, g2pi, inv_ell2, wfac, period,
+                 fc_bias, fc_sites, fc_res, fc_ell2, fc_prior,
                  n_times, o_times, o_centres, o_radius, o_growth, o_t0, o_slopes,
                  has_grid, clr, ox, oy, res, xmin, xmax, ymin, ymax,
                  limits, weights, reference, objective_time):
@@ -407,6 +486,7 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
     by = np.empty(nseg + 3)
     acc = np.empty((2, 3, nseg + 3))
     box = np.empty(4)
+    wsum = np.empty(nseg)
     for q in range(pop):
         for c in range(3):
             _sample_axis(X, q, c, basis_t, start, goal, pts)
@@ -418,8 +498,12 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
         v_pitch = 0.0
         for k in range(nseg):
             v_pitch += _pitch_excess(seg[2, k], seg[12, k], pitch_max, tan_pitch)
-        if mode == 1:
+        if mode == 1 or mode == 3:
             _layer_weights(seg, nseg, depths, lay, lw, d_lo, d_hi)
+        if mode == 3:
+            _forecast_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, fc_bias,
+                            fc_sites, fc_res, fc_ell2, fc_prior, bx, by, box, acc, cu, cv, cw,
+                            wsum)
         cum, t_k, length = 0.0, t0, 0.0
         v_surge = v_sway = v_ground = 0.0
         tt[0] = t0
@@ -440,6 +524,8 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
                     run_snap = ks
                     _field_run(k, run_end, ks, seg, lay, lw, depths, cx, cy, g2pi, inv_ell2,
                                wfac, bx, by, box, acc, cu, cv, cw)
+                c_u, c_v, c_w = cu[k], cv[k], cw[k]
+            elif mode == 3:
                 c_u, c_v, c_w = cu[k], cv[k], cw[k]
             elif mode == 2:
                 c_u, c_v, c_w = 0.0, 0.0, 0.0

@@ -25,6 +25,9 @@ class EventKind(Enum):
     """The vehicle reached a waypoint."""
     COLLISION = "collision"
     """The executed path entered land, an uncertain cell or an obstacle boundary."""
+    LEG_RETRY = "leg_retry"
+    """No collision-free path could be planned for the next leg: the vehicle waits at its
+    waypoint (``retry_wait``) and plans the leg again."""
     LEG_FAILED = "leg_failed"
     """The vehicle could not make good a leg (the current beats it, or no path could be
     planned): it heads back to the leg's start and the edge is left out."""

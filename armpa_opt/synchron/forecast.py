@@ -5,7 +5,7 @@ plans on the current pattern it was last given, held as it is into the
 future, and corrects it with its horizontal ADCP, which profiles the water
 ahead of the vehicle out to about a kilometre (book 4.1.1, 6.4). Here
 
-* :class:`ForecastCurrent` is such a belief, a steady
+* :class:`~armpa_opt.world.current.ForecastCurrent` is such a belief, a steady
   :class:`~armpa_opt.world.current.CurrentField` (the motion layer plans on it
   unchanged): the true field frozen at the last pattern update, an optional
   forecast error (one bias vector per pattern), plus a correction that
@@ -22,80 +22,18 @@ snapshots instead, the old behaviour, kept for ablations.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import ClassVar, Literal
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from armpa_opt.core.errors import ConfigError
-from armpa_opt.world.current import CurrentField, TimeVariation
+from armpa_opt.world.current import MAX_SAMPLES, CurrentField, ForecastCurrent
 
-__all__ = ["CurrentKnowledge", "ForecastCurrent", "Hadcp", "Knowledge"]
+__all__ = ["MAX_SAMPLES", "CurrentKnowledge", "ForecastCurrent", "Hadcp", "Knowledge"]
 
 Knowledge = Literal["forecast", "foresight"]
 KNOWLEDGE: tuple[str, ...] = ("forecast", "foresight")
-
-MAX_SAMPLES = 64
-"""HADCP bins kept in a forecast (the oldest are forgotten first)."""
-
-
-@dataclass(frozen=True, eq=False)
-class ForecastCurrent(CurrentField):
-    """The current as the vehicle believes it: steady, the last pattern plus corrections.
-
-    ``velocity(p) = truth(p, base_time) + bias + Σ_i w_i(p) r_i / (prior + Σ_i w_i(p))``
-    with ``w_i(p) = exp(−|p − s_i|² / 2ℓ²)`` for the HADCP bins ``s_i`` and their
-    residuals ``r_i`` (measured minus the uncorrected forecast). Far from every
-    bin the correction fades to zero and the pattern holds; at a bin it tends to
-    the residual measured there.
-
-    Attributes:
-        base: The field the pattern is read from (the true field).
-        base_time: Time the pattern was issued at (its snapshot start).
-        bias: Forecast error of the pattern, ``(3,)`` m/s.
-        sites: HADCP bin positions ``(n, 3)``.
-        residuals: Measured minus uncorrected forecast at the bins ``(n, 3)``.
-        length_scale: ℓ, metres over which a measurement is trusted.
-        prior: Weight of the uncorrected pattern against the measurements.
-    """
-
-    time_variation: ClassVar[TimeVariation] = TimeVariation.STEADY
-    base: CurrentField
-    base_time: float = 0.0
-    bias: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    sites: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    residuals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    length_scale: float = 500.0
-    prior: float = 0.25
-
-    def pattern(self, pts: np.ndarray) -> np.ndarray:
-        """The uncorrected forecast at ``pts``: the pattern plus its bias."""
-        return np.asarray(self.base.velocity(pts, self.base_time), dtype=float) + self.bias
-
-    def _velocity(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
-        out = self.pattern(pts)
-        if len(self.sites):
-            flat = pts.reshape(-1, 3)
-            d2 = ((flat[:, None, :] - self.sites[None]) ** 2).sum(-1)
-            w = np.exp(-0.5 * d2 / self.length_scale**2)
-            corr = (w @ self.residuals) / (self.prior + w.sum(axis=1))[:, None]
-            out = out + corr.reshape(out.shape)
-        return out
-
-    def corrected(self, sites: np.ndarray, measured: np.ndarray) -> ForecastCurrent:
-        """This forecast with HADCP measurements ``measured`` at ``sites`` taken in."""
-        residuals = measured - self.pattern(sites)
-        keep = slice(-MAX_SAMPLES, None)
-        return ForecastCurrent(
-            base=self.base,
-            base_time=self.base_time,
-            bias=self.bias,
-            sites=np.vstack([self.sites, sites])[keep],
-            residuals=np.vstack([self.residuals, residuals])[keep],
-            length_scale=self.length_scale,
-            prior=self.prior,
-        )
-
 
 @dataclass(frozen=True)
 class Hadcp:

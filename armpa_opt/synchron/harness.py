@@ -395,16 +395,24 @@ class Synchron:
         # it plans now, the time it was blocked when the path was planned ahead
         wait = (blocked if cfg.concurrent else cpu_plan) if cfg.planning_time_in_clock else 0.0
         depart = leg.start_time + wait
-        if isinstance(initial, ArmpaError) or initial.solution is None:
+        # the vehicle does not set out along a path into land or a sensed obstacle: it
+        # waits and plans again (obstacles move on, the pattern may change), then gives up
+        why, attempt = _unplannable(initial), 0
+        budget = self.network.budget
+        while why and attempt < cfg.leg_retries and depart + cfg.retry_wait < budget:
+            attempt += 1
             state.cpu_motion += cpu_plan
-            why = str(initial) if isinstance(initial, ArmpaError) else initial.status.value
-            self._fail(state, planner, leg, f"no path could be planned: {why}", depart, wait)
-            return False
-        crossing = _crossing(initial)
-        if crossing:
-            # the vehicle does not set out along a path into land or a sensed obstacle
+            detail = {"to": leg.j, "reason": why, "attempt": attempt, "wait": cfg.retry_wait}
+            state.emit(Event(depart, EventKind.LEG_RETRY, leg.i, detail))
+            initial = planner.retry(leg, truth, depart + cfg.retry_wait, attempt)
+            cpu_plan = initial.stats.cpu_time if isinstance(initial, SolveResult) else 0.0
+            step = cfg.retry_wait + (cpu_plan if cfg.planning_time_in_clock else 0.0)
+            wait += step
+            depart += step
+            why = _unplannable(initial)
+        if why:
             state.cpu_motion += cpu_plan
-            self._fail(state, planner, leg, f"no collision-free path: {crossing}", depart, wait)
+            self._fail(state, planner, leg, why, depart, wait)
             return False
         detail = {"to": leg.j, "expected": leg.expected, "planned_time": planned_duration(initial)}
         state.emit(Event(depart, EventKind.LEG_START, leg.i, detail))
@@ -556,6 +564,15 @@ class Synchron:
             waiting_time=state.waiting,
             message=state.message,
         )
+
+
+def _unplannable(initial: SolveResult | ArmpaError) -> str:
+    """Why a leg's initial path cannot be flown, or ``""`` if it can."""
+    if isinstance(initial, ArmpaError) or initial.solution is None:
+        why = str(initial) if isinstance(initial, ArmpaError) else initial.status.value
+        return f"no path could be planned: {why}"
+    crossing = _crossing(initial)
+    return f"no collision-free path: {crossing}" if crossing else ""
 
 
 def _crossing(res: SolveResult) -> str:

@@ -136,15 +136,18 @@ class LegPlanner:
         t0: float,
         truth: ObstacleSet,
         current: CurrentField,
+        attempt: int = 0,
     ) -> SolveResult | ArmpaError:
         """The leg's initial path on ``current``, with what the sonar sees from ``a`` at ``t0``.
+
+        ``attempt`` numbers a leg planned again after a wait (its own seeds).
 
         A path across a sensed obstacle or the coast is replaced by a collision-free one
         from a differential-evolution re-plan when that finds one. A leg that cannot be
         planned at all (e.g. the current beats the vehicle over the whole window) is
         returned as its error.
         """
-        rng = np.random.default_rng(self.seeds.seed(Stream.SENSING, index))
+        rng = np.random.default_rng(self.seeds.seed(Stream.SENSING, index, attempt))
         sensed = self.world.sonar.sense(truth, a, t0, rng)
         try:
             problem = make_leg_problem(
@@ -153,10 +156,10 @@ class LegPlanner:
             )
         except ArmpaError as exc:
             return exc
-        res = self.motion.solve(problem, seed=self.seeds.seed(Stream.MOTION, index))
+        res = self.motion.solve(problem, seed=self.seeds.seed(Stream.MOTION, index, attempt))
         if res.solution is not None and bool(res.metrics.get("collision_free", True)):
             return res
-        alt_seed = self.seeds.seed(Stream.ALTERNATIVE, index)
+        alt_seed = self.seeds.seed(Stream.ALTERNATIVE, index, attempt)
         return _collision_free_alternative(problem, res, alt_seed)
 
     def initial(
@@ -172,6 +175,15 @@ class LegPlanner:
             leg.index, leg.start, leg.goal, leg.start_time, truth, self.knowledge.field
         )
         return truth, res
+
+    def retry(
+        self, leg: Leg, truth: ObstacleSet, t0: float, attempt: int
+    ) -> SolveResult | ArmpaError:
+        """The leg planned again for departure at ``t0`` (after a wait at its waypoint)."""
+        self.knowledge.update(t0)
+        return self.plan(
+            leg.index, leg.start, leg.goal, t0, truth, self.knowledge.field, attempt=attempt
+        )
 
     def fly(
         self, leg: Leg, truth: ObstacleSet, initial: SolveResult, depart: float

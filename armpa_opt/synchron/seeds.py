@@ -43,7 +43,12 @@ class SeedStreams:
 
     root: int | None
 
-    def seed(self, stream: Stream, index: int) -> int:
-        """Independent 32-bit seed of the ``index``-th draw of ``stream``."""
-        ss = np.random.SeedSequence(self.root, spawn_key=(int(stream), index))
+    def seed(self, stream: Stream, index: int, attempt: int = 0) -> int:
+        """Independent 32-bit seed of the ``index``-th draw of ``stream``.
+
+        ``attempt > 0`` gives the seeds of a leg planned again (``leg_retries``); attempt 0
+        is the first, with the seed it always had.
+        """
+        key = (int(stream), index) if attempt == 0 else (int(stream), index, attempt)
+        ss = np.random.SeedSequence(self.root, spawn_key=key)
         return int(ss.generate_state(1, dtype=np.uint32)[0])

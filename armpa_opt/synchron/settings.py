@@ -51,6 +51,8 @@ class LoopSection(FromFormulation):
     hadcp_noise: float = Field(ge=0, le=1)
     replan_threshold: float = Field(gt=0, le=10)
     forecast_error: float = Field(ge=0, le=5)
+    leg_retries: int = Field(ge=0, le=20)
+    retry_wait: float = Field(ge=0, le=3600)
 
 
 def _loop_default(name: str) -> Any:
@@ -106,6 +108,11 @@ class SynchronConfig:
             corrects the forecast and triggers a motion re-plan.
         forecast_error: Standard deviation (m/s per horizontal component) of the bias each
             current pattern is issued with.
+        leg_retries: Times a leg whose path cannot be planned (or only across the coast or
+            a sensed obstacle) is planned again before it fails; the vehicle waits
+            ``retry_wait`` seconds at its waypoint before each attempt (moving obstacles
+            move on, the current pattern may change).
+        retry_wait: Seconds waited at the waypoint before each such attempt.
     """
 
     objective: str = _loop_default("objective")
@@ -131,6 +138,8 @@ class SynchronConfig:
     hadcp_noise: float = _loop_default("hadcp_noise")
     replan_threshold: float = _loop_default("replan_threshold")
     forecast_error: float = _loop_default("forecast_error")
+    leg_retries: int = _loop_default("leg_retries")
+    retry_wait: float = _loop_default("retry_wait")
 
     def __post_init__(self) -> None:
         section = validate(LoopSection, {f.name: getattr(self, f.name) for f in fields(self)})

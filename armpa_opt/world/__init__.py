@@ -16,6 +16,7 @@ from armpa_opt.world.config import (
 )
 from armpa_opt.world.current import (
     CurrentField,
+    ForecastCurrent,
     NoCurrent,
     ShearCurrent,
     UniformCurrent,
@@ -52,6 +53,7 @@ __all__ = [
     "Z98",
     "CurrentConfig",
     "CurrentField",
+    "ForecastCurrent",
     "FixedObstacle",
     "GeoWindow",
     "GridMap",

@@ -8,7 +8,13 @@ from armpa_opt.motion.cost import cost, reference_cost
 from armpa_opt.motion.problem import make_leg_problem
 from armpa_opt.motion.scenarios import build_scenario
 from armpa_opt.world import _kernels
-from armpa_opt.world.current import NoCurrent, ShearCurrent, UniformCurrent, VortexCurrent
+from armpa_opt.world.current import (
+    ForecastCurrent,
+    NoCurrent,
+    ShearCurrent,
+    UniformCurrent,
+    VortexCurrent,
+)
 from armpa_opt.world.obstacles import generate_leg_obstacles
 
 pytestmark = pytest.mark.skipif(not _kernels.AVAILABLE, reason="numba not installed")
@@ -132,3 +138,37 @@ def test_expm1_without_library_calls():
     far = q > 20.0
     np.testing.assert_array_equal(got[far], np.exp(-q[far]) - 1.0)
     assert np.all(got[q > 37.5] == -1.0)  # so the vertical term is 0 there
+
+
+def _forecasts(truth, problem, rng):
+    """Forecasts of ``truth`` as the loop builds them: a pattern, a bias, HADCP bins."""
+    a, b = np.asarray(problem.start), np.asarray(problem.goal)
+    sites = a + rng.random((40, 1)) * (b - a) + rng.normal(0, 150.0, (40, 3)) * [1, 1, 0.1]
+    residuals = rng.normal(0, 0.3, (40, 3)) * [1, 1, 0.05]
+    bias = np.array([0.15, -0.1, 0.0])
+    for k in (0, 2, truth.n_snapshots - 1):
+        start = truth.snapshot_start(k)
+        yield ForecastCurrent(base=truth, base_time=start)
+        yield ForecastCurrent(base=truth, base_time=start, bias=bias, sites=sites[:7],
+                              residuals=residuals[:7], length_scale=500.0)
+        yield ForecastCurrent(base=truth, base_time=start, sites=sites, residuals=residuals,
+                              length_scale=250.0, prior=0.1)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_forecast_of_a_vortex_field(seed, monkeypatch):
+    """The loop's belief (a vortex snapshot + bias + HADCP corrections) compiled."""
+    problem = build_scenario("ch6-s2", seed=seed).problem()
+    rng = np.random.default_rng(seed)
+    for fc in _forecasts(problem.current, problem, rng):
+        leg = problem.replace(current=fc, t0=float(rng.uniform(0.0, 3000.0)))
+        assert _fastcost._tables(leg)[0] == _fastcost._FORECAST
+        _check_numpy(leg, _population(leg, rng), monkeypatch)
+
+
+def test_forecast_of_another_field_uses_the_steady_path(monkeypatch):
+    fc = ForecastCurrent(base=ShearCurrent(k=2e-4, y0=500.0), sites=np.array([[500.0, 200, 20]]),
+                         residuals=np.array([[0.2, -0.1, 0.0]]))
+    problem = make_leg_problem((0.0, 0.0, 10.0), (3000.0, 1500.0, 40.0), current=fc)
+    assert _fastcost._tables(problem)[0] == _fastcost._STEADY
+    _check_numpy(problem, _population(problem, np.random.default_rng(3)), monkeypatch)

@@ -253,9 +253,49 @@ def test_a_leg_with_no_collision_free_path_fails_before_departure_and_is_replann
     values[:, 195:205] = 0.0
     world = replace(world, grid=GridMap(values, origin=world.grid.origin,
                                         resolution=world.grid.resolution))
-    res = harness(world, square_network()).run(seed=2)
+    res = harness(world, square_network(5000.0), retry_wait=60.0).run(seed=2)
     failed = [e for e in res.events if e.kind is EventKind.LEG_FAILED]
     assert failed and failed[0].node == 0 and failed[0].detail["to"] == 1
     assert failed[0].detail["reason"].startswith("no collision-free path: the coast by")
+    # planned again twice (the default leg_retries) after a minute's wait each, then given up
+    retries = [e for e in res.events if e.kind is EventKind.LEG_RETRY]
+    assert [e.detail["attempt"] for e in retries] == [1, 2]
+    assert all(e.detail["reason"].startswith("no collision-free path") for e in retries)
+    assert failed[0].time >= retries[-1].time + 60.0 >= retries[0].time + 120.0
+    assert res.legs[0].wait_time >= 120.0
     assert res.collisions == 0 and not any(lg.collision for lg in res.legs)
     assert res.route == (0, 3) and res.success
+    # without retries the leg fails at once
+    res0 = harness(world, square_network(5000.0), leg_retries=0).run(seed=2)
+    assert not any(e.kind is EventKind.LEG_RETRY for e in res0.events)
+    assert res0.legs[0].wait_time < 60.0 and res0.success
+
+
+def test_a_leg_planned_again_after_a_wait_is_flown(monkeypatch):
+    # the first plan of the first leg is made to cross a sensed obstacle; the plan made
+    # after the wait is the planner's own, and the vehicle sets out along it
+    from dataclasses import replace
+
+    from armpa_opt.synchron import legs
+
+    real = legs.LegPlanner.plan
+    calls = []
+
+    def plan(self, index, a, b, t0, truth, current, attempt=0):
+        res = real(self, index, a, b, t0, truth, current, attempt)
+        calls.append((index, t0, attempt))
+        if index == 0 and attempt == 0:
+            metrics = {**res.metrics, "min_clearance_obstacles": -25.0}
+            res = replace(res, metrics=metrics)
+        return res
+
+    monkeypatch.setattr(legs.LegPlanner, "plan", plan)
+    res = harness(open_water(), square_network(4000.0), retry_wait=90.0).run(seed=3)
+    kinds = [e.kind for e in res.events]
+    first = kinds.index(EventKind.LEG_RETRY)
+    assert kinds[first + 1] is EventKind.LEG_START
+    assert kinds.count(EventKind.LEG_RETRY) == 1 and EventKind.LEG_FAILED not in kinds
+    assert calls[0][0] == 0 and calls[1][0] == 0 and calls[1][2] == 1
+    assert calls[1][1] >= calls[0][1] + 90.0
+    assert res.legs[0].wait_time >= 90.0 and not res.legs[0].failure
+    assert res.success

@@ -116,7 +116,8 @@ class AnytimeCPSAT(MissionSolver):
         if not status.has_solution:
             status = Status.TIME_LIMIT
         bound = exact.bound
-        if not (exact.status.has_solution and math.isfinite(bound) and bound >= best.objective - 1e-9 * abs(bound)):
+        valid = math.isfinite(bound) and bound >= best.objective - 1e-9 * abs(bound)
+        if not (exact.status.has_solution and valid):
             from armpa_opt.mission.solvers.bounds import knapsack_bound
 
             bound, _ = knapsack_bound(problem, time_limit=max(0.1 * limit, 0.5))
