@@ -307,24 +307,36 @@ def _mission_job(args: tuple[int, str, str]) -> float:
 
 def bench_parallel(seeds: list[int], config: str = "armpa_ch7", repeats: int = 1
                    ) -> list[dict]:
-    """A batch of missions with 1 and 2 worker processes (wall time ratio)."""
+    """Mission throughput with 1 and 2 worker processes (missions per wall second).
+
+    One worker flies the batch ``seeds``; two workers fly it twice over (the jobs
+    interleaved, so each worker gets the same missions and the load is balanced:
+    with a batch of unequal missions split once, the ratio would measure the
+    imbalance rather than the parallel efficiency). The speed-up is the ratio of
+    the throughputs, ``2·wall₁ / wall₂``.
+    """
     ratios, w1s, w2s = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         jobs = [(s, config, tmp) for s in seeds]
         for _ in range(repeats):
             walls = {}
             for workers in (1, 2):
+                batch = jobs if workers == 1 else [j for pair in zip(jobs, jobs, strict=True)
+                                                   for j in pair]
                 t = time.perf_counter()
                 with ProcessPoolExecutor(workers) as pool:
-                    list(pool.map(_mission_job, jobs))
+                    list(pool.map(_mission_job, batch))
                 walls[workers] = time.perf_counter() - t
             w1s.append(walls[1])
             w2s.append(walls[2])
-            ratios.append(walls[1] / walls[2])
+            ratios.append(2.0 * walls[1] / walls[2])
+    n = len(seeds)
     return [
-        _row("parallel throughput", f"1 worker, {len(seeds)} missions", "s wall", w1s),
-        _row("parallel throughput", f"2 workers, {len(seeds)} missions", "s wall", w2s),
-        _row("parallel throughput", "speed-up (1 → 2 workers)", "×", ratios, "≥ 1.7×"),
+        _row("parallel throughput", f"1 worker, {n} missions", "s wall", w1s),
+        _row("parallel throughput", f"2 workers, {2 * n} missions (each worker the {n})",
+             "s wall", w2s),
+        _row("parallel throughput", "throughput speed-up (1 → 2 workers)", "×", ratios,
+             "≥ 1.7×"),
     ]
 
 
@@ -403,7 +415,8 @@ CASES: dict[str, tuple[Callable[[int], list[dict]], str, str]] = {
     "cpsat": (lambda s: bench_cpsat([s], time_limit=30.0), "milp-cpsat", "s wall"),
     "whole_mission": (lambda s: bench_whole_mission([s, s + 1]), "armpa_ch7 CPU",
                       "s CPU/mission"),
-    "parallel": (lambda s: bench_parallel([s, s + 1]), "speed-up (1 → 2 workers)", "×"),
+    "parallel": (lambda s: bench_parallel([s, s + 1]), "throughput speed-up (1 → 2 workers)",
+                 "×"),
     "numba": (lambda s: bench_numba_cold_warm(), "cold (compile)", "s CPU first call"),
 }
 """Study cases (``studies/perf.toml``): the benchmark of each row for one seed, its
