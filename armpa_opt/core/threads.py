@@ -1,10 +1,10 @@
 """Threads of the numerical libraries under the command line and the study workers.
 
 The toolkit's numpy work is on small arrays (a population of 120 paths of 120
-samples, 7 × 120 spline bases): a multi-threaded BLAS gains nothing there, and
-its threads spin between calls, which costs about as much CPU again as the
-work itself and takes the cores away from parallel study workers. The
-command line and every study worker therefore run the BLAS single-threaded,
+samples, 7 × 120 spline bases): a multi-threaded BLAS has little to share out
+there, and a BLAS thread pool in each of several study workers would
+oversubscribe the cores. The command line and every study worker therefore
+run the BLAS single-threaded,
 unless the user chose a thread count through the usual environment variables
 (``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS``), which are
 then left as they are. Solvers with their own threads (CP-SAT's
