@@ -37,6 +37,7 @@ from armpa_opt.motion.kinematics import march
 from armpa_opt.motion.metrics import Path
 from armpa_opt.motion.problem import LegProblem, make_leg_problem
 from armpa_opt.motion.replan import LegExecution, ReplanEvent, remaining_points, replan
+from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
 from armpa_opt.synchron.forecast import CurrentKnowledge
 from armpa_opt.world.obstacles import ObstacleSet
 
@@ -125,11 +126,15 @@ def dense_clearances(
 
 
 def _clear(problem: LegProblem, points: np.ndarray, *, margins: bool = False) -> bool:
-    """Whether sampled points keep off the coast and the sensed obstacles of ``problem``.
+    """Whether a path keeps off the coast and the sensed obstacles of ``problem``.
 
-    With ``margins`` they must keep the problem's coast and obstacle margins from them.
+    ``points`` are checked as the vehicle flies them: the straight segments between
+    them resampled at half a map cell (a long detour has samples hundreds of metres
+    apart, and a segment between two clear samples can cross an obstacle). With
+    ``margins`` the path must keep the problem's coast and obstacle margins as well.
     """
-    ev = evaluate_points(problem, points[None])
+    step = 0.5 * problem.grid.resolution if problem.grid is not None else 5.0
+    ev = evaluate_points(problem, densify(points, step)[None])
     coast, obstacle = (problem.coast_margin, problem.obstacle_margin) if margins else (0, 0)
     return bool(ev.coast_clearance.min() >= coast and ev.obstacle_clearance.min() >= obstacle)
 
@@ -266,20 +271,55 @@ def _replan(flight: LegFlight, st: _Flown, goal: np.ndarray, sensed: ObstacleSet
     st.cpu += out.result.stats.cpu_time
     st.evals += out.result.stats.evaluations
     adopted = out.adopted
+    rest = remaining_points(st.path, st.pos)
     if adopted and not bool(out.result.metrics.get("collision_free", True)):
         # a path across what the sonar sees is never taken over a clear one
-        adopted = not _clear(problem_now, remaining_points(st.path, st.pos))
+        adopted = not _clear(problem_now, rest)
+    result, new_cost, path = out.result, out.new_cost, out.path
+    ahead = remaining_points(path, st.pos) if adopted else rest
+    if not _clear(problem_now, ahead, margins=True):
+        # the path the vehicle would follow does not keep its margins from what is
+        # sensed: a full re-plan from scratch, taken if it does (or if it is clear where
+        # that path is not)
+        alt = MOTION_REGISTRY.get("de")().solve(problem_now, seed=int(rng.integers(2**31 - 1)))
+        st.cpu += alt.stats.cpu_time
+        st.evals += alt.stats.evaluations
+        if alt.solution is not None and (
+            _clear(problem_now, alt.solution.points, margins=True)
+            or (_clear(problem_now, alt.solution.points) and not _clear(problem_now, ahead))
+        ):
+            adopted, result, path = True, alt, alt.solution
+            new_cost = float(alt.metrics["cost"])
+            reasons = [*reasons, "full re-plan"]
     st.events.append(ReplanEvent(st.t, tuple(st.pos), " + ".join(reasons), adopted,
-                                 out.previous_cost, out.new_cost,
-                                 out.result.stats.evaluations, out.result.stats.cpu_time,
-                                 out.result.status.value))
+                                 out.previous_cost, new_cost,
+                                 result.stats.evaluations, result.stats.cpu_time,
+                                 result.status.value))
     if adopted:
-        st.path = out.path
+        st.path = path
         st.plans.append(st.path)
     elif stuck and not bool(out.result.metrics.get("feasible", False)):
         st.failure = "no path the vehicle can make good against the current"
         return True
     return False
+
+
+def collision_free_alternative(problem: LegProblem, first: SolveResult, seed: int
+                               ) -> SolveResult:
+    """A DE plan from scratch for a leg whose planned path crosses a sensed obstacle or the coast.
+
+    The alternative is taken if it is collision-free; otherwise the better of the two
+    by cost. Its CPU time is added to the result taken.
+    """
+    alt = MOTION_REGISTRY.get("de")().solve(problem, seed=seed)
+    cpu = first.stats.cpu_time + alt.stats.cpu_time
+    take_alt = alt.solution is not None and (
+        bool(alt.metrics.get("collision_free", False))
+        or first.solution is None
+        or float(alt.objective) < float(first.objective)
+    )
+    chosen = alt if take_alt else first
+    return replace(chosen, stats=replace(chosen.stats, cpu_time=cpu))
 
 
 def _execution(world, st: _Flown, initial: SolveResult, truth: ObstacleSet, t0: float

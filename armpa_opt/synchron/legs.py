@@ -11,17 +11,16 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from armpa_opt.core.errors import ArmpaError
 from armpa_opt.core.result import SolveResult
-from armpa_opt.motion.problem import LegProblem, make_leg_problem
+from armpa_opt.motion.problem import make_leg_problem
 from armpa_opt.motion.replan import LegExecution
-from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
-from armpa_opt.synchron.flight import LegFlight, executed_cost, fly
+from armpa_opt.synchron.flight import LegFlight, collision_free_alternative, executed_cost, fly
 from armpa_opt.synchron.forecast import CurrentKnowledge
 from armpa_opt.synchron.result import LegRecord
 from armpa_opt.synchron.seeds import SeedStreams, Stream
@@ -160,7 +159,7 @@ class LegPlanner:
         if res.solution is not None and bool(res.metrics.get("collision_free", True)):
             return res
         alt_seed = self.seeds.seed(Stream.ALTERNATIVE, index, attempt)
-        return _collision_free_alternative(problem, res, alt_seed)
+        return collision_free_alternative(problem, res, alt_seed)
 
     def initial(
         self, leg: Leg, prefetch: Prefetcher | None
@@ -220,23 +219,6 @@ def _why(res: SolveResult | ArmpaError) -> str:
     if isinstance(res, ArmpaError):
         return str(res)
     return f"{res.status.value} {res.message}".strip()
-
-
-def _collision_free_alternative(problem: LegProblem, first: SolveResult, seed: int) -> SolveResult:
-    """A DE re-plan of a leg whose planned path crosses a sensed obstacle or the coast.
-
-    The alternative is taken if it is collision-free; otherwise the better of the two
-    by cost. Its CPU time is added to the result taken.
-    """
-    alt = MOTION_REGISTRY.get("de")().solve(problem, seed=seed)
-    cpu = first.stats.cpu_time + alt.stats.cpu_time
-    take_alt = alt.solution is not None and (
-        bool(alt.metrics.get("collision_free", False))
-        or first.solution is None
-        or float(alt.objective) < float(first.objective)
-    )
-    chosen = alt if take_alt else first
-    return replace(chosen, stats=replace(chosen.stats, cpu_time=cpu))
 
 
 class Prefetcher:
