@@ -202,11 +202,17 @@ class Synchron:
         """Plan (or re-plan) the mission from the current waypoint and follow the new route.
 
         When no route fits the time left the vehicle falls back to the fastest way to D;
-        when not even the network can be restricted the state is left without a route.
+        when no way to D is left without revisiting a waypoint (e.g. the only edge onward
+        failed), that fastest way may go back through waypoints already visited; when not
+        even that exists the state is left without a route.
         """
         net = self._remaining_network(state, knowledge)
         if net is None:
-            state.adopt(None)
+            home = self._remaining_network(state, knowledge, revisit=True)
+            if home is None:
+                state.adopt(None)
+            else:
+                state.adopt(self._fall_back(state, home, None))
             return
         res = self._solve_mission(state, net, hint, seeds)
         if _fits(res):
@@ -241,25 +247,31 @@ class Synchron:
         return True
 
     def _remaining_network(
-        self, state: MissionState, knowledge: CurrentKnowledge
+        self, state: MissionState, knowledge: CurrentKnowledge, *, revisit: bool = False
     ) -> TimedNetwork | None:
         """The network left to plan on: from the current waypoint, within the time left.
 
         Traversed edges, failed legs' edges and visited waypoints are removed, a share of
         the time left is held back, and the edges are timed by the mission model
-        (``edge_times``) scaled by the observed-speed factor; ``None`` (with a FAILURE
-        event) if no such network exists.
+        (``edge_times``) scaled by the observed-speed factor; ``None`` if no such network
+        exists. ``revisit`` keeps the visited waypoints and traversed edges (only failed
+        legs' edges are removed): the network of a way home; its ``None`` comes with a
+        FAILURE event.
         """
         cfg, net0 = self.config, self.network
         usable = (net0.budget - state.time) - self._reserve(net0.budget - state.time)
+        removed_edges = list(state.blocked) if revisit else [*state.traversed, *state.blocked]
+        removed_nodes = [] if revisit else [n for n in set(state.flown) if n != state.node]
         try:
             net = net0.restrict(
                 start=state.node,
                 budget=max(usable, 1e-6),
-                removed_edges=[*state.traversed, *state.blocked],
-                removed_nodes=[n for n in set(state.flown) if n != state.node],
+                removed_edges=removed_edges,
+                removed_nodes=removed_nodes,
             )
         except ArmpaError as exc:
+            if not revisit:
+                return None
             state.emit(Event(state.time, EventKind.FAILURE, state.node, {"reason": str(exc)}))
             if not state.message:
                 failed = ", ".join(f"{i}->{j}" for i, j in state.blocked)

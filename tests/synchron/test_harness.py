@@ -299,3 +299,34 @@ def test_a_leg_planned_again_after_a_wait_is_flown(monkeypatch):
     assert calls[1][1] >= calls[0][1] + 90.0
     assert res.legs[0].wait_time >= 90.0 and not res.legs[0].failure
     assert res.success
+
+
+def test_a_failed_leg_with_no_way_on_goes_home_through_visited_waypoints(monkeypatch):
+    # S -> A carries the task; from A the only edge onward (A -> D) cannot be planned
+    # clear, and A's other edge leads back to S, already visited: the way home revisits S
+    from dataclasses import replace
+
+    from armpa_opt.synchron import legs
+
+    real = legs.LegPlanner.plan
+
+    def plan(self, index, a, b, t0, truth, current, attempt=0):
+        res = real(self, index, a, b, t0, truth, current, attempt)
+        if np.allclose(a, [1000, 3000, 50]) and np.allclose(b, [3000, 1000, 50]):
+            res = replace(res, metrics={**res.metrics, "min_clearance_obstacles": -30.0})
+        return res
+
+    monkeypatch.setattr(legs.LegPlanner, "plan", plan)
+    pos = [(1000, 1000, 50), (1000, 3000, 50), (3000, 1000, 50)]
+    tasks = [Task(priority=9, risk=10, duration=100), None, None]
+    net = OperationNetwork(pos, [(0, 1), (1, 2), (0, 2)], start=0, end=2, budget=5000.0,
+                           speed=2.5, tasks=tasks)
+    res = harness(open_water(), net, leg_retries=0).run(seed=4)
+    assert res.plans[0].route == (0, 1, 2)
+    failed = [e for e in res.events if e.kind is EventKind.LEG_FAILED]
+    assert [(e.node, e.detail["to"]) for e in failed] == [(1, 2)]
+    fallback = [e for e in res.events if e.kind is EventKind.FALLBACK]
+    assert fallback and fallback[0].detail["route"] == [1, 0, 2]
+    assert not any(e.kind is EventKind.FAILURE for e in res.events)
+    assert res.success and res.route[-3:] == (1, 0, 2)
+    assert res.tasks == 1
