@@ -256,21 +256,39 @@ def bench_cpsat(seeds: list[int], time_limit: float = 30.0) -> list[dict]:
 
 
 # ---------------------------------------------------------------- whole missions
+_LAUNCH = (
+    "import json, os, sys, time\n"
+    "t = time.perf_counter()\n"
+    "pid = os.fork()\n"
+    "if pid == 0:\n"
+    "    fd = os.open(os.devnull, os.O_RDWR)\n"
+    "    os.dup2(fd, 1)\n"
+    "    os.dup2(fd, 2)\n"
+    "    os.execv(sys.argv[1], sys.argv[1:])\n"
+    "_, status, u = os.wait4(pid, 0)\n"
+    "print(json.dumps([os.waitstatus_to_exitcode(status), u.ru_utime + u.ru_stime,\n"
+    "                  time.perf_counter() - t, u.ru_maxrss]))\n"
+)
+"""Runs a command as its own child and prints its exit code, CPU, wall and peak RSS (KB).
+
+The command is forked from this small launcher rather than from the benchmark: a child
+started by a large process inherits that process's resident-set high-water mark in its
+``ru_maxrss`` (Linux records the old address space's peak at ``exec``), so a mission
+launched straight from a study worker would report the worker's peak, not its own."""
+
+
 def _child(args: list[str], env: dict | None = None) -> tuple[float, float, float]:
     """Run a child; return (CPU s, wall s, peak RSS MB) from its own accounting.
 
     A mission that ran but failed (exit 1) counts like any other; an error (exit 2 or a
     crash) raises.
     """
-    t = time.perf_counter()
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            env=env)
-    _, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    wall = time.perf_counter() - t
-    if proc.returncode not in (0, 1):  # `armpa run` exits 1 for a mission that failed
-        raise RuntimeError(f"{' '.join(args)} exited with {proc.returncode}")
-    return usage.ru_utime + usage.ru_stime, wall, usage.ru_maxrss / 1024.0
+    out = subprocess.run([sys.executable, "-c", _LAUNCH, *args], env=env,
+                         capture_output=True, text=True, check=True)
+    code, cpu, wall, rss_kb = json.loads(out.stdout.strip().splitlines()[-1])
+    if code not in (0, 1):  # `armpa run` exits 1 for a mission that failed
+        raise RuntimeError(f"{' '.join(args)} exited with {code}")
+    return float(cpu), float(wall), float(rss_kb) / 1024.0
 
 
 def _run_args(seed: int, config: str, out: str) -> list[str]:

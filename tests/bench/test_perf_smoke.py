@@ -56,3 +56,18 @@ def test_perf_spec_with_an_unknown_case_names_the_field(tmp_path):
                    '[factors]\ncase = ["decode", "warp"]\n', encoding="utf-8")
     with pytest.raises(ConfigError, match=r"factors.case\[1\].*unknown perf case 'warp'"):
         load_spec(bad)
+
+
+def test_child_peak_memory_is_the_childs_own():
+    # a child started straight from a large process reports that process's peak in its
+    # ru_maxrss; the launcher keeps the figure the child's own
+    import sys
+
+    big = bytearray(300 * 1024 * 1024)
+    big[::4096] = b"1" * len(big[::4096])  # resident, not only reserved
+    _, _, small = perf._child([sys.executable, "-c", "pass"])
+    _, _, large = perf._child([sys.executable, "-c", "x = bytearray(150 * 2**20); "
+                               "x[::4096] = b'1' * len(x[::4096])"])
+    del big
+    assert small < 100.0
+    assert 150.0 < large < 300.0
