@@ -78,6 +78,9 @@ class LegFlight:
         update_period: Seconds between environment updates.
         budget: Iteration budget of a re-plan (``None``: the solver's own).
         problem_options: Keyword arguments of :func:`make_leg_problem`.
+        obstacle_trigger: "conflict": a sonar measurement re-plans when the path ahead
+            does not keep its margins from what is sensed; "change": also when the
+            number of obstacles in view changes.
     """
 
     world: Any
@@ -86,6 +89,7 @@ class LegFlight:
     update_period: float
     budget: int | None
     problem_options: dict[str, Any]
+    obstacle_trigger: str = "conflict"
 
     def problem(
         self, pos: np.ndarray, goal: np.ndarray, t: float, sensed: ObstacleSet
@@ -158,6 +162,35 @@ class _Flown:
     stalls: int = 0
 
 
+@dataclass(frozen=True)
+class LegDeadline:
+    """When a leg is not worth finishing: it would end the mission late, a way round fits.
+
+    Attributes:
+        arrive_by: Latest arrival at the goal from which the leg's task and the fastest
+            way on to D still end by T_nabla.
+        back_by: Latest return to the start from which the fastest way to D avoiding the
+            leg still ends in time, the reserve kept (``-inf``: there is no such way).
+        speed: Speed assumed for the way back to the start, m/s.
+    """
+
+    arrive_by: float
+    back_by: float
+    speed: float
+
+    def abandon(self, t: float, position: np.ndarray, start: np.ndarray, arrival: float
+                ) -> str:
+        """Why the leg is given up at ``t`` with the goal reached at ``arrival`` ("" if not)."""
+        if arrival <= self.arrive_by:
+            return ""
+        back = t + float(np.linalg.norm(np.asarray(position) - start)) / self.speed
+        if back > self.back_by:
+            return ""
+        return (f"given up: arriving at {arrival:.0f} s leaves no time for the way on "
+                f"(latest {self.arrive_by:.0f} s), a way round fits from the start by "
+                f"{self.back_by:.0f} s")
+
+
 def fly(
     flight: LegFlight,
     start: np.ndarray,
@@ -166,8 +199,12 @@ def fly(
     initial: SolveResult,
     truth: ObstacleSet,
     rng: np.random.Generator,
+    deadline: LegDeadline | None = None,
 ) -> LegExecution:
     """Fly a leg from ``start`` at ``t0`` along ``initial``'s path, re-planning on the way.
+
+    With a ``deadline`` the leg is given up at an in-leg re-plan whose path would arrive
+    too late for the mission while a way round still fits (the caller flies back).
 
     Returns:
         The flight; ``info["failure"]`` says why a leg that did not reach ``goal`` ended.
@@ -191,6 +228,10 @@ def fly(
         reasons, sensed, built = _replan_reasons(flight, st, b, truth, heading, stuck, rng)
         if reasons and _replan(flight, st, b, sensed, reasons, stuck, rng, built):
             break
+        if reasons and deadline is not None:
+            st.failure = deadline.abandon(st.t, st.pos, a, float(st.path.times[-1]))
+            if st.failure:
+                break
     else:
         st.failure = f"the goal was not reached within {MAX_STEPS} update periods"
     return _execution(flight.world, st, initial, truth, t0)
@@ -238,10 +279,11 @@ def _replan_reasons(flight: LegFlight, st: _Flown, goal: np.ndarray, truth: Obst
     if know.measure(st.pos, heading, st.t, rng) > know.threshold:
         reasons.append("current measured")
     sensed = flight.world.sonar.sense(truth, st.pos, st.t, rng)
-    # a measurement re-plans when it changes what the plan knew: an obstacle appears or
-    # leaves the sonar's view, or the path ahead crosses what is sensed now
+    # a measurement re-plans when the path ahead does not keep its margins from what is
+    # sensed now (and, with the "change" trigger, whenever an obstacle enters or leaves
+    # the sonar's view)
     built = None
-    if len(sensed) != st.n_sensed:
+    if flight.obstacle_trigger == "change" and len(sensed) != st.n_sensed:
         reasons.append("obstacle measurement")
     elif len(sensed) > 0:
         try:

@@ -54,7 +54,7 @@ from armpa_opt.motion.replan import LegExecution
 from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
 from armpa_opt.synchron.cost import total_cost, with_plan_costs
 from armpa_opt.synchron.events import Event, EventKind
-from armpa_opt.synchron.flight import joined, standing
+from armpa_opt.synchron.flight import LegDeadline, joined, standing
 from armpa_opt.synchron.forecast import CurrentKnowledge, Hadcp
 from armpa_opt.synchron.legs import (
     Leg,
@@ -426,6 +426,15 @@ class Synchron:
             state.cpu_motion += cpu_plan
             self._fail(state, planner, leg, why, depart, wait)
             return False
+        deadline = self._deadline(state, leg) if cfg.abandon_late_legs else None
+        if deadline is not None:
+            # a path that already arrives too late for the mission is not set out on
+            why = deadline.abandon(depart, leg.start, leg.start,
+                                   depart + planned_duration(initial))
+            if why:
+                state.cpu_motion += cpu_plan
+                self._fail(state, planner, leg, why, depart, wait)
+                return False
         detail = {"to": leg.j, "expected": leg.expected, "planned_time": planned_duration(initial)}
         state.emit(Event(depart, EventKind.LEG_START, leg.i, detail))
         if prefetch is not None and state.position + 2 < len(state.route):
@@ -434,7 +443,7 @@ class Synchron:
             t_next = depart + planned_duration(initial) + leg.task_time
             b2 = self.network.positions[j2]
             prefetch.submit(leg.index + 1, leg.j, j2, leg.goal, b2, t_next)
-        ex = planner.fly(leg, truth, initial, depart)
+        ex = planner.fly(leg, truth, initial, depart, deadline)
         state.cpu_motion += ex.cpu_time
         _emit_flight(state, leg, ex, depart)
         if not ex.reached:
@@ -446,6 +455,39 @@ class Synchron:
         state.complete(record, leg.model_travel)
         _emit_arrival(state, leg, depart + ex.path_time)
         return True
+
+    def _deadline(self, state: MissionState, leg: Leg) -> LegDeadline:
+        """When the leg about to be flown is given up (see :class:`LegDeadline`).
+
+        The ways on and round are the fastest by the current plan's edge times, failed
+        legs' edges left out; the way back to ``i`` is timed at |v| over the plan's
+        observed-speed factor.
+        """
+        net, net0 = state.plan_net, self.network
+        skip = {frozenset(e) for e in state.blocked}
+
+        def fastest(source: int, avoid: set[frozenset[int]]) -> float:
+            if source == net0.end:
+                return 0.0
+
+            def weight(u: int, v: int, _d: Any) -> float | None:
+                if frozenset((u, v)) in avoid:
+                    return None
+                return float(net.travel[net.edge_index[(u, v)]])
+
+            try:
+                return float(nx.dijkstra_path_length(net.graph, source, net0.end, weight=weight))
+            except nx.NetworkXNoPath:
+                return math.inf
+
+        onward = fastest(leg.j, skip)
+        around = fastest(leg.i, skip | {frozenset((leg.i, leg.j))})
+        reserve = self._reserve(net0.budget - state.time)
+        return LegDeadline(
+            arrive_by=net0.budget - leg.task_time - onward,
+            back_by=net0.budget - reserve - around,
+            speed=net0.speed / max(state.kappa, 1e-9),
+        )
 
     def _fail(
         self,

@@ -20,7 +20,13 @@ from armpa_opt.core.errors import ArmpaError
 from armpa_opt.core.result import SolveResult
 from armpa_opt.motion.problem import make_leg_problem
 from armpa_opt.motion.replan import LegExecution
-from armpa_opt.synchron.flight import LegFlight, collision_free_alternative, executed_cost, fly
+from armpa_opt.synchron.flight import (
+    LegDeadline,
+    LegFlight,
+    collision_free_alternative,
+    executed_cost,
+    fly,
+)
 from armpa_opt.synchron.forecast import CurrentKnowledge
 from armpa_opt.synchron.result import LegRecord
 from armpa_opt.synchron.seeds import SeedStreams, Stream
@@ -120,7 +126,7 @@ class LegPlanner:
         return LegFlight(
             world=self.world, knowledge=self.knowledge, motion=self.motion,
             update_period=cfg.update_period, budget=cfg.replan_iterations,
-            problem_options=self.problem_options(),
+            problem_options=self.problem_options(), obstacle_trigger=cfg.obstacle_trigger,
         )
 
     def truth(self, index: int, a: np.ndarray, b: np.ndarray, t0: float) -> ObstacleSet:
@@ -185,11 +191,15 @@ class LegPlanner:
         )
 
     def fly(
-        self, leg: Leg, truth: ObstacleSet, initial: SolveResult, depart: float
+        self, leg: Leg, truth: ObstacleSet, initial: SolveResult, depart: float,
+        deadline: LegDeadline | None = None,
     ) -> LegExecution:
-        """Fly the leg from ``depart`` on while the world evolves, re-planning inside it."""
+        """Fly the leg from ``depart`` on while the world evolves, re-planning inside it.
+
+        With a ``deadline`` the leg may be given up on the way (see :class:`LegDeadline`).
+        """
         rng = np.random.default_rng(self.seeds.seed(Stream.FLIGHT, leg.index))
-        return fly(self.flight(), leg.start, leg.goal, depart, initial, truth, rng)
+        return fly(self.flight(), leg.start, leg.goal, depart, initial, truth, rng, deadline)
 
     def fly_back(
         self, leg: Leg, position: np.ndarray, t: float

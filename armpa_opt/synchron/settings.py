@@ -50,9 +50,11 @@ class LoopSection(FromFormulation):
     hadcp_range: float = Field(gt=0, le=10_000)
     hadcp_noise: float = Field(ge=0, le=1)
     replan_threshold: float = Field(gt=0, le=10)
+    obstacle_trigger: Literal["conflict", "change"]
     forecast_error: float = Field(ge=0, le=5)
     leg_retries: int = Field(ge=0, le=20)
     retry_wait: float = Field(ge=0, le=3600)
+    abandon_late_legs: bool
 
 
 def _loop_default(name: str) -> Any:
@@ -106,6 +108,10 @@ class SynchronConfig:
         hadcp_noise: HADCP measurement noise per velocity component, m/s.
         replan_threshold: Departure (m/s) of a HADCP profile from the forecast that
             corrects the forecast and triggers a motion re-plan.
+        obstacle_trigger: When a sonar measurement re-plans the leg: "conflict" (default)
+            when the path ahead no longer keeps its margins from what is sensed now;
+            "change" also whenever an obstacle enters or leaves the sonar's view, even
+            with the path ahead clear of it.
         forecast_error: Standard deviation (m/s per horizontal component) of the bias each
             current pattern is issued with.
         leg_retries: Times a leg whose path cannot be planned (or only across the coast or
@@ -113,6 +119,10 @@ class SynchronConfig:
             ``retry_wait`` seconds at its waypoint before each attempt (moving obstacles
             move on, the current pattern may change).
         retry_wait: Seconds waited at the waypoint before each such attempt.
+        abandon_late_legs: Give a leg up (at departure or at an in-leg re-plan) when its
+            planned arrival leaves no time for the fastest way on to D by T_nabla while
+            the fastest way from its start that avoids it still fits (with the reserve):
+            the vehicle turns back and the mission is planned again without the leg.
     """
 
     objective: str = _loop_default("objective")
@@ -137,9 +147,11 @@ class SynchronConfig:
     hadcp_range: float = _loop_default("hadcp_range")
     hadcp_noise: float = _loop_default("hadcp_noise")
     replan_threshold: float = _loop_default("replan_threshold")
+    obstacle_trigger: str = _loop_default("obstacle_trigger")
     forecast_error: float = _loop_default("forecast_error")
     leg_retries: int = _loop_default("leg_retries")
     retry_wait: float = _loop_default("retry_wait")
+    abandon_late_legs: bool = _loop_default("abandon_late_legs")
 
     def __post_init__(self) -> None:
         section = validate(LoopSection, {f.name: getattr(self, f.name) for f in fields(self)})

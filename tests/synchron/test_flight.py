@@ -16,13 +16,17 @@ A, B = np.array([500.0, 2000.0, 50.0]), np.array([3500.0, 2000.0, 50.0])
 ROCK = ObstacleSet([Obstacle("static", [0.0], [[2000.0, 2000.0, 50.0]], radius=150.0)])
 
 
-def _fly(monkeypatch, weak_replans):
-    world = open_water()
-    leg_flight = flight.LegFlight(
+def _flight(world, trigger="conflict"):
+    return flight.LegFlight(
         world=world, knowledge=CurrentKnowledge(world.current, mode="foresight"),
         motion=get_solver("de", pop_size=20, iterations=20), update_period=60.0, budget=10,
-        problem_options={"samples": 40, "obstacle_margin": 20.0},
+        problem_options={"samples": 40, "obstacle_margin": 20.0}, obstacle_trigger=trigger,
     )
+
+
+def _fly(monkeypatch, weak_replans, deadline=None):
+    world = open_water()
+    leg_flight = _flight(world)
     # the initial plan knows nothing of the rock (1.5 km ahead, the sonar sees 300 m)
     blind = make_leg_problem(A, B, grid=world.grid, current=world.current,
                              obstacles=ObstacleSet(), vehicle=world.vehicle, samples=40)
@@ -38,7 +42,7 @@ def _fly(monkeypatch, weak_replans):
             return replace(out, adopted=False, path=previous_path, result=res)
 
         monkeypatch.setattr(flight, "replan", weak)
-    return flight.fly(leg_flight, A, B, 0.0, initial, ROCK, np.random.default_rng(1))
+    return flight.fly(leg_flight, A, B, 0.0, initial, ROCK, np.random.default_rng(1), deadline)
 
 
 def test_a_full_replan_takes_over_when_the_warm_replan_stays_on_the_obstacle(monkeypatch):
@@ -54,3 +58,51 @@ def test_warm_replans_avoid_the_obstacle_on_their_own(monkeypatch):
     assert not any("full re-plan" in e.reason for e in ex.events)
     assert any("obstacle measurement" in e.reason and e.adopted for e in ex.events)
     assert ex.reached and ex.collision_free
+
+
+def _straight_flight(trigger):
+    # a rock 200 m off the straight path A -> B: the sonar sees it on the way, the path
+    # keeps well clear of it (its margin is 20 m), and the water is still
+    world = open_water()
+    aside = ObstacleSet([Obstacle("static", [0.0], [[2000.0, 2200.0, 50.0]], radius=40.0)])
+    blind = make_leg_problem(A, B, grid=world.grid, current=world.current,
+                             obstacles=ObstacleSet(), vehicle=world.vehicle, samples=40)
+    initial = get_solver("de", pop_size=20, iterations=30).solve(blind, seed=0)
+    assert aside.clearance(initial.solution.points, np.zeros(40)).min() > 100.0
+    return flight.fly(_flight(world, trigger), A, B, 0.0, initial, aside,
+                      np.random.default_rng(2))
+
+
+def test_an_obstacle_clear_of_the_path_replans_only_with_the_change_trigger():
+    quiet = _straight_flight("conflict")
+    assert quiet.reached and quiet.collision_free
+    assert [e.reason for e in quiet.events] == ["initial"]
+    eager = _straight_flight("change")
+    assert eager.reached and eager.collision_free
+    # it re-plans when the rock comes into view and again when it leaves it
+    seen = [e for e in eager.events if e.reason == "obstacle measurement"]
+    assert len(seen) == 2
+
+
+def test_deadline_gives_a_leg_up_only_when_late_and_a_way_round_fits():
+    d = flight.LegDeadline(arrive_by=1000.0, back_by=500.0, speed=2.5)
+    start = np.zeros(3)
+    assert d.abandon(100.0, np.array([500.0, 0.0, 0.0]), start, 1000.0) == ""  # in time
+    # late; back at the start at 100 + 200 = 300 s, before 500 s: given up
+    why = d.abandon(100.0, np.array([500.0, 0.0, 0.0]), start, 1000.5)
+    assert why.startswith("given up: arriving at 1000 s") and "500 s" in why
+    # late, but back only at 100 + 1000/2.5 = 500.4 s: the leg is kept
+    assert d.abandon(100.4, np.array([1000.0, 0.0, 0.0]), start, 5000.0) == ""
+    assert flight.LegDeadline(1000.0, -np.inf, 2.5).abandon(0.0, start, start, 9e9) == ""
+
+
+def test_a_leg_arriving_too_late_is_given_up_at_its_first_replan(monkeypatch):
+    late = flight.LegDeadline(arrive_by=100.0, back_by=1e9, speed=2.5)
+    ex = _fly(monkeypatch, weak_replans=False, deadline=late)
+    assert not ex.reached and ex.info["failure"].startswith("given up")
+    assert len(ex.events) == 2 and "obstacle measurement" in ex.events[1].reason
+    assert ex.collision_free and ex.path_time < 1200 / 2.5  # it stopped short of the rock
+    # without a way round the same leg is flown to its end
+    stuck = flight.LegDeadline(arrive_by=100.0, back_by=-np.inf, speed=2.5)
+    kept = _fly(monkeypatch, weak_replans=False, deadline=stuck)
+    assert kept.reached and not kept.info["failure"]

@@ -330,3 +330,35 @@ def test_a_failed_leg_with_no_way_on_goes_home_through_visited_waypoints(monkeyp
     assert not any(e.kind is EventKind.FAILURE for e in res.events)
     assert res.success and res.route[-3:] == (1, 0, 2)
     assert res.tasks == 1
+
+
+def test_a_leg_whose_path_arrives_too_late_is_given_up_before_departure(monkeypatch):
+    # the first leg's plan is made to take 3000 s: arriving at A then leaves no time for
+    # its task and the way on (A -> D, 1131 s) within 2800 s, while S -> D (800 s) fits
+    from dataclasses import replace
+
+    from armpa_opt.synchron import legs
+
+    real = legs.LegPlanner.plan
+
+    def plan(self, index, a, b, t0, truth, current, attempt=0):
+        res = real(self, index, a, b, t0, truth, current, attempt)
+        if index == 0:
+            p = res.solution
+            slow = p.times[0] + (p.times - p.times[0]) * 3000.0 / p.duration
+            res = replace(res, solution=replace(p, times=slow))
+        return res
+
+    monkeypatch.setattr(legs.LegPlanner, "plan", plan)
+    res = harness(open_water(), square_network()).run(seed=3)
+    assert res.plans[0].route == (0, 1, 2, 3)
+    failed = [e for e in res.events if e.kind is EventKind.LEG_FAILED]
+    assert [(e.node, e.detail["to"]) for e in failed] == [(0, 1)]
+    assert failed[0].detail["reason"].startswith("given up: arriving at 3")
+    starts = [e for e in res.events if e.kind is EventKind.LEG_START]
+    assert [e.detail["to"] for e in starts] == [3]  # it never set out towards A
+    assert res.route == (0, 3) and res.success
+    # with the option off the vehicle sets out along the slow plan
+    res_off = harness(open_water(), square_network(), abandon_late_legs=False).run(seed=3)
+    assert not any(e.kind is EventKind.LEG_FAILED for e in res_off.events)
+    assert res_off.legs[0].j == 1
