@@ -186,22 +186,28 @@ def test_only_backend_errors_become_an_error_status(layer, name, monkeypatch):
 
 def test_cpu_time_is_the_solving_thread_s():
     """Two solves side by side in threads each report their own CPU, not the process's."""
+    import time
+
     net = mission_network(30, seed=5)
+    MISSION.get("de")(pop_size=10, iterations=2).solve(net, seed=0)  # imports, kernels
     out = {}
 
     def work(tag):
         out[tag] = MISSION.get("de")(pop_size=40, iterations=150).solve(net, seed=1)
 
     threads = [threading.Thread(target=work, args=(t,)) for t in "ab"]
+    c0 = time.process_time()
     for t in threads:
         t.start()
     for t in threads:
         t.join()
-    alone = MISSION.get("de")(pop_size=40, iterations=150).solve(net, seed=1)
+    both = time.process_time() - c0
     for r in out.values():
-        # each thread's CPU is about one solve's worth, not the sum over both threads
-        assert r.stats.cpu_time < 1.5 * alone.stats.cpu_time + 0.05
+        # each thread's CPU is its own share of what the process spent on both solves
+        # (the process's CPU would be about all of it), and never above its wall time
+        assert 0.0 < r.stats.cpu_time < 0.8 * both
         assert r.stats.cpu_time <= r.stats.wall_time + 0.05
+    assert sum(r.stats.cpu_time for r in out.values()) <= both + 0.01
 
 
 def test_registries_name_solvers_once():

@@ -129,18 +129,27 @@ def dense_clearances(
     return float(clr_c.min()), float(clr_o.min()), len(pts)
 
 
-def _clear(problem: LegProblem, points: np.ndarray, *, margins: bool = False) -> bool:
+def clear_as_flown(problem: LegProblem, points: np.ndarray, *, margins: bool = False) -> bool:
     """Whether a path keeps off the coast and the sensed obstacles of ``problem``.
 
     ``points`` are checked as the vehicle flies them: the straight segments between
     them resampled at half a map cell (a long detour has samples hundreds of metres
-    apart, and a segment between two clear samples can cross an obstacle). With
-    ``margins`` the path must keep the problem's coast and obstacle margins as well.
+    apart, and a segment between two clear samples can cross an obstacle). Every
+    resample must be clear by :data:`CHORD_FLOOR` resampling steps: a point of a
+    segment is within half a step of a resample, and the interpolated clearance
+    falls by at most √2 per metre, so the whole segment is clear. With ``margins``
+    the path must keep the problem's coast and obstacle margins as well.
     """
     step = 0.5 * problem.grid.resolution if problem.grid is not None else 5.0
     ev = evaluate_points(problem, densify(points, step)[None])
+    floor = CHORD_FLOOR * step
     coast, obstacle = (problem.coast_margin, problem.obstacle_margin) if margins else (0, 0)
-    return bool(ev.coast_clearance.min() >= coast and ev.obstacle_clearance.min() >= obstacle)
+    return bool(ev.coast_clearance.min() >= max(coast, floor)
+                and ev.obstacle_clearance.min() >= max(obstacle, floor))
+
+
+CHORD_FLOOR = 0.75
+"""Clearance (in resampling steps) every resample of a path checked as flown must keep."""
 
 
 @dataclass
@@ -291,7 +300,7 @@ def _replan_reasons(flight: LegFlight, st: _Flown, goal: np.ndarray, truth: Obst
         except ArmpaError:  # the re-plan builds it again and reports why it cannot
             reasons.append("obstacle measurement")
         else:
-            if not _clear(built, remaining_points(st.path, st.pos), margins=True):
+            if not clear_as_flown(built, remaining_points(st.path, st.pos), margins=True):
                 reasons.append("obstacle measurement")
     return reasons, sensed, built
 
@@ -314,21 +323,23 @@ def _replan(flight: LegFlight, st: _Flown, goal: np.ndarray, sensed: ObstacleSet
     st.evals += out.result.stats.evaluations
     adopted = out.adopted
     rest = remaining_points(st.path, st.pos)
-    if adopted and not bool(out.result.metrics.get("collision_free", True)):
-        # a path across what the sonar sees is never taken over a clear one
-        adopted = not _clear(problem_now, rest)
+    if adopted and not clear_as_flown(problem_now, remaining_points(out.path, st.pos)):
+        # a path across what the sonar sees (between its samples too) is never taken
+        # over a clear one
+        adopted = not clear_as_flown(problem_now, rest)
     result, new_cost, path = out.result, out.new_cost, out.path
     ahead = remaining_points(path, st.pos) if adopted else rest
-    if not _clear(problem_now, ahead, margins=True):
+    if not clear_as_flown(problem_now, ahead, margins=True):
         # the path the vehicle would follow does not keep its margins from what is
         # sensed: a full re-plan from scratch, taken if it does (or if it is clear where
         # that path is not)
         alt = MOTION_REGISTRY.get("de")().solve(problem_now, seed=int(rng.integers(2**31 - 1)))
         st.cpu += alt.stats.cpu_time
         st.evals += alt.stats.evaluations
-        if alt.solution is not None and (
-            _clear(problem_now, alt.solution.points, margins=True)
-            or (_clear(problem_now, alt.solution.points) and not _clear(problem_now, ahead))
+        alt_clear = alt.solution is not None and clear_as_flown(problem_now, alt.solution.points)
+        if alt_clear and (
+            clear_as_flown(problem_now, alt.solution.points, margins=True)
+            or not clear_as_flown(problem_now, ahead)
         ):
             adopted, result, path = True, alt, alt.solution
             new_cost = float(alt.metrics["cost"])
@@ -350,18 +361,21 @@ def collision_free_alternative(problem: LegProblem, first: SolveResult, seed: in
                                ) -> SolveResult:
     """A DE plan from scratch for a leg whose planned path crosses a sensed obstacle or the coast.
 
-    The alternative is taken if it is collision-free; otherwise the better of the two
-    by cost. Its CPU time is added to the result taken.
+    The alternative is taken if it is collision-free as flown (:func:`clear_as_flown`);
+    otherwise the better of the two by cost. Its CPU time is added to the result taken,
+    and its metrics say whether it is clear as flown (``clear_as_flown``).
     """
     alt = MOTION_REGISTRY.get("de")().solve(problem, seed=seed)
     cpu = first.stats.cpu_time + alt.stats.cpu_time
+    alt_clear = alt.solution is not None and clear_as_flown(problem, alt.solution.points)
     take_alt = alt.solution is not None and (
-        bool(alt.metrics.get("collision_free", False))
-        or first.solution is None
-        or float(alt.objective) < float(first.objective)
+        alt_clear or first.solution is None or float(alt.objective) < float(first.objective)
     )
     chosen = alt if take_alt else first
-    return replace(chosen, stats=replace(chosen.stats, cpu_time=cpu))
+    clear = alt_clear if take_alt else (
+        first.solution is not None and clear_as_flown(problem, first.solution.points))
+    return replace(chosen, stats=replace(chosen.stats, cpu_time=cpu),
+                   metrics={**chosen.metrics, "clear_as_flown": bool(clear)})
 
 
 def _execution(world, st: _Flown, initial: SolveResult, truth: ObstacleSet, t0: float

@@ -575,7 +575,7 @@ class Synchron:
         elif not state.message:
             state.message = "the destination was not reached"
         if not success and not state.message:
-            state.message = "time overrun" if state.time > net0.budget else "collision on the way"
+            state.message = "; ".join(_shortfalls(state, net0.budget))
         return success
 
     def _result(
@@ -620,6 +620,21 @@ class Synchron:
         )
 
 
+def _shortfalls(state: MissionState, budget: float) -> list[str]:
+    """What made a mission that reached D fail: each collision, a time overrun."""
+    out = []
+    for lg in state.legs:
+        if lg.collision:
+            hit = [f"{name} by {-c:.1f} m" for name, c in (
+                ("the coast", lg.min_clearance_coast),
+                ("an obstacle", lg.min_clearance_obstacles)) if c < 0]
+            out.append(f"collision on leg {lg.i}->{lg.j}"
+                       + (f" ({' and '.join(hit)})" if hit else ""))
+    if state.time > budget:
+        out.append(f"time overrun by {state.time - budget:.0f} s")
+    return out or ["the mission failed"]
+
+
 def _unplannable(initial: SolveResult | ArmpaError) -> str:
     """Why a leg's initial path cannot be flown, or ``""`` if it can."""
     if isinstance(initial, ArmpaError) or initial.solution is None:
@@ -637,6 +652,8 @@ def _crossing(res: SolveResult) -> str:
         clearance = res.metrics.get(key)
         if clearance is not None and float(clearance) < 0:
             what.append(f"{name} by {-float(clearance):.0f} m")
+    if not what and res.metrics.get("clear_as_flown") is False:
+        what.append("the coast or a sensed obstacle between its samples")
     return " and ".join(what)
 
 

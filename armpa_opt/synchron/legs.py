@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -23,6 +23,7 @@ from armpa_opt.motion.replan import LegExecution
 from armpa_opt.synchron.flight import (
     LegDeadline,
     LegFlight,
+    clear_as_flown,
     collision_free_alternative,
     executed_cost,
     fly,
@@ -147,8 +148,9 @@ class LegPlanner:
 
         ``attempt`` numbers a leg planned again after a wait (its own seeds).
 
-        A path across a sensed obstacle or the coast is replaced by a collision-free one
-        from a differential-evolution re-plan when that finds one. A leg that cannot be
+        A path across a sensed obstacle or the coast (checked as it would be flown,
+        between its samples too) is replaced by a collision-free one from a
+        differential-evolution re-plan when that finds one. A leg that cannot be
         planned at all (e.g. the current beats the vehicle over the whole window) is
         returned as its error.
         """
@@ -162,8 +164,9 @@ class LegPlanner:
         except ArmpaError as exc:
             return exc
         res = self.motion.solve(problem, seed=self.seeds.seed(Stream.MOTION, index, attempt))
-        if res.solution is not None and bool(res.metrics.get("collision_free", True)):
-            return res
+        # clear as the vehicle would fly it, the chords between the samples included
+        if res.solution is not None and clear_as_flown(problem, res.solution.points):
+            return replace(res, metrics={**res.metrics, "clear_as_flown": True})
         alt_seed = self.seeds.seed(Stream.ALTERNATIVE, index, attempt)
         return collision_free_alternative(problem, res, alt_seed)
 
@@ -325,6 +328,8 @@ def leg_record(
         path_times=ex.times,
         planned_paths=tuple(p.points for p in ex.plans),
         obstacles=obs,
+        min_clearance_coast=float(ex.min_clearance_coast),
+        min_clearance_obstacles=float(ex.min_clearance_obstacles),
     )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -79,6 +80,9 @@ class LegRecord:
         planned_cost: Cost (6-14) of the leg's initial plan as the planner saw it.
         reached: Whether the vehicle reached ``j``.
         failure: Why it did not (empty when it did).
+        min_clearance_coast: Smallest distance of the executed path from the coast, m
+            (negative: into land by that much).
+        min_clearance_obstacles: Smallest distance from the true obstacles' boundaries, m.
     """
 
     plan: int
@@ -103,6 +107,8 @@ class LegRecord:
     planned_cost: float = float("nan")
     reached: bool = True
     failure: str = ""
+    min_clearance_coast: float = math.inf
+    min_clearance_obstacles: float = math.inf
 
     @property
     def total_time(self) -> float:

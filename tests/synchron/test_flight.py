@@ -106,3 +106,74 @@ def test_a_leg_arriving_too_late_is_given_up_at_its_first_replan(monkeypatch):
     stuck = flight.LegDeadline(arrive_by=100.0, back_by=-np.inf, speed=2.5)
     kept = _fly(monkeypatch, weak_replans=False, deadline=stuck)
     assert kept.reached and not kept.info["failure"]
+
+
+def _peninsula():
+    """A 20 m wide land spit from the bottom edge up to y = 2 km at x = 2 km, and a leg
+    either side of it whose path has to turn over the spit's tip."""
+    from armpa_opt.world.grid import GridMap
+
+    world = open_water()
+    yy, xx = np.mgrid[0:400, 0:400] * 10.0 + 5.0
+    land = (np.abs(xx - 2000.0) < 10.0) & (yy < 2000.0)
+    world = replace(world, grid=GridMap((~land).astype(float), origin=world.grid.origin,
+                                        resolution=world.grid.resolution))
+    a, b = np.array([1700.0, 500.0, 50.0]), np.array([2300.0, 500.0, 50.0])
+    return world, a, b
+
+
+def _over_the_tip(problem):
+    """A path over the tip: clear of the spit along its spline, 10 samples ~400 m apart."""
+    from armpa_opt.motion.metrics import make_path
+
+    x = problem.straight().reshape(-1, 3)
+    x[:, 1] += 1580.0 * np.sin(np.linspace(0.0, np.pi, len(x) + 2)[1:-1])
+    return make_path(problem, x.ravel())
+
+
+def test_a_path_clear_along_its_spline_can_cross_land_between_its_samples():
+    from armpa_opt.motion.metrics import path_metrics
+
+    world, a, b = _peninsula()
+    problem = make_leg_problem(a, b, grid=world.grid, vehicle=world.vehicle, samples=10,
+                               check_reachable=False)
+    path = _over_the_tip(problem)
+    assert path_metrics(problem, path.x)["min_clearance_coast"] > 0  # the spline is clear
+    # the vehicle flies the chords between the samples, and the one over the tip cuts it
+    assert not flight.clear_as_flown(problem, path.points)
+    assert flight.clear_as_flown(problem, np.vstack([a, [1700, 2300, 50], [2300, 2300, 50], b]))
+
+
+def test_an_initial_plan_that_crosses_land_between_its_samples_is_not_taken():
+    from armpa_opt.synchron.harness import _unplannable
+    from armpa_opt.synchron.legs import LegPlanner
+    from armpa_opt.synchron.seeds import SeedStreams
+    from armpa_opt.synchron.settings import SynchronConfig
+
+    world, a, b = _peninsula()
+    de = get_solver("de", pop_size=20, iterations=10)
+    crafted = []
+
+    class OverTheTip:  # plans the path over the tip, with the metrics of its spline
+        def solve(self, problem, seed=None):
+            res = de.solve(problem, seed=seed)
+            from armpa_opt.motion.metrics import path_metrics
+
+            path = _over_the_tip(problem)
+            crafted.append(path)
+            return replace(res, solution=path, metrics=path_metrics(problem, path.x))
+
+    knowledge = CurrentKnowledge(world.current, mode="foresight")
+    planner = LegPlanner(world, OverTheTip(), SynchronConfig(samples=10), SeedStreams(1),
+                         knowledge)
+    res = planner.plan(0, a, b, 0.0, ObstacleSet(), world.current)
+    assert crafted  # the planner's own plan was the path over the tip
+    problem = make_leg_problem(a, b, grid=world.grid, vehicle=world.vehicle, samples=10,
+                               check_reachable=False)
+    # whatever the DE re-plan from scratch found, the vehicle sets out only on a path
+    # that is clear as it is flown; the path over the tip is refused as it stands
+    if _unplannable(res) == "":
+        assert flight.clear_as_flown(problem, res.solution.points)
+        assert res.solution is not crafted[0]
+    else:
+        assert res.metrics["clear_as_flown"] is False

@@ -362,3 +362,32 @@ def test_a_leg_whose_path_arrives_too_late_is_given_up_before_departure(monkeypa
     res_off = harness(open_water(), square_network(), abandon_late_legs=False).run(seed=3)
     assert not any(e.kind is EventKind.LEG_FAILED for e in res_off.events)
     assert res_off.legs[0].j == 1
+
+
+def test_a_collision_is_an_event_and_the_message_names_the_leg(monkeypatch):
+    # a rock on the straight way S -> A that the sonar (1 m range) never sees
+    from armpa_opt.synchron import legs
+    from armpa_opt.world.obstacles import Obstacle, ObstacleSet
+
+    rock = ObstacleSet([Obstacle("static", [0.0], [[2000.0, 1000.0, 50.0]], radius=150.0)])
+    real = legs.LegPlanner.truth
+
+    def truth(self, index, a, b, t0):
+        on_sa = np.allclose(a, [1000, 1000, 50]) and np.allclose(b, [3000, 1000, 50])
+        return rock if on_sa else real(self, index, a, b, t0)
+
+    monkeypatch.setattr(legs.LegPlanner, "truth", truth)
+    world = build_world({
+        "map": {"source": "none", "width_km": 4.0, "height_km": 4.0},
+        "current": {"kind": "none"},
+        "obstacles": {"n_static": 0, "n_buoyant": 0, "sonar_range": 1.0},
+    })
+    res = harness(world, square_network(4000.0)).run(seed=3)
+    assert res.legs[0].i == 0 and res.legs[0].j == 1 and res.legs[0].collision
+    assert res.legs[0].min_clearance_obstacles < 0.0
+    hits = [e for e in res.events if e.kind is EventKind.COLLISION]
+    assert hits and hits[0].node == 1
+    assert not res.success and res.collisions >= 1
+    depth = -res.legs[0].min_clearance_obstacles
+    assert res.message.startswith(f"collision on leg 0->1 (an obstacle by {depth:.1f} m)")
+
