@@ -32,7 +32,7 @@ import numpy as np
 
 from armpa_opt.core.errors import ArmpaError
 from armpa_opt.core.result import SolveResult
-from armpa_opt.motion.cost import evaluate_points
+from armpa_opt.motion.cost import coast_clearance, evaluate_points
 from armpa_opt.motion.kinematics import march
 from armpa_opt.motion.metrics import Path
 from armpa_opt.motion.problem import LegProblem, make_leg_problem
@@ -141,11 +141,15 @@ def clear_as_flown(problem: LegProblem, points: np.ndarray, *, margins: bool = F
     the path must keep the problem's coast and obstacle margins as well.
     """
     step = 0.5 * problem.grid.resolution if problem.grid is not None else 5.0
-    ev = evaluate_points(problem, densify(points, step)[None])
+    pts = densify(points, step)[None]
+    if len(problem.obstacles):  # the obstacles' clearance needs the times: the march
+        ev = evaluate_points(problem, pts)
+        clr_coast, clr_obstacles = ev.coast_clearance.min(), ev.obstacle_clearance.min()
+    else:
+        clr_coast, clr_obstacles = coast_clearance(problem, pts).min(), math.inf
     floor = CHORD_FLOOR * step
     coast, obstacle = (problem.coast_margin, problem.obstacle_margin) if margins else (0, 0)
-    return bool(ev.coast_clearance.min() >= max(coast, floor)
-                and ev.obstacle_clearance.min() >= max(obstacle, floor))
+    return bool(clr_coast >= max(coast, floor) and clr_obstacles >= max(obstacle, floor))
 
 
 CHORD_FLOOR = 0.75

@@ -176,6 +176,43 @@ def vortex_velocity(pts, kk, depths, cx, cy, g2pi, inv_ell2, wfac):
     return out
 
 
+@jit
+def vortex_drift(x0, vs, times, kk, depths, cx, cy, g2pi, inv_ell2, wfac, z_lo, z_hi):
+    """Heun drift of objects carried by the vortex field, as ``obstacles.drift_trajectory``.
+
+    ``x0, vs``: ``(m, 3)`` starts and self velocities; ``times`` ``(n+1,)`` and ``kk``
+    their snapshot indices. Returns ``(m, n+1, 3)``: the same arithmetic, step by step,
+    as the numpy integration with :func:`vortex_velocity` for the current.
+    """
+    m = x0.shape[0]
+    n = times.shape[0] - 1
+    out = np.empty((m, n + 1, 3))
+    for j in range(m):
+        x, y, z = x0[j, 0], x0[j, 1], x0[j, 2]
+        out[j, 0, 0] = x
+        out[j, 0, 1] = y
+        out[j, 0, 2] = z
+        for i in range(n):
+            h = times[i + 1] - times[i]
+            u1, v1, w1 = vortex_point(x, y, z, kk[i], depths, cx, cy, g2pi, inv_ell2, wfac)
+            u1 += vs[j, 0]
+            v1 += vs[j, 1]
+            w1 += vs[j, 2]
+            u2, v2, w2 = vortex_point(x + h * u1, y + h * v1, z + h * w1, kk[i + 1], depths,
+                                      cx, cy, g2pi, inv_ell2, wfac)
+            u2 += vs[j, 0]
+            v2 += vs[j, 1]
+            w2 += vs[j, 2]
+            half = 0.5 * h
+            x = x + half * (u1 + u2)
+            y = y + half * (v1 + v2)
+            z = min(max(z + half * (w1 + w2), z_lo), z_hi)
+            out[j, i + 1, 0] = x
+            out[j, i + 1, 1] = y
+            out[j, i + 1, 2] = z
+    return out
+
+
 # expm1 of a negative argument, branch-free: e^{−q} = 2^{−n}·e^{s} with n = round(q/ln 2),
 # s = n·ln 2 − q in [−ln2/2, ln2/2] (Cody–Waite: n·LN2_HI is exact), e^{s} − 1 by its Taylor
 # series to s^13 (truncation below 2e-17 relative)

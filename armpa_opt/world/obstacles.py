@@ -280,6 +280,14 @@ class Sonar:
         return ObstacleSet(found)
 
 
+def _compiled_drift(current: CurrentField | None) -> bool:
+    """Whether the drift of objects in ``current`` is integrated by the compiled kernel."""
+    from armpa_opt.world import _kernels as K
+    from armpa_opt.world.current import VortexCurrent
+
+    return K.enabled() and type(current) is VortexCurrent
+
+
 def drift_trajectory(start: object, current: CurrentField | None, t0: float, horizon: float,
                      self_velocity: object = (0.0, 0.0, 0.0), dt: float = 10.0,
                      depth_range: tuple[float, float] = (0.0, 100.0),
@@ -308,6 +316,16 @@ def drift_trajectory(start: object, current: CurrentField | None, t0: float, hor
     times = t0 + np.arange(n + 1) * (horizon / n if horizon > 0 else dt)
     out = np.empty((x.shape[0], n + 1, 3))
     out[:, 0] = x
+
+    if _compiled_drift(current):
+        from armpa_opt.world import _kernels as K
+
+        tab = K.cached_vortex_tables(current)
+        kk = np.atleast_1d(np.asarray(current.snapshot_index(times), dtype=np.int64))
+        out = K.vortex_drift(np.ascontiguousarray(x, dtype=float),
+                             np.ascontiguousarray(vs, dtype=float), times, kk, *tab[:6],
+                             float(depth_range[0]), float(depth_range[1]))
+        return times, (out[0] if single else out)
 
     def rate(p: np.ndarray, t: float) -> np.ndarray:
         return vs if current is None else current.velocity(p, t) + vs

@@ -64,3 +64,25 @@ def test_obstacle_kernel_matches_numpy():
     fast = obs.clearance(pts, t)
     ref = obs.distances(pts, t).min(axis=0)
     np.testing.assert_allclose(fast, ref, rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize("n_layers", [3, 1])
+def test_compiled_drift_equals_the_numpy_integration(monkeypatch, n_layers):
+    # objects carried by the vortex field across several snapshots, some pushed past the
+    # depth range: the compiled Heun steps give the numpy integration's numbers exactly
+    from armpa_opt.world import obstacles
+
+    field = VortexCurrent.random(n_layers=n_layers, horizon=6000.0, seed=11)
+    rng = np.random.default_rng(4)
+    starts = np.column_stack([rng.uniform(0, 10_000, 6), rng.uniform(0, 10_000, 6),
+                              rng.uniform(0, 100, 6)])
+    own = rng.normal(0.0, 0.3, (6, 3))
+    own[0, 2] = 0.5  # climbs into the clip
+    args = (starts, field, 250.0, 4000.0, own)
+    assert obstacles._compiled_drift(field)
+    t_fast, fast = obstacles.drift_trajectory(*args, depth_range=(5.0, 95.0))
+    monkeypatch.setattr(obstacles, "_compiled_drift", lambda current: False)
+    t_ref, ref = obstacles.drift_trajectory(*args, depth_range=(5.0, 95.0))
+    assert np.array_equal(t_fast, t_ref)
+    assert np.array_equal(fast, ref)
+    assert fast[0, -1, 2] == 95.0 and fast.shape == (6, 401, 3)
