@@ -140,16 +140,34 @@ def clear_as_flown(problem: LegProblem, points: np.ndarray, *, margins: bool = F
     falls by at most √2 per metre, so the whole segment is clear. With ``margins``
     the path must keep the problem's coast and obstacle margins as well.
     """
-    step = 0.5 * problem.grid.resolution if problem.grid is not None else 5.0
-    pts = densify(points, step)[None]
-    if len(problem.obstacles):  # the obstacles' clearance needs the times: the march
-        ev = evaluate_points(problem, pts)
-        clr_coast, clr_obstacles = ev.coast_clearance.min(), ev.obstacle_clearance.min()
-    else:
-        clr_coast, clr_obstacles = coast_clearance(problem, pts).min(), math.inf
-    floor = CHORD_FLOOR * step
-    coast, obstacle = (problem.coast_margin, problem.obstacle_margin) if margins else (0, 0)
-    return bool(clr_coast >= max(coast, floor) and clr_obstacles >= max(obstacle, floor))
+    return _Clearance.of(problem, points).clear(margins)
+
+
+@dataclass(frozen=True)
+class _Clearance:
+    """Smallest coast and obstacle clearance of a path as flown, and what it must keep."""
+
+    problem: LegProblem
+    coast: float
+    obstacles: float
+    floor: float
+
+    @classmethod
+    def of(cls, problem: LegProblem, points: np.ndarray) -> _Clearance:
+        step = 0.5 * problem.grid.resolution if problem.grid is not None else 5.0
+        pts = densify(points, step)[None]
+        if len(problem.obstacles):  # the obstacles' clearance needs the times: the march
+            ev = evaluate_points(problem, pts)
+            coast, obstacles = ev.coast_clearance.min(), ev.obstacle_clearance.min()
+        else:
+            coast, obstacles = coast_clearance(problem, pts).min(), math.inf
+        return cls(problem, float(coast), float(obstacles), CHORD_FLOOR * step)
+
+    def clear(self, margins: bool = False) -> bool:
+        """Whether the path is clear (keeping the problem's margins with ``margins``)."""
+        p = self.problem
+        coast, obstacle = (p.coast_margin, p.obstacle_margin) if margins else (0.0, 0.0)
+        return self.coast >= max(coast, self.floor) and self.obstacles >= max(obstacle, self.floor)
 
 
 CHORD_FLOOR = 0.75
@@ -326,25 +344,26 @@ def _replan(flight: LegFlight, st: _Flown, goal: np.ndarray, sensed: ObstacleSet
     st.cpu += out.result.stats.cpu_time
     st.evals += out.result.stats.evaluations
     adopted = out.adopted
-    rest = remaining_points(st.path, st.pos)
-    if adopted and not clear_as_flown(problem_now, remaining_points(out.path, st.pos)):
+    # each candidate path is checked as flown once, with and without margins
+    rest = _Clearance.of(problem_now, remaining_points(st.path, st.pos))
+    new = _Clearance.of(problem_now, remaining_points(out.path, st.pos)) if adopted else rest
+    if adopted and not new.clear():
         # a path across what the sonar sees (between its samples too) is never taken
         # over a clear one
-        adopted = not clear_as_flown(problem_now, rest)
+        adopted = not rest.clear()
     result, new_cost, path = out.result, out.new_cost, out.path
-    ahead = remaining_points(path, st.pos) if adopted else rest
-    if not clear_as_flown(problem_now, ahead, margins=True):
+    ahead = new if adopted else rest
+    if not ahead.clear(margins=True):
         # the path the vehicle would follow does not keep its margins from what is
         # sensed: a full re-plan from scratch, taken if it does (or if it is clear where
         # that path is not)
         alt = MOTION_REGISTRY.get("de")().solve(problem_now, seed=int(rng.integers(2**31 - 1)))
         st.cpu += alt.stats.cpu_time
         st.evals += alt.stats.evaluations
-        alt_clear = alt.solution is not None and clear_as_flown(problem_now, alt.solution.points)
-        if alt_clear and (
-            clear_as_flown(problem_now, alt.solution.points, margins=True)
-            or not clear_as_flown(problem_now, ahead)
-        ):
+        alt_c = (_Clearance.of(problem_now, alt.solution.points) if alt.solution is not None
+                 else None)
+        if alt_c is not None and alt_c.clear() and (alt_c.clear(margins=True)
+                                                   or not ahead.clear()):
             adopted, result, path = True, alt, alt.solution
             new_cost = float(alt.metrics["cost"])
             reasons = [*reasons, "full re-plan"]
@@ -363,11 +382,11 @@ def _replan(flight: LegFlight, st: _Flown, goal: np.ndarray, sensed: ObstacleSet
 
 def collision_free_alternative(problem: LegProblem, first: SolveResult, seed: int
                                ) -> SolveResult:
-    """A DE plan from scratch for a leg whose planned path crosses a sensed obstacle or the coast.
+    """A DE plan from scratch for a leg whose plan ``first`` is not clear as flown.
 
-    The alternative is taken if it is collision-free as flown (:func:`clear_as_flown`);
-    otherwise the better of the two by cost. Its CPU time is added to the result taken,
-    and its metrics say whether it is clear as flown (``clear_as_flown``).
+    The alternative is taken if it is clear as flown (:func:`clear_as_flown`); otherwise
+    the better of the two by cost. Its CPU time is added to the result taken, and its
+    metrics say whether it is clear as flown (``clear_as_flown``).
     """
     alt = MOTION_REGISTRY.get("de")().solve(problem, seed=seed)
     cpu = first.stats.cpu_time + alt.stats.cpu_time
@@ -376,10 +395,8 @@ def collision_free_alternative(problem: LegProblem, first: SolveResult, seed: in
         alt_clear or first.solution is None or float(alt.objective) < float(first.objective)
     )
     chosen = alt if take_alt else first
-    clear = alt_clear if take_alt else (
-        first.solution is not None and clear_as_flown(problem, first.solution.points))
     return replace(chosen, stats=replace(chosen.stats, cpu_time=cpu),
-                   metrics={**chosen.metrics, "clear_as_flown": bool(clear)})
+                   metrics={**chosen.metrics, "clear_as_flown": bool(take_alt and alt_clear)})
 
 
 def _execution(world, st: _Flown, initial: SolveResult, truth: ObstacleSet, t0: float

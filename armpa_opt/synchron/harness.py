@@ -355,16 +355,7 @@ class Synchron:
         net0 = self.network
         state.fallback = True
         state.plan_net = net
-        travel = {net.edge_index[(u, v)]: float(net.travel[net.edge_index[(u, v)]])
-                  for u, v in net.edges.tolist()}
-        route = tuple(
-            nx.dijkstra_path(
-                net.graph, state.node, net0.end,
-                weight=lambda u, v, _d: travel[net.edge_index[(u, v)]],
-            )
-        )
-        legs = zip(route, route[1:], strict=False)
-        travel_time = sum(travel[net.edge_index[(u, v)]] for u, v in legs)
+        travel_time, route = _fastest(net, state.node, net0.end)
         remaining = net0.budget - state.time
         cpu = res.stats.cpu_time if res is not None else 0.0
         state.plans.append(
@@ -465,23 +456,8 @@ class Synchron:
         """
         net, net0 = state.plan_net, self.network
         skip = {frozenset(e) for e in state.blocked}
-
-        def fastest(source: int, avoid: set[frozenset[int]]) -> float:
-            if source == net0.end:
-                return 0.0
-
-            def weight(u: int, v: int, _d: Any) -> float | None:
-                if frozenset((u, v)) in avoid:
-                    return None
-                return float(net.travel[net.edge_index[(u, v)]])
-
-            try:
-                return float(nx.dijkstra_path_length(net.graph, source, net0.end, weight=weight))
-            except nx.NetworkXNoPath:
-                return math.inf
-
-        onward = fastest(leg.j, skip)
-        around = fastest(leg.i, skip | {frozenset((leg.i, leg.j))})
+        onward, _ = _fastest(net, leg.j, net0.end, skip)
+        around, _ = _fastest(net, leg.i, net0.end, skip | {frozenset((leg.i, leg.j))})
         reserve = self._reserve(net0.budget - state.time)
         return LegDeadline(
             arrive_by=net0.budget - leg.task_time - onward,
@@ -618,6 +594,25 @@ class Synchron:
             waiting_time=state.waiting,
             message=state.message,
         )
+
+
+def _fastest(net: TimedNetwork, source: int, target: int,
+             avoid: set[frozenset[int]] | frozenset = frozenset()
+             ) -> tuple[float, tuple[int, ...]]:
+    """Fastest way from ``source`` to ``target`` by ``net``'s travel times (tasks skipped).
+
+    Edges in ``avoid`` are left out; ``(inf, ())`` when no way is left.
+    """
+    def weight(u: int, v: int, _d: Any) -> float | None:
+        if frozenset((u, v)) in avoid:
+            return None
+        return float(net.travel[net.edge_index[(u, v)]])
+
+    try:
+        length, route = nx.single_source_dijkstra(net.graph, source, target, weight=weight)
+    except nx.NetworkXNoPath:
+        return math.inf, ()
+    return float(length), tuple(int(n) for n in route)
 
 
 def _shortfalls(state: MissionState, budget: float) -> list[str]:
