@@ -57,6 +57,24 @@ class DEConfig(EngineConfig):
         return DE(self, lower, upper, rng, init)
 
 
+def three_others(keys: np.ndarray) -> np.ndarray:
+    """Row ``i``'s three members ``(n, 3)``, all distinct and none ``i``, from random keys.
+
+    ``keys`` ``(n, n - 1)`` ranks the other members of each row (it is overwritten): the
+    three with the smallest keys, in increasing order of key, as the first three columns
+    of ``argsort(keys)`` (three passes of ``argmin`` at a fraction of its cost), column
+    ``c`` standing for member ``c`` below ``i`` and ``c + 1`` from ``i`` on.
+    """
+    n = keys.shape[0]
+    rows = np.arange(n)
+    r = np.empty((n, 3), dtype=np.intp)
+    for c in range(3):
+        r[:, c] = keys.argmin(axis=1)
+        keys[rows, r[:, c]] = np.inf
+    r += r >= rows[:, None]  # skip i itself
+    return r
+
+
 class DE(Engine):
     """Running state of the book's DE."""
 
@@ -66,9 +84,7 @@ class DE(Engine):
         cfg, P, rng = self.config, self.population, self.rng
         n, d = P.shape
         # three distinct members, all different from i (5-6)
-        r = np.argsort(rng.random((n, n - 1)), axis=1)[:, :3]
-        idx = np.arange(n)[:, None]
-        r = r + (r >= idx)  # skip i itself
+        r = three_others(rng.random((n, n - 1)))
         x1, x2, x3 = P[r[:, 0]], P[r[:, 1]], P[r[:, 2]]
         # (5-7) donor: random convex combination of the triplet
         lam = rng.random((n, 3))

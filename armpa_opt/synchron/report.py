@@ -120,12 +120,15 @@ def plot_mission(
     """
     from armpa_opt.world.plot import map_handles, new_figure, obstacle_handles, plot_world
 
-    fig = new_figure((13 if three_d else 8.5, 9.0))
-    ax = fig.add_subplot(1, 2 if three_d else 1, 1)
+    # laid out by hand (in inches, below), so that saving draws the figure once: a layout
+    # engine or a tight bounding box draws it twice, about as long as the rest
+    fig = new_figure((_PLAN_WIDTH + (_VIEW_3D if three_d else 0.0), 9.0), layout=None)
+    ax, cax = fig.add_axes((0.1, 0.1, 0.5, 0.5)), fig.add_axes((0.7, 0.1, 0.05, 0.5))
     plot_world(
         world,
         t=0.0,
         ax=ax,
+        cax=cax,
         arrows=18,
         legend=False,
         title=(
@@ -142,20 +145,40 @@ def plot_mission(
     handles += _draw_flown_route(ax, result, P)
     handles += obstacle_handles(kinds, grown="same obstacle at its leg's end (grown)", drift=True)
     handles += _draw_start_and_end(ax, result, P)
+    ax3 = fig.add_axes((0.7, 0.1, 0.2, 0.5), projection="3d") if three_d else None
+    _lay_out(fig, ax, cax, ax3, legend_rows=-(-len(handles) // _LEGEND_COLUMNS))
     # below the map, so that it hides nothing
-    ax.legend(
-        handles=handles,
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.08),
-        ncol=3,
-        fontsize=7,
-        frameon=False,
-    )
-    if three_d:
-        _draw_3d(fig.add_subplot(1, 2, 2, projection="3d"), result, P)
+    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.0),
+               ncol=_LEGEND_COLUMNS, fontsize=7, frameon=False)
+    if ax3 is not None:
+        _draw_3d(ax3, result, P)
     if path is not None:
-        fig.savefig(path, dpi=130, bbox_inches="tight")
+        fig.savefig(path, dpi=130)
     return fig
+
+
+_PLAN_WIDTH, _VIEW_3D, _LEGEND_COLUMNS = 8.5, 4.5, 3
+"""Figure width of the plan view and its colour bar, and that added by the 3-D view
+(inches); columns of the legend."""
+
+
+def _lay_out(fig: Any, ax: Any, cax: Any, ax3: Any, *, legend_rows: int) -> None:
+    """Place the square plan view, its colour bar, the 3-D view and room for the legend.
+
+    Sizes in inches: a 6-inch plan view with its tick labels and title around it, the
+    colour bar to its right, the legend's rows below (so the figure grows with them).
+    """
+    side, left, top = 6.0, 0.7, 0.4
+    bottom = 0.55 + 0.17 * legend_rows + 0.15
+    width = fig.get_figwidth()
+    height = bottom + side + top
+    fig.set_size_inches(width, height)
+    ax.set_position((left / width, bottom / height, side / width, side / height))
+    cax.set_position(((left + side + 0.25) / width, (bottom + 0.1 * side) / height,
+                      0.2 / width, 0.8 * side / height))
+    if ax3 is not None:
+        ax3.set_position((_PLAN_WIDTH / width, bottom / height, (width - _PLAN_WIDTH - 0.6)
+                          / width, side / height))
 
 
 def _draw_network(ax: Any, P: np.ndarray, edges: Any) -> list[Any]:

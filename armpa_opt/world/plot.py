@@ -141,7 +141,7 @@ def demo_leg(world: World, seed: int | None = 0, min_length: float = 3000.0,
 def plot_world(world: World, t: float = 0.0, *, ax: Any = None,
                obstacles: ObstacleSet | None = None, leg: tuple[Any, Any] | None = None,
                depth: float = 0.0, arrows: int = 24, title: str | None = None,
-               legend: bool = True) -> Any:
+               legend: bool = True, cax: Any = None) -> Any:
     """Draw the map, the current at ``depth`` and time ``t``, and obstacle boundaries.
 
     Args:
@@ -154,6 +154,7 @@ def plot_world(world: World, t: float = 0.0, *, ax: Any = None,
         arrows: Quiver arrows per axis.
         title: Axes title (default: a summary line).
         legend: Draw the legend (callers that add more to the axes draw their own).
+        cax: Axes of the current's colour bar (default: taken from ``ax``'s side).
 
     Returns:
         The axes drawn on.
@@ -176,7 +177,10 @@ def plot_world(world: World, t: float = 0.0, *, ax: Any = None,
     if speed.max() > 0:
         q = ax.quiver(gx * km, gy * km, vel[..., 0], vel[..., 1], speed, cmap="viridis",
                       scale=speed.max() * arrows * 1.1, width=0.0025)
-        ax.figure.colorbar(q, ax=ax, shrink=0.8, label="current speed (m/s)")
+        if cax is None:
+            ax.figure.colorbar(q, ax=ax, shrink=0.8, label="current speed (m/s)")
+        else:
+            ax.figure.colorbar(q, cax=cax, label="current speed (m/s)")
 
     everything = world.obstacles + (obstacles if obstacles is not None else ObstacleSet())
     kinds = set()

@@ -225,3 +225,19 @@ def test_inject_replaces_the_worst(name):
     X = eng.ask()
     eng.tell(X, sphere(X))
     assert eng.best_f == 0.0
+
+
+@pytest.mark.parametrize("n", [4, 5, 17, 70, 120])
+def test_de_triplets_are_the_argsort_picks_distinct_and_not_i(n):
+    from armpa_opt.optim.de import three_others
+
+    rng = np.random.default_rng(n)
+    for _ in range(50):
+        keys = rng.random((n, n - 1))
+        expect = np.argsort(keys, axis=1)[:, :3]
+        expect = expect + (expect >= np.arange(n)[:, None])
+        r = three_others(keys)
+        assert np.array_equal(r, expect)
+        assert (r != np.arange(n)[:, None]).all()
+        assert (r[:, 0] != r[:, 1]).all() and (r[:, 1] != r[:, 2]).all()
+        assert (r[:, 0] != r[:, 2]).all() and r.min() >= 0 and r.max() < n
