@@ -277,6 +277,21 @@ started by a large process inherits that process's resident-set high-water mark 
 launched straight from a study worker would report the worker's peak, not its own."""
 
 
+def _bytecode_compiled() -> None:
+    """Compile the package's modules to bytecode, as any install does.
+
+    A child process then reads the compiled modules instead of compiling its imports
+    again, which it would do on every start where writing bytecode is switched off
+    (``PYTHONDONTWRITEBYTECODE``). Nothing happens where the files exist or cannot be
+    written.
+    """
+    import compileall
+
+    import armpa_opt
+
+    compileall.compile_dir(str(Path(armpa_opt.__file__).parent), quiet=2)
+
+
 def _child(args: list[str], env: dict | None = None) -> tuple[float, float, float]:
     """Run a child; return (CPU s, wall s, peak RSS MB) from its own accounting.
 
@@ -299,6 +314,7 @@ def _run_args(seed: int, config: str, out: str) -> list[str]:
 def bench_whole_mission(seeds: list[int], config: str = "armpa_ch7") -> list[dict]:
     """``armpa run`` (DE × DE) as a child process per seed: CPU, wall, peak RSS."""
     cpu, wall, rss = [], [], []
+    _bytecode_compiled()
     with tempfile.TemporaryDirectory() as tmp:
         failed = []
         for seed in seeds:
@@ -334,6 +350,7 @@ def bench_parallel(seeds: list[int], config: str = "armpa_ch7", repeats: int = 1
     the throughputs, ``2·wall₁ / wall₂``.
     """
     ratios, w1s, w2s = [], [], []
+    _bytecode_compiled()
     with tempfile.TemporaryDirectory() as tmp:
         jobs = [(s, config, tmp) for s in seeds]
         for _ in range(repeats):
@@ -517,7 +534,8 @@ def render(rows: list[dict], info: dict[str, str], command: str = COMMAND) -> st
         "Medians and",
         "interquartile ranges over seeds; each comparison was measured side by side in",
         "the same run and is given as a ratio. CPU times are process times; whole",
-        "missions run as child processes measured by the operating system.",
+        "missions run as child processes measured by the operating system, their",
+        "imports read from compiled bytecode (as after any install).",
         "",
         "## Machine",
         "",
