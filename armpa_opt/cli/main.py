@@ -7,6 +7,7 @@ settings is one ``error: ...`` line on stderr with exit code 2.
 
 from __future__ import annotations
 
+import gc
 import sys
 from typing import Annotated
 
@@ -70,7 +71,12 @@ def root(
 
 def main() -> None:
     """Run the CLI, turning user errors into one message and a non-zero exit."""
-    sys.exit(run_guarded(app))
+    code = run_guarded(app)
+    # the process ends here: the collector's last passes over everything still alive
+    # (the compiled kernels' objects among them) would cost about 0.3 s and free nothing
+    # the operating system does not reclaim; files were closed where they were written
+    gc.freeze()
+    sys.exit(code)
 
 
 if __name__ == "__main__":
