@@ -111,7 +111,19 @@ def test_fig_7_8_legend_and_visit_order():
     result = harness.run(seed=1)
     fig = plot_mission(result, world, net)
     ax = fig.axes[0]
-    labels = " | ".join(legend_labels(ax))
+    (legend,) = fig.legends
+    labels = " | ".join(t.get_text() for t in legend.get_texts())
+    # laid out by hand: the legend, below the map, and the axes' labels fit in the figure
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    box, page = legend.get_window_extent(renderer), fig.bbox
+    assert page.x0 <= box.x0 and box.x1 <= page.x1 and page.y0 <= box.y0
+    assert box.y1 <= ax.get_tightbbox(renderer).y0
+    for f in (fig, plot_mission(result, world, net, three_d=True)):
+        inches = f.get_tightbbox(FigureCanvasAgg(f).get_renderer())  # all drawn, in inches
+        assert inches.x0 >= 0 and inches.y0 >= 0
+        assert inches.x1 <= f.get_figwidth() and inches.y1 <= f.get_figheight()
     for word in (
         "start S",
         "destination D",

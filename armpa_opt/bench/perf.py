@@ -311,13 +311,33 @@ def _run_args(seed: int, config: str, out: str) -> list[str]:
             str(seed), "--json", "-o", out]
 
 
+YARDSTICK = (
+    "import numpy as np\n"
+    "x = np.random.default_rng(0).random(1_000_000)\n"
+    "for _ in range(100):\n"
+    "    np.sqrt(np.exp(-x) + x * x).sum()\n"
+)
+"""A fixed numpy workload run as its own process next to each mission: its CPU time
+tracks the machine's speed at that moment (a shared host's speed drifts), so that
+mission times in its units compare across runs and machines."""
+
+
+_ONE_THREAD = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
+               "MKL_NUM_THREADS": "1"}
+
+
 def bench_whole_mission(seeds: list[int], config: str = "armpa_ch7") -> list[dict]:
-    """``armpa run`` (DE × DE) as a child process per seed: CPU, wall, peak RSS."""
-    cpu, wall, rss = [], [], []
+    """``armpa run`` (DE × DE) as a child process per seed: CPU, wall, peak RSS.
+
+    Each mission is preceded by the :data:`YARDSTICK` process; the mission's CPU is also
+    given in units of the yardstick's CPU measured just before it.
+    """
+    cpu, wall, rss, stick, ratio = [], [], [], [], []
     _bytecode_compiled()
     with tempfile.TemporaryDirectory() as tmp:
         failed = []
         for seed in seeds:
+            y = _child([sys.executable, "-c", YARDSTICK], env=_ONE_THREAD)[0]
             try:
                 c, w, r = _child(_run_args(seed, config, tmp))
             except RuntimeError:  # a failed mission is reported, the benchmark goes on
@@ -326,11 +346,16 @@ def bench_whole_mission(seeds: list[int], config: str = "armpa_ch7") -> list[dic
             cpu.append(c)
             wall.append(w)
             rss.append(r)
+            stick.append(y)
+            ratio.append(c / y)
     note = f"failed seeds: {failed}" if failed else ""
     return [
         _row("whole mission", f"{config} CPU", "s CPU/mission", cpu, "≤ 10 s", note=note),
         _row("whole mission", f"{config} wall", "s wall/mission", wall),
         _row("whole mission", f"{config} peak RSS", "MB", rss, "≤ 400 MB"),
+        _row("whole mission", "yardstick CPU (numpy workload before each mission)", "s CPU",
+             stick),
+        _row("whole mission", f"{config} CPU in yardstick units", "×", ratio),
     ]
 
 

@@ -183,10 +183,12 @@ def _lay_out(fig: Any, ax: Any, cax: Any, ax3: Any, *, legend_rows: int) -> None
 
 def _draw_network(ax: Any, P: np.ndarray, edges: Any) -> list[Any]:
     """The operation network's edges and waypoints; their legend entries."""
+    from matplotlib.collections import LineCollection
     from matplotlib.lines import Line2D
 
-    for u, v in edges:
-        ax.plot(P[[u, v], 0] * _KM, P[[u, v], 1] * _KM, color="0.6", lw=0.5, zorder=2)
+    ends = np.asarray(list(edges), dtype=int).reshape(-1, 2)
+    ax.add_collection(LineCollection(P[ends][:, :, :2] * _KM, colors="0.6", linewidths=0.5,
+                                     zorder=2))
     ax.scatter(P[:, 0] * _KM, P[:, 1] * _KM, s=10, color="k", zorder=3)
     return [
         Line2D([], [], color="0.6", lw=0.5, label="network edge"),
