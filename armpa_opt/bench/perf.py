@@ -292,6 +292,14 @@ def _bytecode_compiled() -> None:
     compileall.compile_dir(str(Path(armpa_opt.__file__).parent), quiet=2)
 
 
+def _warm_kernels() -> None:
+    """Fly one small untimed mission first, so that a timed one finds every compiled
+    kernel in numba's disk cache (the first run after an install compiles them: the
+    ``numba`` case measures that cold start on its own)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        _child(_run_args(0, "armpa_quick", tmp))
+
+
 def _child(args: list[str], env: dict | None = None) -> tuple[float, float, float]:
     """Run a child; return (CPU s, wall s, peak RSS MB) from its own accounting.
 
@@ -334,6 +342,7 @@ def bench_whole_mission(seeds: list[int], config: str = "armpa_ch7") -> list[dic
     """
     cpu, wall, rss, stick, ratio = [], [], [], [], []
     _bytecode_compiled()
+    _warm_kernels()
     with tempfile.TemporaryDirectory() as tmp:
         failed = []
         for seed in seeds:
@@ -376,6 +385,7 @@ def bench_parallel(seeds: list[int], config: str = "armpa_ch7", repeats: int = 1
     """
     ratios, w1s, w2s = [], [], []
     _bytecode_compiled()
+    _warm_kernels()
     with tempfile.TemporaryDirectory() as tmp:
         jobs = [(s, config, tmp) for s in seeds]
         for _ in range(repeats):

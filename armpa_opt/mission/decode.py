@@ -74,8 +74,8 @@ def decode_batch(network: OperationNetwork, keys: np.ndarray) -> tuple[np.ndarra
     if _kernels.enabled():
         from armpa_opt.mission._decode_kernel import decode_walks
 
-        adj = np.ascontiguousarray(network.adjacency, dtype=np.bool_)
-        routes, lengths, ok = decode_walks(adj, np.ascontiguousarray(keys), int(network.start),
+        adj = _kernels.frozen(network.adjacency, np.bool_)
+        routes, lengths, ok = decode_walks(adj, _kernels.frozen(keys), int(network.start),
                                            int(network.end))
         if not ok:
             raise InputError("end is not reachable from start")

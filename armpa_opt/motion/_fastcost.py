@@ -43,16 +43,18 @@ if TYPE_CHECKING:
     from armpa_opt.motion.problem import LegProblem
 
 _STEADY, _VORTEX, _STILL, _FORECAST = 0, 1, 2, 3
-_NO_CPRE = np.zeros((1, 1, 3))
+_NO_CPRE = K.frozen(np.zeros((1, 1, 3)))
 _TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _EMPTY_OBS = K.obstacle_tables(())
 _inline = K.jit(inline="always")  # helpers compiled into the kernel (no reference counting)
 _RUN = 32  # most segments whose field is evaluated in one run
 _RUN_MARGIN = 1  # segments a run goes on past the predicted snapshot change
-_NO_GRID = (np.zeros((1, 1)), 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
-_NO_VORTEX = (np.zeros(1), np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), np.zeros((1, 1, 1)),
-              np.ones((1, 1, 1)), np.zeros((1, 1, 1)), 1.0)
-_NO_FORECAST = (np.zeros(3), np.zeros((0, 3)), np.zeros((0, 3)), 1.0, 1.0)
+# (every array read-only: see K.frozen)
+_NO_GRID = (K.frozen(np.zeros((1, 1))), 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+_NO_VORTEX = (*(K.frozen(np.zeros(shape)) for shape in (1, (1, 1, 1), (1, 1, 1), (1, 1, 1))),
+              K.frozen(np.ones((1, 1, 1))), K.frozen(np.zeros((1, 1, 1))), 1.0)
+_NO_FORECAST = (K.frozen(np.zeros(3)), K.frozen(np.zeros((0, 3))), K.frozen(np.zeros((0, 3))),
+                1.0, 1.0)
 
 
 def _is_forecast(cur) -> bool:
@@ -65,11 +67,10 @@ def _forecast_tables(cur: ForecastCurrent) -> tuple:
     depths, cx, cy, g2pi, inv_ell2, wfac, _ = K.cached_vortex_tables(cur.base)
     k = int(cur.base.snapshot_index(cur.base_time))
     one = slice(k, k + 1)
-    vortex = (depths, *(np.ascontiguousarray(a[one]) for a in (cx, cy, g2pi, inv_ell2, wfac)),
+    vortex = (depths, *(K.frozen(a[one]) for a in (cx, cy, g2pi, inv_ell2, wfac)),
               math.inf)
-    extra = (np.ascontiguousarray(cur.bias, dtype=float).reshape(3),
-             np.ascontiguousarray(cur.sites, dtype=float).reshape(-1, 3),
-             np.ascontiguousarray(cur.residuals, dtype=float).reshape(-1, 3),
+    extra = (K.frozen(np.reshape(cur.bias, 3)), K.frozen(np.reshape(cur.sites, (-1, 3))),
+             K.frozen(np.reshape(cur.residuals, (-1, 3))),
              float(cur.length_scale) ** 2, float(cur.prior))
     return vortex, extra
 
@@ -102,11 +103,11 @@ def _tables(problem: LegProblem) -> tuple:
         # |dz| <= h·tan_pitch proves |atan2(dz, h)| below pitch_max (room left for rounding)
         tan_pitch = (math.tan(v.pitch_max) * (1.0 - 1e-9) if v.pitch_max < 0.5 * math.pi
                      else math.inf)
-        limits = np.array([v.depth_min, v.depth_max, v.u_max, v.sway_max, v.yaw_rate_max,
+        limits = K.frozen([v.depth_min, v.depth_max, v.u_max, v.sway_max, v.yaw_rate_max,
                            problem.coast_margin, problem.obstacle_margin, v.pitch_max,
                            tan_pitch], dtype=float)
-        weights = np.array([w[k] for k in VIOLATION_KINDS], dtype=float)
-        basis_t = np.ascontiguousarray(problem.basis.matrix.T, dtype=float)
+        weights = K.frozen([w[k] for k in VIOLATION_KINDS])
+        basis_t = K.frozen(problem.basis.matrix.T)
         tab = (mode, vortex, forecast, obs + (K.obstacle_slopes(*obs[:3]),),
                problem.grid is not None, grid, limits, weights, basis_t)
         _TABLES[problem] = tab
@@ -115,16 +116,17 @@ def _tables(problem: LegProblem) -> tuple:
 
 def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
     """Cost (6-14) of decision vectors ``(pop, 3n)`` with the compiled kernel."""
-    X = np.ascontiguousarray(X, dtype=float)
+    X = K.frozen(X)
     mode, vortex, forecast, obs, has_grid, grid, limits, weights, basis_t = _tables(problem)
     if mode == _STEADY:
         pts = problem.sample(X)
         mid = 0.5 * (pts[:, 1:] + pts[:, :-1])
-        cpre = np.ascontiguousarray(problem.current.velocity(mid, problem.t0), dtype=float)
+        cpre = K.frozen(problem.current.velocity(mid, problem.t0))
     else:
         cpre = _NO_CPRE
     return _cost_kernel(
-        X, basis_t, problem.start, problem.goal, float(problem.t0), float(problem.speed),
+        X, basis_t, K.frozen(problem.start), K.frozen(problem.goal), float(problem.t0),
+        float(problem.speed),
         problem.kinematics == "crab",
         MIN_GROUND_FRACTION * problem.speed, mode, cpre, *vortex, *forecast, *obs, has_grid,
         *grid,

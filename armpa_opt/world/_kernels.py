@@ -55,6 +55,18 @@ def enabled() -> bool:
     return ENABLED and AVAILABLE
 
 
+def frozen(a, dtype=np.float64) -> np.ndarray:
+    """``a`` as a C-contiguous read-only view: the form every kernel takes its arrays in.
+
+    numba compiles (and caches) a kernel once per combination of argument types, and a
+    read-only array is a type of its own: passing each array sometimes writable and
+    sometimes read-only would compile the same kernel again, in the middle of a run.
+    """
+    v = np.ascontiguousarray(a, dtype=dtype).view()
+    v.setflags(write=False)
+    return v
+
+
 def jit(fn=None, *, inline="never"):
     """Compile ``fn`` with numba (no Python objects, cached on disk); identity without it.
 
@@ -91,10 +103,8 @@ def vortex_tables(current) -> tuple:
     wfac = current.gamma * circ / (2.0 * np.pi * np.sqrt(ell2))
     cen = np.asarray(current.centres, dtype=float)
     return (
-        np.ascontiguousarray(current.depths, dtype=float),
-        np.ascontiguousarray(cen[..., 0]), np.ascontiguousarray(cen[..., 1]),
-        np.ascontiguousarray(g2pi), np.ascontiguousarray(1.0 / ell2), np.ascontiguousarray(wfac),
-        float(current.update_period),
+        frozen(current.depths), frozen(cen[..., 0]), frozen(cen[..., 1]), frozen(g2pi),
+        frozen(1.0 / ell2), frozen(wfac), float(current.update_period),
     )
 
 
@@ -326,7 +336,8 @@ def obstacle_tables(obstacles) -> tuple:
         centres[i, :n] = o.centres
         centres[i, n:] = o.centres[-1]
         radius[i], growth[i], t0[i] = o.radius, o.growth, o.t0
-    return n_times, times, centres, radius, growth, t0
+    return (frozen(n_times, np.int64), frozen(times), frozen(centres), frozen(radius),
+            frozen(growth), frozen(t0))
 
 
 _OBSTACLE_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -353,7 +364,7 @@ def obstacle_slopes(n_times, times, centres) -> np.ndarray:
         if n > 1:
             h = times[i, 1:n] - times[i, :n - 1]
             out[i, :n - 1] = (centres[i, 1:n] - centres[i, :n - 1]) / h[:, None]
-    return out
+    return frozen(out)
 
 
 @jit(inline="always")
@@ -465,7 +476,7 @@ def obstacle_clearance(pts, tt, n_times, times, centres, radius, growth, t0):
 def grid_tables(grid) -> tuple:
     """``(clearance, ox, oy, res, xmin, xmax, ymin, ymax)`` of a :class:`GridMap`."""
     xmin, xmax, ymin, ymax = grid.extent
-    return (np.ascontiguousarray(grid.clearance, dtype=float), float(grid.origin[0]),
+    return (frozen(grid.clearance), float(grid.origin[0]),
             float(grid.origin[1]), float(grid.resolution), float(xmin), float(xmax),
             float(ymin), float(ymax))
 

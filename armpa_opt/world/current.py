@@ -331,8 +331,8 @@ class VortexCurrent(CurrentField):
 
         if _kernels.enabled():
             shape = pts.shape[:-1]
-            flat = np.ascontiguousarray(pts.reshape(-1, 3))
-            kk = np.atleast_1d(np.asarray(self.snapshot_index(t.reshape(-1)), dtype=np.int64))
+            flat = _kernels.frozen(pts.reshape(-1, 3))
+            kk = _kernels.frozen(np.atleast_1d(self.snapshot_index(t.reshape(-1))), np.int64)
             tab = _kernels.cached_vortex_tables(self)
             return _kernels.vortex_velocity(flat, kk, *tab[:6]).reshape(shape + (3,))
         return self._velocity_numpy(pts, t)

@@ -202,8 +202,8 @@ class ObstacleSet(Sequence[Obstacle]):
 
         if _kernels.enabled() and np.isfinite(times).all():
             tab = _kernels.cached_obstacle_tables(self)
-            flat = np.ascontiguousarray(pts.reshape(-1, 3))
-            tt = np.ascontiguousarray(np.broadcast_to(times, pts.shape[:-1]).reshape(-1))
+            flat = _kernels.frozen(pts.reshape(-1, 3))
+            tt = _kernels.frozen(np.broadcast_to(times, pts.shape[:-1]).reshape(-1))
             return _kernels.obstacle_clearance(flat, tt, *tab).reshape(pts.shape[:-1])
         return self.distances(pts, t).min(axis=0)
 
@@ -321,9 +321,8 @@ def drift_trajectory(start: object, current: CurrentField | None, t0: float, hor
         from armpa_opt.world import _kernels as K
 
         tab = K.cached_vortex_tables(current)
-        kk = np.atleast_1d(np.asarray(current.snapshot_index(times), dtype=np.int64))
-        out = K.vortex_drift(np.ascontiguousarray(x, dtype=float),
-                             np.ascontiguousarray(vs, dtype=float), times, kk, *tab[:6],
+        kk = K.frozen(np.atleast_1d(current.snapshot_index(times)), np.int64)
+        out = K.vortex_drift(K.frozen(x), K.frozen(vs), K.frozen(times), kk, *tab[:6],
                              float(depth_range[0]), float(depth_range[1]))
         return times, (out[0] if single else out)
 
