@@ -148,6 +148,8 @@ def bench_motion(seeds: list[int], peers: tuple[str, ...] = ("scipy-de", "pymoo-
     for i, seed in enumerate(seeds):
         p = _leg(seed)
         p.cost(p.straight()[None])
+        for name in ("de", *peers):  # untimed: each solver's first call in the process
+            _motion(name, p, seed, pop_size=10, iterations=2)
         t_de, r_de = _motion("de", p, seed, pop_size=pop, iterations=iterations)
         de_cpu.append(t_de)
         if i < numpy_seeds:
@@ -208,10 +210,13 @@ def bench_mission(seeds: list[int], pop: int = 70, iterations: int = 100) -> lis
     from armpa_opt import solve_mission
 
     rows = []
+    nets = {seed: _network(seed) for seed in seeds}
+    for name in ("de", "pso", "bbo"):  # untimed: each solver's first call in the process
+        solve_mission(nets[seeds[0]], name, seed=0, pop_size=10, iterations=2)
     for name in ("de", "pso", "bbo"):
         cpu = []
         for seed in seeds:
-            net = _network(seed)
+            net = nets[seed]
             t = time.process_time()
             solve_mission(net, name, seed=seed, pop_size=pop, iterations=iterations)
             cpu.append(time.process_time() - t)
