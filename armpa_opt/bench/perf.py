@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import json
 import os
 import platform
@@ -148,7 +149,7 @@ def bench_motion(seeds: list[int], peers: tuple[str, ...] = ("scipy-de", "pymoo-
     for i, seed in enumerate(seeds):
         p = _leg(seed)
         p.cost(p.straight()[None])
-        for name in ("de", *peers):  # untimed: each solver's first call in the process
+        for name in ("de", *peers) if i == 0 else ():  # untimed: each solver's first call
             _motion(name, p, seed, pop_size=10, iterations=2)
         t_de, r_de = _motion("de", p, seed, pop_size=pop, iterations=iterations)
         de_cpu.append(t_de)
@@ -282,6 +283,7 @@ started by a large process inherits that process's resident-set high-water mark 
 launched straight from a study worker would report the worker's peak, not its own."""
 
 
+@functools.cache
 def _bytecode_compiled() -> None:
     """Compile the package's modules to bytecode, as any install does.
 
@@ -297,10 +299,13 @@ def _bytecode_compiled() -> None:
     compileall.compile_dir(str(Path(armpa_opt.__file__).parent), quiet=2)
 
 
+@functools.cache
 def _warm_kernels() -> None:
-    """Fly one small untimed mission first, so that a timed one finds every compiled
-    kernel in numba's disk cache (the first run after an install compiles them: the
-    ``numba`` case measures that cold start on its own)."""
+    """Fly one small untimed mission, once per process, before any timed one.
+
+    A timed mission then finds every compiled kernel in numba's disk cache (the first
+    run after an install compiles them: the ``numba`` case measures that cold start).
+    """
     with tempfile.TemporaryDirectory() as tmp:
         _child(_run_args(0, "armpa_quick", tmp))
 
@@ -335,10 +340,6 @@ tracks the machine's speed at that moment (a shared host's speed drifts), so tha
 mission times in its units compare across runs and machines."""
 
 
-_ONE_THREAD = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
-               "MKL_NUM_THREADS": "1"}
-
-
 def bench_whole_mission(seeds: list[int], config: str = "armpa_ch7") -> list[dict]:
     """``armpa run`` (DE × DE) as a child process per seed: CPU, wall, peak RSS.
 
@@ -346,12 +347,14 @@ def bench_whole_mission(seeds: list[int], config: str = "armpa_ch7") -> list[dic
     given in units of the yardstick's CPU measured just before it.
     """
     cpu, wall, rss, stick, ratio = [], [], [], [], []
+    one_thread = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
+                  "MKL_NUM_THREADS": "1"}
     _bytecode_compiled()
     _warm_kernels()
     with tempfile.TemporaryDirectory() as tmp:
         failed = []
         for seed in seeds:
-            y = _child([sys.executable, "-c", YARDSTICK], env=_ONE_THREAD)[0]
+            y = _child([sys.executable, "-c", YARDSTICK], env=one_thread)[0]
             try:
                 c, w, r = _child(_run_args(seed, config, tmp))
             except RuntimeError:  # a failed mission is reported, the benchmark goes on

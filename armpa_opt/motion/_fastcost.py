@@ -109,7 +109,8 @@ def _tables(problem: LegProblem) -> tuple:
         weights = K.frozen([w[k] for k in VIOLATION_KINDS])
         basis_t = K.frozen(problem.basis.matrix.T)
         tab = (mode, vortex, forecast, obs + (K.obstacle_slopes(*obs[:3]),),
-               problem.grid is not None, grid, limits, weights, basis_t)
+               problem.grid is not None, grid, limits, weights, basis_t,
+               K.frozen(problem.start), K.frozen(problem.goal))
         _TABLES[problem] = tab
     return tab
 
@@ -117,7 +118,8 @@ def _tables(problem: LegProblem) -> tuple:
 def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
     """Cost (6-14) of decision vectors ``(pop, 3n)`` with the compiled kernel."""
     X = K.frozen(X)
-    mode, vortex, forecast, obs, has_grid, grid, limits, weights, basis_t = _tables(problem)
+    (mode, vortex, forecast, obs, has_grid, grid, limits, weights, basis_t, start,
+     goal) = _tables(problem)
     if mode == _STEADY:
         pts = problem.sample(X)
         mid = 0.5 * (pts[:, 1:] + pts[:, :-1])
@@ -125,8 +127,7 @@ def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
     else:
         cpre = _NO_CPRE
     return _cost_kernel(
-        X, basis_t, K.frozen(problem.start), K.frozen(problem.goal), float(problem.t0),
-        float(problem.speed),
+        X, basis_t, start, goal, float(problem.t0), float(problem.speed),
         problem.kinematics == "crab",
         MIN_GROUND_FRACTION * problem.speed, mode, cpre, *vortex, *forecast, *obs, has_grid,
         *grid,
