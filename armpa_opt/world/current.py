@@ -82,6 +82,26 @@ class CurrentField(ABC):
         times = as_times(t, pts.shape[:-1], "t")
         return self._velocity(pts, times)
 
+    def sample(self, points: object, t: object = 0.0) -> np.ndarray:
+        """The velocity as the planners evaluate it: :meth:`velocity` without range checks.
+
+        A field defined only over a data range (a gridded ocean-model field) holds
+        its edge values outside it here, where :meth:`velocity` refuses; the
+        planners check a leg's coverage once, when the leg is built, and then
+        evaluate candidate paths (some of which overrun the data) through this.
+        Analytic fields are defined everywhere, so this is :meth:`velocity`.
+        """
+        return self.velocity(points, t)
+
+    def land_at(self, xy: object) -> np.ndarray:
+        """Where the field has no water (a gridded field's NaN cells): bool, ``xy.shape[:-1]``."""
+        return np.zeros(np.shape(xy)[:-1], dtype=bool)
+
+    @property
+    def has_land(self) -> bool:
+        """Whether :meth:`land_at` can be true anywhere (the field carries a land mask)."""
+        return False
+
     @abstractmethod
     def _velocity(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
         """Evaluate on validated arrays (``t`` already broadcast to ``pts.shape[:-1]``)."""
