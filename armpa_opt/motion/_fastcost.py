@@ -2,7 +2,9 @@
 
 One pass per path does what :func:`armpa_opt.motion.cost.evaluate_points` does
 with whole-array numpy operations: the travel-time march (the current read at
-each segment midpoint in the snapshot in force when the segment is entered),
+each segment midpoint in the snapshot in force when the segment is entered; a
+segment that a snapshot change falls inside is cut there and each piece flown
+in its own snapshot),
 the kinematic profiles, the map and obstacle clearances at the time each
 sample is reached, the violation means and the weighted cost. The numpy code
 stays the reference; the results agree to rounding (the tests hold them to
@@ -378,6 +380,53 @@ def _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor):
     return speed, vg, vg > floor
 
 
+@K.jit
+def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, depths, cx, cy,
+                  g2pi, inv_ell2, wfac, period, n_snap):
+    """``(dt, ok)`` of segment ``k`` entered at ``t_in`` in snapshot ``ks``, cut where it changes.
+
+    :func:`armpa_opt.motion.kinematics._split_time` step by step: each piece between
+    snapshot changes is flown at the ground speed at its own midpoint in its own
+    snapshot (the piece's length from the speed at the remaining midpoint, then
+    corrected with the speed at the piece's midpoint).
+    """
+    ax, ay, az = px[k], py[k], pz[k]
+    bx, by, bz = px[k + 1] - ax, py[k + 1] - ay, pz[k + 1] - az
+    inv = 1.0 / max(ds, 1e-300)
+    sigma = 0.0
+    t = t_in
+    kk = ks
+    ok = True
+    for _ in range(n_snap + 1):
+        rem = ds - sigma
+        f = (sigma + 0.5 * rem) * inv
+        u, v, w = K.vortex_point(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy,
+                                 g2pi, inv_ell2, wfac)
+        _, vg, ok_a = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
+        step = max(vg, floor) if ok_a else floor
+        dt = rem / step
+        t_switch = (kk + 1.0) * period if kk < n_snap - 1 else np.inf
+        if t + dt <= t_switch or kk >= n_snap - 1:
+            t += dt
+            ok = ok and ok_a
+            break
+        span = max(t_switch - t, 0.0)
+        s1 = min(span * step, rem)
+        f = (sigma + 0.5 * s1) * inv
+        u, v, w = K.vortex_point(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy,
+                                 g2pi, inv_ell2, wfac)
+        _, vg1, ok1 = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
+        step1 = max(vg1, floor) if ok1 else floor
+        s1 = span * step1
+        ok = ok and ok1
+        t = t_switch
+        if s1 >= rem:
+            break
+        sigma += s1
+        kk += 1
+    return t - t_in, ok
+
+
 @_inline
 def _yaw_excess(ax, ay, bx, by, dt_in, dt_out, yaw_max):
     """(6-10) yaw-rate excess at the sample between segments ``(ax, ay)`` and ``(bx, by)``."""
@@ -537,8 +586,14 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
             surge, vg, ok = _ground_speed(c_u, c_v, c_w, tx, ty, tz, speed, crab, floor)
             step = max(vg, floor) if ok else floor
             v_pred = step
-            # (6-13) t_{k+1} = t_k + ds / v_g
-            cum += ds / step
+            # (6-13) t_{k+1} = t_k + ds / v_g; a snapshot change inside the segment cuts it
+            seg_dt = ds / step
+            if mode == 1 and ks < n_snap - 1 and t_k + seg_dt > (ks + 1.0) * period:
+                seg_dt, ok_cut = _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_k, ks, speed,
+                                               crab, floor, depths, cx, cy, g2pi, inv_ell2,
+                                               wfac, period, n_snap)
+                ok = ok and ok_cut
+            cum += seg_dt
             t_next = t0 + cum
             dt[k] = t_next - t_k
             t_k = t_next

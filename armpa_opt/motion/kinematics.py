@@ -139,16 +139,20 @@ def march(
     times[:, 0] = t0
     variation = current.time_variation
     if variation is TimeVariation.STEADY:
-        c = np.asarray(current.velocity(mid, t0), dtype=float)
+        c = np.asarray(current.sample(mid, t0), dtype=float)
         vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
         # (6-13) T = sum ds / v_g with the floor where the vehicle cannot make way
         times[:, 1:] = t0 + np.cumsum(ds / np.where(ok, np.maximum(vg, floor), floor), axis=1)
-    elif variation is TimeVariation.PIECEWISE:
+    elif variation is TimeVariation.PIECEWISE and current.n_snapshots > 1:
         c, vg, surge, cross, ok = _march_piecewise(current, mid, tangent, ds, times, t0, speed,
-                                                   model, floor)
+                                                   model, floor, pts)
+    elif variation is TimeVariation.PIECEWISE:
+        c = np.asarray(current.sample(mid, t0), dtype=float)
+        vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
+        times[:, 1:] = t0 + np.cumsum(ds / np.where(ok, np.maximum(vg, floor), floor), axis=1)
     else:
-        c, vg, surge, cross, ok = _march_continuous(current, mid, tangent, ds, times, speed,
-                                                    model, floor)
+        c, vg, surge, cross, ok = _march_continuous(current, mid, tangent, ds, times, t0,
+                                                    speed, model, floor)
     # lateral current in the horizontal plane: component along the left normal
     horiz = np.hypot(tangent[..., 0], tangent[..., 1])
     nx = -tangent[..., 1] / np.maximum(horiz, 1e-12)
@@ -176,37 +180,144 @@ def march(
     )
 
 
-def _march_piecewise(current, mid, tangent, ds, times, t0, speed, model, floor):
+def _speed_step(c, tangent, speed, model, floor):
+    """``(step, ok)``: the ground speed a segment is marched at (the floor where it fails)."""
+    vg, _, _, ok = ground_speed(c, tangent, speed, model)
+    return np.where(ok, np.maximum(vg, floor), floor), ok
+
+
+def _split_time(current, pts, tangent, ds, t_in, speed, model, floor):
+    """Time to fly segments ``pts[:, 0] → pts[:, 1]`` entered at ``t_in``, snapshot changes inside.
+
+    Each piece between two snapshot changes is flown at the ground speed at its own
+    midpoint in the snapshot in force there (found with one correction: the piece's
+    length from the speed at the segment's remaining midpoint, then from the speed at
+    that piece's midpoint). The same rule, step by step, as the compiled kernel.
+
+    Returns:
+        ``(dt, ok)`` per segment (``ok``: every piece could be made good).
+    """
+    n = len(ds)
+    sigma = np.zeros(n)  # distance flown along the segment
+    t = np.array(t_in, dtype=float)
+    ks = np.asarray(current.snapshot_index(t), dtype=np.int64).reshape(n)
+    ok = np.ones(n, dtype=bool)
+    live = np.ones(n, dtype=bool)
+    last = current.n_snapshots - 1
+    probe_of = np.array([current.snapshot_time(j) for j in range(last + 1)])
+    start_of = np.array([current.snapshot_start(j) for j in range(1, last + 1)] + [np.inf])
+    for _ in range(last + 2):
+        if not live.any():
+            break
+        i = np.nonzero(live)[0]
+        probe, t_switch = probe_of[ks[i]], start_of[ks[i]]
+        rem = ds[i] - sigma[i]
+        frac = (sigma[i] + 0.5 * rem) / np.maximum(ds[i], 1e-300)
+        p = pts[i, 0] + frac[:, None] * (pts[i, 1] - pts[i, 0])
+        step, ok_a = _speed_step(current.sample(p, probe), tangent[i], speed, model, floor)
+        dt = rem / step
+        ends = (t[i] + dt <= t_switch) | (ks[i] >= last)
+        # pieces that end before the next snapshot: done
+        e = i[ends]
+        t[e] += dt[ends]
+        ok[e] &= ok_a[ends]
+        live[e] = False
+        # pieces cut by a snapshot change: flown up to it at the speed of their own midpoint
+        cut = ~ends
+        j = i[cut]
+        if j.size:
+            span = np.maximum(t_switch[cut] - t[j], 0.0)
+            s1 = np.minimum(span * step[cut], rem[cut])
+            frac = (sigma[j] + 0.5 * s1) / np.maximum(ds[j], 1e-300)
+            p = pts[j, 0] + frac[:, None] * (pts[j, 1] - pts[j, 0])
+            step1, ok1 = _speed_step(current.sample(p, probe[cut]), tangent[j], speed, model,
+                                     floor)
+            s1 = span * step1
+            # (a corrected speed that finishes the segment before the change ends it there)
+            whole = s1 >= rem[cut]
+            ok[j] &= ok1
+            sigma[j] = np.where(whole, ds[j], sigma[j] + s1)
+            t[j] = t_switch[cut]
+            ks[j] += 1
+            live[j[whole]] = False
+    return t - t_in, ok
+
+
+def _march_piecewise(current, mid, tangent, ds, times, t0, speed, model, floor, pts):
     """Times (filled into ``times``) in a field that is constant between snapshots.
 
-    The current met on a segment depends only on the snapshot in force when the
-    segment is entered. Guess the entry times, evaluate the whole population in
-    one call, re-march, and repeat until no segment changes snapshot; the result
-    equals the sample-by-sample march.
+    A segment is flown at the ground speed at its midpoint in the snapshot in force
+    when it is entered, unless a snapshot change falls inside it: then it is cut
+    there, and each piece is flown at the speed of its own midpoint in its own
+    snapshot (:func:`_split_time`). Guess the entry times, evaluate the whole
+    population in one call, re-march, and repeat until no segment changes snapshot;
+    the result equals the segment-by-segment march.
     """
     pop = ds.shape[0]
     guess = np.concatenate(
         [np.zeros((pop, 1)), np.cumsum(ds / speed, axis=1)[:, :-1]], axis=1
     ) + t0
+    last = current.n_snapshots - 1
     for _ in range(current.n_snapshots + 2):
-        c = np.asarray(current.velocity(mid, guess), dtype=float)
+        c = np.asarray(current.sample(mid, guess), dtype=float)
         vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
-        step = np.where(ok, np.maximum(vg, floor), floor)
-        times[:, 1:] = t0 + np.cumsum(ds / step, axis=1)
-        entry = times[:, :-1]
+        dt = ds / np.where(ok, np.maximum(vg, floor), floor)
+        done = np.zeros(ds.shape, dtype=bool)
+        while True:
+            times[:, 1:] = t0 + np.cumsum(dt, axis=1)
+            entry = times[:, :-1]
+            kin = np.asarray(current.snapshot_index(entry), dtype=np.int64)
+            t_switch = np.where(kin < last, _starts(current, np.minimum(kin + 1, last)),
+                                np.inf)
+            cut = (entry + dt > t_switch) & ~done
+            rows = np.nonzero(cut.any(axis=1))[0]
+            if rows.size == 0:
+                break
+            cols = np.argmax(cut[rows], axis=1)  # the first cut segment of each path
+            seg = np.stack([pts[rows, cols], pts[rows, cols + 1]], axis=1)
+            dts, oks = _split_time(current, seg, tangent[rows, cols], ds[rows, cols],
+                                   entry[rows, cols], speed, model, floor)
+            dt[rows, cols] = dts
+            ok[rows, cols] &= oks
+            done[rows, cols] = True
         if np.array_equal(current.snapshot_index(entry), current.snapshot_index(guess)):
             break
         guess = entry.copy()
     return c, vg, surge, cross, ok
 
 
-def _march_continuous(current, mid, tangent, ds, times, speed, model, floor):
-    """Times (filled into ``times``) sample by sample, the field read when each is reached."""
-    c = np.empty_like(mid)
-    for k in range(mid.shape[1]):
-        c[:, k] = current.velocity(mid[:, k], times[:, k])
-        vg_k, _, _, ok_k = ground_speed(c[:, k], tangent[:, k], speed, model)
-        step = np.where(ok_k, np.maximum(vg_k, floor), floor)
-        times[:, k + 1] = times[:, k] + ds[:, k] / step
-    vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
+def _starts(current, k: np.ndarray) -> np.ndarray:
+    """``snapshot_start`` of every entry of the integer array ``k``."""
+    table = np.array([current.snapshot_start(j) for j in range(current.n_snapshots)])
+    return table[k]
+
+
+CONTINUOUS_TOL = 1e-12
+"""Relative change of every segment time at which the mid-time fixed point has converged."""
+CONTINUOUS_ITER = 60
+"""Most sweeps of the mid-time fixed point over the whole population."""
+
+
+def _march_continuous(current, mid, tangent, ds, times, t0, speed, model, floor):
+    """Times (filled into ``times``) in a field that varies continuously in time.
+
+    Each segment is flown at the ground speed at its midpoint at the time that
+    midpoint is reached, ``dt_k = ds_k / v_g(p_{k+½}, t_k + dt_k/2)`` (the midpoint rule
+    in space and time, second order). The implicit equations are solved as one fixed
+    point for all segments of the population at once: guess every time, evaluate the
+    whole population in one call, re-march, repeat until no segment time changes by
+    more than :data:`CONTINUOUS_TOL` (each sweep contracts by about ``T·|∂c/∂t|/|υ|``).
+    """
+    dt = ds / speed
+    for _ in range(CONTINUOUS_ITER):
+        entry = np.concatenate([np.full((ds.shape[0], 1), t0), t0 + np.cumsum(dt, axis=1)[:, :-1]],
+                               axis=1)
+        c = np.asarray(current.sample(mid, entry + 0.5 * dt), dtype=float)
+        vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
+        new = ds / np.where(ok, np.maximum(vg, floor), floor)
+        change = np.max(np.abs(new - dt) / np.maximum(new, 1e-300), initial=0.0)
+        dt = new
+        if change <= CONTINUOUS_TOL:
+            break
+    times[:, 1:] = t0 + np.cumsum(dt, axis=1)
     return c, vg, surge, cross, ok

@@ -11,9 +11,11 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numpy as np
 from pydantic import Field, model_validator
 
 from armpa_opt.core.config import StrictModel, validation_to_config_error
+from armpa_opt.core.errors import ConfigError
 from armpa_opt.world.grid import MAX_CELLS
 from armpa_opt.world.vehicle import Vehicle
 
@@ -78,10 +80,25 @@ class MapConfig(_Strict):
         return None if self.source in MAP_KEYWORDS else self.source
 
 
-class CurrentConfig(_Strict):
-    """Which current field to build (``kind``) and its parameters."""
+DATASET_NAMES = ("u", "v", "w", "depth", "time", "lon", "lat", "x", "y")
+"""Keys of ``[current.variables]``: names of a dataset's velocity variables and coordinates."""
 
-    kind: Literal["none", "uniform", "shear", "vortices"] = "vortices"
+_NETCDF_KEYS = ("path", "variables", "start_time", "forecast")
+
+
+class CurrentConfig(_Strict):
+    """Which current field to build (``kind``) and its parameters.
+
+    ``kind = "netcdf"`` reads an ocean-model dataset (SPEC 6.2): ``path`` (relative
+    paths are resolved against the TOML file's folder), ``variables`` (names of the
+    file's velocity variables and coordinates when they are not the CF ones the
+    reader recognises), ``start_time`` (the dataset time of mission time 0; default:
+    the data's first time), ``extrapolate`` (``"error"`` or ``"hold"`` the edge
+    values outside the data) and ``forecast`` (a second dataset of the same layout
+    the planners plan on, while the world flies ``path``).
+    """
+
+    kind: Literal["none", "uniform", "shear", "vortices", "netcdf"] = "vortices"
     u: float = Field(0.0, ge=-5.0, le=5.0)
     v: float = Field(0.0, ge=-5.0, le=5.0)
     w: float = Field(0.0, ge=-1.0, le=1.0)
@@ -97,6 +114,11 @@ class CurrentConfig(_Strict):
     radius_min: float = Field(0.05, gt=0.0, le=1.0)
     radius_max: float = Field(0.15, gt=0.0, le=1.0)
     seed: int | None = Field(None, ge=0)
+    path: str | None = None
+    variables: dict[str, str] = Field(default_factory=dict)
+    start_time: str | None = None
+    extrapolate: Literal["error", "hold"] = "error"
+    forecast: str | None = None
 
     @model_validator(mode="after")
     def _radius_order(self) -> CurrentConfig:
@@ -109,7 +131,53 @@ class CurrentConfig(_Strict):
                 f"horizon / update_period makes {self.horizon / self.update_period:,.0f} "
                 f"current snapshots; at most {MAX_SNAPSHOTS:,} are allowed"
             )
+        self._check_dataset_keys()
         return self
+
+    def _check_dataset_keys(self) -> None:
+        """The NetCDF keys: given with ``kind = "netcdf"`` only, ``path`` required there."""
+        if self.kind != "netcdf":
+            given = [k for k in (*_NETCDF_KEYS, "extrapolate") if k in self.model_fields_set]
+            if given:
+                raise ConfigError(given[0], f"is a key of kind = 'netcdf' only (kind is "
+                                  f"{self.kind!r})")
+            return
+        for key in ("path", "forecast"):
+            value = getattr(self, key)
+            if value is not None and not value.strip():
+                raise ConfigError(key, "must be the path of a NetCDF file, got ''")
+        if self.path is None:
+            raise ConfigError("path", "kind = 'netcdf' needs the dataset's file, e.g. "
+                              "path = 'hycom.nc'")
+        for name, value in self.variables.items():
+            if name not in DATASET_NAMES:
+                raise ConfigError(f"variables.{name}", f"unknown name (known: "
+                                  f"{', '.join(DATASET_NAMES)})")
+            if not value.strip():
+                raise ConfigError(f"variables.{name}", "must name a variable of the file")
+        if self.start_time is not None:
+            start_instant(self.start_time, "start_time")
+
+
+def start_instant(text: str, field: str) -> np.datetime64:
+    """An ISO-8601 date-time (``2024-03-01T06:00``; a zone offset is taken to UTC).
+
+    Returns:
+        The instant as ``datetime64[s]`` (UTC, as CF times are read).
+
+    Raises:
+        ConfigError: Naming ``field`` if ``text`` is not such a date-time.
+    """
+    from datetime import UTC, datetime
+
+    try:
+        value = datetime.fromisoformat(text.strip())
+    except ValueError:
+        raise ConfigError(field, f"expected an ISO date-time such as 2024-03-01T06:00, "
+                          f"got {text!r}") from None
+    if value.tzinfo is not None:
+        value = value.astimezone(UTC).replace(tzinfo=None)
+    return np.datetime64(value, "s")
 
 
 class FixedObstacle(_Strict):

@@ -72,6 +72,15 @@ class CurrentField(ABC):
         """Time at which snapshot ``k`` takes over, seconds (0 for a field without any)."""
         return 0.0
 
+    def snapshot_time(self, k: int) -> float:
+        """A time at which snapshot ``k`` is in force (the middle of its interval)."""
+        k = int(k)
+        if self.n_snapshots <= 1:
+            return 0.0
+        if k + 1 < self.n_snapshots:
+            return 0.5 * (self.snapshot_start(k) + self.snapshot_start(k + 1))
+        return self.snapshot_start(k) + 0.5 * (self.snapshot_start(k) - self.snapshot_start(k - 1))
+
     def velocity(self, points: object, t: object = 0.0) -> np.ndarray:
         """Current velocity ``(u, v, w)`` in m/s at ``points`` (``(..., 3)``) and times ``t``.
 

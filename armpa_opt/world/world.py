@@ -4,11 +4,19 @@
 the world configuration (``formulations/whitsunday.toml``), or a larger
 formulation with a ``[world]`` table (other top-level tables belong to other
 layers and are ignored here). Relative image paths are resolved against the
-TOML file's folder.
+TOML file's folder, and so are the paths of a ``kind = "netcdf"`` current.
+
+A gridded current (SPEC 6.2) is read in the map's frame: on the Whitsunday map
+its longitudes and latitudes are projected about the map's own south-west
+corner (:data:`~armpa_opt.world.coastline.WHITSUNDAY`), so the current and
+the coastline share one local frame; on a synthetic, open-water or image map
+there is no geographic anchor and the data's south-west corner is the origin.
+The current's land (its NaN cells) is merged into the map.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,9 +25,16 @@ import numpy as np
 from pydantic import ValidationError
 
 from armpa_opt.core.config import read_model
+from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.rng import as_generator, spawn_seeds
-from armpa_opt.world.coastline import whitsunday_map
-from armpa_opt.world.config import WorldConfig, validation_to_config_error
+from armpa_opt.world.coastline import WHITSUNDAY, GeoWindow, whitsunday_map
+from armpa_opt.world.config import (
+    CurrentConfig,
+    MapConfig,
+    WorldConfig,
+    start_instant,
+    validation_to_config_error,
+)
 from armpa_opt.world.current import (
     CurrentField,
     NoCurrent,
@@ -49,6 +64,8 @@ class World:
         vehicle: Vehicle limits.
         sonar: The vehicle's obstacle sensor.
         config: The validated configuration the world was built from.
+    forecast: A forecast of the current the planners plan on while the world
+        flies :attr:`current` (``[current] forecast`` of a NetCDF world), or None.
     """
 
     grid: GridMap
@@ -57,6 +74,7 @@ class World:
     vehicle: Vehicle
     sonar: Sonar
     config: WorldConfig
+    forecast: CurrentField | None = None
 
     def leg_obstacles(self, a: object, b: object,
                       rng: int | np.random.Generator | None = None,
@@ -106,7 +124,25 @@ class World:
             info["layers"] = self.current.n_layers
             info["snapshots"] = self.current.n_snapshots
             info["update_period"] = self.current.update_period
+        if self.config.current.kind == "netcdf":
+            info.update(_dataset_facts("current", self.current))
+            if self.forecast is not None:
+                info.update(_dataset_facts("forecast", self.forecast))
         return info
+
+
+def _dataset_facts(prefix: str, field: Any) -> dict[str, Any]:
+    """Where a gridded field comes from and what it covers (for :meth:`World.summary`)."""
+    def rounded(values: Any) -> list[float]:
+        return [round(float(v), 3) for v in values]
+
+    return {
+        f"{prefix}_source": str(field.source),
+        f"{prefix}_extent": rounded(field.extent),
+        f"{prefix}_depth_range": rounded(field.depth_range),
+        f"{prefix}_time_range": rounded(field.time_range),
+        f"{prefix}_land": bool(field.has_land),
+    }
 
 
 def _component_seeds(cfg: WorldConfig) -> tuple[int, int, int]:
@@ -138,20 +174,182 @@ def _build_map(cfg: WorldConfig, seed: int, base: Path | None) -> GridMap:
     return GridMap.all_water(mc.width_km * 1e3, mc.height_km * 1e3, mc.resolution)
 
 
-def _build_current(cfg: WorldConfig, grid: GridMap, seed: int) -> CurrentField:
-    cc = cfg.current
+MAX_CURRENT_SPEED = 100.0
+"""Largest current speed a field may reach over the area it is used in, m/s.
+
+Forty times the vehicle's speed and some twenty times the strongest ocean
+currents: a field past it is a mistake (a shear rate in the wrong unit, a
+fill value read as data), and far past it the planners' arithmetic overflows.
+"""
+
+_PEAK_PARAMETER = {"uniform": "u, v, w", "shear": "k", "vortices": "speed_max",
+                   "netcdf": "path"}
+
+
+def map_frame(map_config: MapConfig) -> GeoWindow | None:
+    """The lon/lat window a map's local frame is anchored to (None without an anchor).
+
+    Only the shipped Whitsunday map has one (:data:`~armpa_opt.world.coastline.WHITSUNDAY`);
+    synthetic, open-water and image maps have their south-west corner at (0, 0)
+    and no geographic position.
+    """
+    if map_config.source != "whitsunday":
+        return None
+    return whitsunday_window()
+
+
+def whitsunday_window() -> GeoWindow:
+    """The Whitsunday map's window as a :class:`~armpa_opt.world.coastline.GeoWindow`."""
+    if isinstance(WHITSUNDAY, GeoWindow):
+        return WHITSUNDAY
+    w = WHITSUNDAY
+    return GeoWindow(w["west"], w["south"], w["width_km"] * 1e3, w["height_km"] * 1e3)
+
+
+def resolve_path(path: str | Path, base_dir: Path | None) -> Path:
+    """``path``, resolved against ``base_dir`` when it is relative (as image paths are)."""
+    p = Path(path).expanduser()
+    if not p.is_absolute() and base_dir is not None:
+        p = base_dir / p
+    return p
+
+
+def open_dataset_current(
+    path: str | Path, cc: CurrentConfig, *, frame: GeoWindow | None,
+    bounds: tuple[float, float, float, float], depths: tuple[float, ...],
+    times: tuple[float, ...] = (0.0,), what: str = "the map", field: str = "current.path",
+    base_dir: Path | None = None,
+) -> CurrentField:
+    """A gridded current read for ``bounds``, checked to cover them (SPEC 6.2).
+
+    Args:
+        path: The NetCDF file (relative: against ``base_dir``).
+        cc: The ``[current]`` table (variable names, start time, extrapolation).
+        frame: The map's geographic anchor (:func:`map_frame`), or None.
+        bounds: ``(xmin, xmax, ymin, ymax)`` the field is used over, local metres.
+        depths: Depths the field must cover, metres.
+        times: Mission times the field must cover, seconds.
+        what: How the covered area is named in an error ("the map", "the leg window").
+        field: Config field (or CLI option) named when the file does not exist.
+        base_dir: Folder of the TOML file the path came from.
+
+    Raises:
+        InputError: If the file is missing, not NetCDF, or does not cover the area.
+    """
+    from armpa_opt.core.errors import InputError
+    from armpa_opt.world.gridded import open_current
+
+    p = resolve_path(path, base_dir)
+    if not p.exists():
+        raise InputError(f"{field} {p}: file does not exist")
+    if not p.is_file():
+        raise InputError(f"{field} {p}: is a folder; give a NetCDF file")
+    start = start_instant(cc.start_time, "current.start_time") if cc.start_time else None
+    current = open_current(p, variables=dict(cc.variables) or None, frame=frame,
+                           start_time=start, extrapolate=cc.extrapolate, bounds=bounds)
+    current.check_covers(bounds, depths, times, what)
+    return current
+
+
+def build_current(
+    cc: CurrentConfig, *, extent: tuple[float, float, float, float],
+    depths: tuple[float, float] = (0.0, 100.0), seed: int | None = None,
+    frame: GeoWindow | None = None, base_dir: Path | None = None, what: str = "the map",
+    field: str = "current",
+) -> CurrentField:
+    """The current field a ``[current]`` table describes, over ``extent``.
+
+    Args:
+        cc: The validated ``[current]`` table.
+        extent: ``(xmin, xmax, ymin, ymax)`` the field is used over (the map, or a
+            leg's window): vortices are placed in it, a dataset must cover it, and
+            no field may exceed :data:`MAX_CURRENT_SPEED` in it.
+        depths: Shallowest and deepest depth used, metres (vortex layers span
+            ``[0, depths[1]]``).
+        seed: Seed of a vortex field's draw.
+        frame: The map's geographic anchor, for a dataset in lon/lat.
+        base_dir: Folder against which a relative dataset path is resolved.
+        what: How ``extent`` is named in an error.
+        field: Name of the current's settings in errors (``current`` of a TOML file,
+            or a CLI option such as ``--current``).
+
+    Raises:
+        ConfigError: If the field exceeds :data:`MAX_CURRENT_SPEED` over ``extent``.
+        InputError: If a dataset is missing, unreadable or does not cover ``extent``.
+    """
     if cc.kind == "none":
-        return NoCurrent()
-    if cc.kind == "uniform":
-        return UniformCurrent(cc.u, cc.v, cc.w)
-    if cc.kind == "shear":
-        return ShearCurrent(cc.k)
-    return VortexCurrent.random(
-        grid.extent, n_vortices=cc.count, n_layers=cc.layers,
-        depth_max=cfg.vehicle.depth_max, horizon=cc.horizon, update_period=cc.update_period,
-        noise=cc.noise, layer_noise=cc.layer_noise, speed_max=cc.speed_max,
-        radius_range=(cc.radius_min, cc.radius_max), gamma=cc.gamma, seed=seed,
-    )
+        current: CurrentField = NoCurrent()
+    elif cc.kind == "uniform":
+        current = UniformCurrent(cc.u, cc.v, cc.w)
+    elif cc.kind == "shear":
+        current = ShearCurrent(cc.k)
+    elif cc.kind == "netcdf":
+        assert cc.path is not None  # the config refuses a netcdf current without a path
+        current = open_dataset_current(
+            cc.path, cc, frame=frame, bounds=extent, depths=depths, what=what,
+            field=f"{field}.path" if field == "current" else field, base_dir=base_dir)
+    else:
+        current = VortexCurrent.random(
+            extent, n_vortices=cc.count, n_layers=cc.layers, depth_max=depths[1],
+            horizon=cc.horizon, update_period=cc.update_period, noise=cc.noise,
+            layer_noise=cc.layer_noise, speed_max=cc.speed_max,
+            radius_range=(cc.radius_min, cc.radius_max), gamma=cc.gamma, seed=seed,
+        )
+    check_current_speed(current, extent, depths, kind=cc.kind, field=field, what=what)
+    return current
+
+
+def check_current_speed(current: CurrentField, extent: tuple[float, float, float, float],
+                        depths: tuple[float, float], *, kind: str, field: str = "current",
+                        what: str = "the map", n: int = 9) -> float:
+    """Refuse a field faster than :data:`MAX_CURRENT_SPEED` anywhere over ``extent``.
+
+    The field is sampled on an ``n × n`` grid over ``extent`` (its edges included,
+    where a linear shear peaks) at both depths and t = 0, with floating-point
+    warnings silenced: an overflow there is exactly what this reports, as one error
+    instead of warnings from deep inside the planners.
+
+    Returns:
+        The largest horizontal speed found, m/s.
+
+    Raises:
+        ConfigError: Naming ``field`` and the parameter that sets the speed.
+    """
+    xmin, xmax, ymin, ymax = extent
+    gx, gy = np.meshgrid(np.linspace(xmin, xmax, n), np.linspace(ymin, ymax, n))
+    pts = np.concatenate([np.stack([gx, gy, np.full_like(gx, z)], -1).reshape(-1, 3)
+                          for z in sorted(set(depths))])
+    with np.errstate(all="ignore"):
+        vel = np.asarray(current.sample(pts, 0.0), dtype=float)
+        speed = np.sqrt(vel[:, 0] ** 2 + vel[:, 1] ** 2 + vel[:, 2] ** 2)
+    peak = float(np.max(speed)) if np.all(np.isfinite(speed)) else math.inf
+    if peak > MAX_CURRENT_SPEED:
+        param = _PEAK_PARAMETER.get(kind, kind)
+        name = f"{field}.{param.split(',')[0]}" if field == "current" else field
+        shown = "overflows" if not math.isfinite(peak) else f"reaches {peak:.3g} m/s"
+        raise ConfigError(
+            name, f"the {kind} current ({param}) {shown} over {what} "
+            f"x [{xmin:g}, {xmax:g}], y [{ymin:g}, {ymax:g}] m; at most "
+            f"{MAX_CURRENT_SPEED:g} m/s is allowed")
+    return peak
+
+
+def _build_current(cfg: WorldConfig, grid: GridMap, seed: int, base_dir: Path | None
+                   ) -> tuple[CurrentField, CurrentField | None]:
+    """The world's current and, for a dataset with a ``forecast``, the forecast field."""
+    cc = cfg.current
+    frame = map_frame(cfg.map)
+    depths = (cfg.vehicle.depth_min, cfg.vehicle.depth_max)
+    current = build_current(cc, extent=grid.extent, depths=depths, seed=seed, frame=frame,
+                            base_dir=base_dir)
+    forecast = None
+    if cc.kind == "netcdf" and cc.forecast is not None:
+        forecast = open_dataset_current(cc.forecast, cc, frame=frame, bounds=grid.extent,
+                                        depths=depths, field="current.forecast",
+                                        base_dir=base_dir)
+        check_current_speed(forecast, grid.extent, depths, kind="netcdf",
+                            field="current.forecast")
+    return current, forecast
 
 
 def _build_fixed_obstacles(cfg: WorldConfig, current: CurrentField) -> ObstacleSet:
@@ -172,10 +370,13 @@ def build_world(config: WorldConfig | dict[str, Any] | None = None, *,
 
     Args:
         config: The configuration; a dict is validated first, None means defaults.
-        base_dir: Folder against which relative image paths are resolved.
+        base_dir: Folder against which relative image and dataset paths are resolved.
 
     Raises:
-        ConfigError: If a dict config has an unknown key or an out-of-range value.
+        ConfigError: If a dict config has an unknown key or an out-of-range value, or
+            the current is faster than :data:`MAX_CURRENT_SPEED` over the map.
+        InputError: If a current dataset is missing, unreadable or does not cover
+            the map.
     """
     if config is None:
         cfg = WorldConfig()
@@ -187,11 +388,14 @@ def build_world(config: WorldConfig | dict[str, Any] | None = None, *,
         except ValidationError as exc:
             raise validation_to_config_error(exc, WorldConfig) from None
     map_seed, current_seed, _ = _component_seeds(cfg)
-    grid = _build_map(cfg, map_seed, Path(base_dir) if base_dir is not None else None)
-    current = _build_current(cfg, grid, current_seed)
+    base = Path(base_dir) if base_dir is not None else None
+    grid = _build_map(cfg, map_seed, base)
+    current, forecast = _build_current(cfg, grid, current_seed, base)
+    if current.has_land:
+        grid = current.merge_land(grid)  # no path may cross the current's NaN cells
     obstacles = _build_fixed_obstacles(cfg, current)
     sonar = Sonar(cfg.obstacles.sonar_range, cfg.obstacles.sonar_noise)
-    return World(grid, current, obstacles, cfg.vehicle, sonar, cfg)
+    return World(grid, current, obstacles, cfg.vehicle, sonar, cfg, forecast)
 
 
 def read_world_config(path: str | Path) -> WorldConfig:
@@ -223,8 +427,6 @@ def default_world(seed: int = 0) -> World:
 
 
 def _check_seed(seed: int) -> int:
-    from armpa_opt.core.errors import ConfigError
-
     if not isinstance(seed, int | np.integer) or seed < 0:
         raise ConfigError("seed", f"must be an integer >= 0, got {seed!r}")
     return int(seed)

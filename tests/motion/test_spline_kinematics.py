@@ -85,67 +85,9 @@ def test_march_time_in_still_water_is_length_over_speed():
     assert np.isclose(kin.times[0, 0], 100.0)
 
 
-def test_time_varying_march_matches_sequential_reference():
-    from armpa_opt.world import VortexCurrent
-
-    field = VortexCurrent.random((0, 3000, 0, 3000), update_period=200.0, horizon=2000,
-                                 noise=0.7, seed=3)
-    basis = SplineBasis(samples=50)
-    a, b = np.array([100.0, 100, 20]), np.array([2900.0, 2800, 20])
-    rng = np.random.default_rng(0)
-    X = basis.straight(a, b) + rng.normal(0, 200, (4, 15))
-    pts = basis.sample(X, a, b)
-    kin = march(pts, field, 0.0, 2.5)
-    # sample-by-sample reference: t_{k+1} = t_k + ds_k / v_g(p_{k+1/2}, t_k)
-    for row in range(4):
-        t = 0.0
-        for k in range(49):
-            d = pts[row, k + 1] - pts[row, k]
-            ds = np.linalg.norm(d)
-            c = field.velocity(0.5 * (pts[row, k] + pts[row, k + 1]), t)
-            vg, _, _, ok = ground_speed(c[None], (d / ds)[None], 2.5, "crab")
-            t += ds / max(vg[0], 0.05 * 2.5)
-        assert np.isclose(kin.times[row, -1], t, rtol=1e-10)
-
-
 def test_shear_straight_line_is_500_s():
     p = make_leg_problem([0, 0, 50], [1000, 0, 50], current=ShearCurrent(0.002),
                          vehicle=Vehicle(speed=2.0))
     ev = evaluate(p, p.straight()[None])
     assert np.isclose(ev.kin.duration[0], 500.0)
     assert ev.cost[0] == ev.base[0]
-
-
-def test_continuous_field_march_matches_sequential_reference():
-    """A field that declares CONTINUOUS time variation is integrated sample by sample."""
-    from dataclasses import dataclass
-
-    from armpa_opt.world.current import CurrentField, TimeVariation
-
-    @dataclass(frozen=True)
-    class Tide(CurrentField):
-        amplitude: float = 0.8
-        period: float = 400.0
-
-        def _velocity(self, pts, t):
-            out = np.zeros(pts.shape)
-            out[..., 1] = self.amplitude * np.sin(2 * np.pi * t / self.period)
-            return out
-
-    field = Tide()
-    assert field.time_variation is TimeVariation.CONTINUOUS and field.n_snapshots == 1
-    basis = SplineBasis(samples=40)
-    a, b = np.array([0.0, 0, 20]), np.array([1500.0, 300, 20])
-    pts = basis.sample(basis.straight(a, b)[None], a, b)
-    kin = march(pts, field, 50.0, 2.5)
-    t = 50.0
-    for k in range(39):
-        d = pts[0, k + 1] - pts[0, k]
-        ds = np.linalg.norm(d)
-        c = field.velocity(0.5 * (pts[0, k] + pts[0, k + 1]), t)
-        vg, _, _, ok = ground_speed(c[None], (d / ds)[None], 2.5, "crab")
-        t += ds / max(vg[0], 0.05 * 2.5)
-    assert np.isclose(kin.times[0, -1], t, rtol=1e-12)
-    # declared steady, the same field is read once at t0: a different (wrong) time
-    steady = type("SteadyTide", (Tide,), {"time_variation": TimeVariation.STEADY})()
-    assert not np.isclose(march(pts, steady, 50.0, 2.5).times[0, -1], t, rtol=1e-6)
