@@ -16,8 +16,11 @@ metrics report:
   arrival time of each segment with a smoothed step (width
   :data:`SWITCH_WIDTH` seconds) at each snapshot change, so the NLP sees the
   same forecast as the numpy cost (``current_mode="start"`` freezes the
-  snapshot at the leg's start instead); any other field is tabulated on the
-  window at the start time and read through a B-spline interpolant;
+  snapshot at the leg's start instead); any other steady field is tabulated on
+  the window and read through a B-spline interpolant; a continuously varying
+  field is a function of the point and the time (:func:`time_function`: the
+  gridded field's own grid, or a table in space and time), read at each
+  segment's mid-time as the numpy march reads it;
 * the coast clearance is a CasADi interpolant of the map's distance field;
 * obstacle centres and radii are functions of time (closed form for the
   static and constant-velocity tracks), evaluated at the arrival time of each
@@ -181,6 +184,75 @@ def snapshot_function(problem: LegProblem, k: int) -> ca.Function:
     return fn
 
 
+# ---------------------------------------------------------------- continuous in time
+CURRENT_INTERPOLANTS = ("bspline", "linear")
+"""Interpolants of a gridded or tabulated current offered to the NLP."""
+
+TABULATE_CELLS = 40
+"""Points per horizontal axis of a continuously varying field tabulated for the NLP."""
+
+TABULATE_STEP = 60.0
+"""Seconds between the time levels of such a table."""
+
+
+def _clamped(v, lo: float, hi: float):
+    """``v`` held inside ``[lo, hi]`` (an interpolant's data range, as ``sample`` holds)."""
+    return ca.fmin(ca.fmax(v, float(lo)), float(hi))
+
+
+def grid_interpolant(name: str, axes: list[np.ndarray], values: np.ndarray, method: str):
+    """``f(q) -> (u, v, w)``: a CasADi interpolant of ``values`` on a rectilinear grid.
+
+    ``values`` has shape ``(len(axes[-1]), …, len(axes[0]), 3)`` (C order: the first
+    axis varies fastest, as CasADi wants, the three components fastest of all). Axes
+    with one point are dropped (the field is held along them); the query is held
+    inside the grid. Returns a function of a point ``q`` with one entry per axis.
+    """
+    keep = [i for i, a in enumerate(axes) if len(a) >= 2]
+    vals = np.asarray(values, dtype=float)
+    drop = tuple(vals.ndim - 2 - i for i, a in enumerate(axes) if len(a) < 2)
+    if drop:
+        vals = vals.squeeze(axis=drop)
+    grid = [np.asarray(axes[i], dtype=float) for i in keep]
+    q = ca.SX.sym("q", len(axes))
+    if not grid:  # one value everywhere
+        c = ca.DM(vals.reshape(3))
+        return ca.Function(name, [q], [c + 0 * q[0]])
+    f = ca.interpolant(name, method, grid, vals.ravel(order="C"))
+    arg = ca.vertcat(*[_clamped(q[i], axes[i][0], axes[i][-1]) for i in keep])
+    return ca.Function(name, [q], [f(arg)])
+
+
+@singledispatch
+def time_function(field: CurrentField, problem: LegProblem, method: str = "bspline",
+                  t_end: float | None = None) -> ca.Function:
+    """``current(p, t) -> c``: a continuously time-varying field as a CasADi function.
+
+    Fields register their own form (``@time_function.register``; the gridded ocean-
+    model field registers an interpolant of its own grid); any other is tabulated on
+    the leg's window at the leg's mean depth, every :data:`TABULATE_STEP` seconds from
+    the start to ``t_end``, and read through an interpolant in ``(x, y, t)``.
+    """
+    xmin, xmax, ymin, ymax = problem.bounds
+    n = TABULATE_CELLS
+    t_end = problem.t0 + 3600.0 if t_end is None else float(t_end)
+    nt = max(int(math.ceil((t_end - problem.t0) / TABULATE_STEP)) + 1, 2)
+    xs, ys = np.linspace(xmin, xmax, n), np.linspace(ymin, ymax, n)
+    ts = np.linspace(problem.t0, t_end, nt)
+    zmid = 0.5 * (problem.start[2] + problem.goal[2])
+    gt, gy, gx = np.meshgrid(ts, ys, xs, indexing="ij")
+    pts = np.stack([gx, gy, np.full_like(gx, zmid)], -1)
+    vals = field.sample(pts, gt)  # (nt, ny, nx, 3)
+    f = grid_interpolant("current_xyt", [xs, ys, ts], vals, method)
+    p, t = ca.SX.sym("p", 3), ca.SX.sym("t")
+    return ca.Function("current_t", [p, t], [f(ca.vertcat(p[0], p[1], t))], ["p", "t"], ["c"])
+
+
+def is_continuous(problem: LegProblem, mode: str = "piecewise") -> bool:
+    """Whether the NLP marches this leg's current in time (a continuously varying field)."""
+    return problem.current.time_variation is TimeVariation.CONTINUOUS and mode != "start"
+
+
 def snapshot_window(problem: LegProblem, t_end: float | None = None,
                     mode: str = "piecewise") -> tuple[list[int], list[float]]:
     """The snapshots in force over ``[t0, t_end]`` and the times they take over.
@@ -188,7 +260,8 @@ def snapshot_window(problem: LegProblem, t_end: float | None = None,
     A steady field has one snapshot; a piecewise-constant one
     (:class:`~armpa_opt.world.current.TimeVariation`) has one per snapshot in
     force during the leg (``mode="start"``: only the one at the start); a
-    continuously varying field is frozen at the start time.
+    continuously varying field has one (the NLP marches it in time through
+    :func:`time_function`, or freezes it at the start with ``mode="start"``).
 
     Returns:
         ``(ks, switches)``: snapshot indices, and ``switches[i]`` the time snapshot

@@ -109,8 +109,13 @@ class NLPConfig(MotionSolverConfig):
         coast_interpolant: ``"bspline"`` or ``"linear"``.
         min_speed_fraction: Lower bound on ``v_g`` (and on the crab root) as a
             fraction of ``|υ|``.
-        current_mode: ``"piecewise"`` (snapshots blended by arrival time) or
-            ``"start"`` (the snapshot in force at the leg's start).
+        current_mode: ``"piecewise"`` (snapshots blended by arrival time, a continuously
+            varying field read at each segment's mid-time) or ``"start"`` (the field
+            in force at the leg's start).
+        current_interpolant: ``"linear"`` or ``"bspline"``: how a gridded (or a
+            tabulated, continuously varying) current is read by the NLP. Linear is the
+            field the metrics read and builds at once; CasADi's B-spline fit is smoother
+            but takes seconds on a grid of 20³ and needs four points per axis.
         march_samples: Samples of the spline the current and the travel time are
             marched over, for legs with more than twice as many samples (``0``:
             always the leg's own samples).
@@ -144,6 +149,7 @@ class NLPConfig(MotionSolverConfig):
     coast_interpolant: str = "linear"
     min_speed_fraction: float = 0.1
     current_mode: str = "piecewise"
+    current_interpolant: str = "linear"
     march_samples: int = 30
     aggregate: bool = True
     refine_iterations: int = 50
@@ -162,6 +168,7 @@ class NLPConfig(MotionSolverConfig):
         check_choice(self, "hessian", ("exact", "limited-memory"))
         check_choice(self, "coast_interpolant", ("bspline", "linear"))
         check_choice(self, "current_mode", ("piecewise", "start"))
+        check_choice(self, "current_interpolant", ("bspline", "linear"))
         check_int(self, "march_samples", 0)
         if 0 < self.march_samples < 3:
             raise ConfigError("march_samples", f"must be 0 or >= 3, got {self.march_samples}")
@@ -302,11 +309,43 @@ def _march(problem: LegProblem, vmin: float, C, switches: list, D, ds):
     t, ds_k = ca.SX.sym("t"), ca.SX.sym("ds")
     d_k, c_k = ca.SX.sym("d", 3), ca.SX.sym("c", C.shape[0])
     fields = [tuple(c_k[3 * j + i] for i in range(3)) for j in range(C.shape[0] // 3)]
-    cb = blend(fields, switches, t)
+    # blended at the segment's mid-time (still-water estimate): where the numpy march
+    # cuts a segment at a snapshot change, the smoothed step falls inside it too
+    cb = blend(fields, switches, t + 0.5 * ds_k / problem.speed)
     vg, disc, dt = _speed_terms(problem, vmin, cb, [d_k[0], d_k[1], d_k[2]], ds_k)
     step = ca.Function("step", [t, ds_k, d_k, c_k], [t + dt, vg, disc, dt, cb[0], cb[1]])
     out = step.mapaccum("march", ds.shape[0])(problem.t0, ds.T, D.T, C)
     return tuple(o.T for o in out[1:])
+
+
+def _continuous_current(problem: LegProblem, cfg: NLPConfig, P, t_end: float):
+    """The current at each segment's midpoint at its mid-time, ``3 × (m−1)`` (MX).
+
+    A continuously varying field is read where the numpy march reads it: at the
+    midpoint, at ``t_k + dt_k/2`` (one predictor step from the speed at ``t_k``, one
+    corrector), marched over the segments by ``mapaccum``. The body then computes the
+    segment times from this current with the same formula, so its times are the ones
+    the current was read at.
+    """
+    import casadi as ca
+
+    from armpa_opt.motion.solvers.casadi_model import time_function
+
+    F = time_function(problem.current, problem, cfg.current_interpolant, t_end)
+    vmin = cfg.min_speed_fraction * problem.speed
+    t, ds_k = ca.SX.sym("t"), ca.SX.sym("ds")
+    d_k, m_k = ca.SX.sym("d", 3), ca.SX.sym("mid", 3)
+    d = [d_k[0], d_k[1], d_k[2]]
+    c0 = F(m_k, t)
+    _, _, dt0 = _speed_terms(problem, vmin, [c0[0], c0[1], c0[2]], d, ds_k)
+    c1 = F(m_k, t + 0.5 * dt0)
+    _, _, dt1 = _speed_terms(problem, vmin, [c1[0], c1[1], c1[2]], d, ds_k)
+    step = ca.Function("step_t", [t, ds_k, d_k, m_k], [t + dt1, c1])
+    D = P[1:, :] - P[:-1, :]
+    ds = ca.sqrt(D[:, 0] ** 2 + D[:, 1] ** 2 + D[:, 2] ** 2 + 1e-8)
+    mid = 0.5 * (P[1:, :] + P[:-1, :])
+    out = step.mapaccum("march_t", D.shape[0])(problem.t0, ds.T, D.T, mid.T)
+    return out[1]
 
 
 def _clearance_constraints(problem: LegProblem, cfg: NLPConfig, P, times,
@@ -445,14 +484,17 @@ class _Model:
         from armpa_opt.motion.solvers.casadi_model import (
             DeadlineCallback,
             current_at,
+            is_continuous,
             snapshot_function,
             snapshot_window,
         )
 
         self.problem = problem
         t_end = problem.t0 + 3.0 * problem.distance / problem.speed + 300.0
+        continuous = is_continuous(problem, cfg.current_mode)
         ks, switches = snapshot_window(problem, t_end, cfg.current_mode)
-        nodes = sum(snapshot_function(problem, k).n_nodes() for k in ks)
+        nodes = (0 if continuous
+                 else sum(snapshot_function(problem, k).n_nodes() for k in ks))
         _check_clock(deadline, "writing the current")
         march = march_basis(problem, cfg)
         body, self.lbg, self.ubg = _leg_body(problem, cfg, len(ks), switches, march)
@@ -463,7 +505,10 @@ class _Model:
         # first-order rewrite of current_at is not needed (nor supported)
         expand = nodes * (march.samples - 1) <= EXPAND_MAX_NODES
         first_order = cfg.hessian == "limited-memory" and not expand
-        C = ca.vertcat(*current_at(problem, mid, ks, first_order))
+        if continuous:
+            C = _continuous_current(problem, cfg, P, t_end)
+        else:
+            C = ca.vertcat(*current_at(problem, mid, ks, first_order))
         f, g = body(X, C)
         _check_clock(deadline, "writing the NLP")
         self.callback = DeadlineCallback(problem.n_var, len(self.lbg))
