@@ -38,13 +38,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from armpa_opt.motion.kinematics import MIN_GROUND_FRACTION
+from armpa_opt.world import _gridkernel
 from armpa_opt.world import _kernels as K
 from armpa_opt.world.current import ForecastCurrent, NoCurrent, TimeVariation, VortexCurrent
 
 if TYPE_CHECKING:
     from armpa_opt.motion.problem import LegProblem
 
-_STEADY, _VORTEX, _STILL, _FORECAST = 0, 1, 2, 3
+_STEADY, _VORTEX, _STILL, _FORECAST, _GRIDDED = 0, 1, 2, 3, 4
 _NO_CPRE = K.frozen(np.zeros((1, 1, 3)))
 _TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _EMPTY_OBS = K.obstacle_tables(())
@@ -57,11 +58,17 @@ _NO_VORTEX = (*(K.frozen(np.zeros(shape)) for shape in (1, (1, 1, 1), (1, 1, 1),
               K.frozen(np.ones((1, 1, 1))), K.frozen(np.zeros((1, 1, 1))), 1.0)
 _NO_FORECAST = (K.frozen(np.zeros(3)), K.frozen(np.zeros((0, 3))), K.frozen(np.zeros((0, 3))),
                 1.0, 1.0)
+_NO_GRIDDED = (*(K.frozen(np.zeros(1)) for _ in range(4)),
+               *(K.frozen(np.zeros((1, 1, 1, 1))) for _ in range(3)), math.nan)
+MID_TIME_TOL = 1e-12
+"""Relative change of a segment's time at which its mid-time fixed point has converged."""
+MID_TIME_ITER = 50
+"""Most fixed-point steps per segment (each contracts by about ``dt·|∂c/∂t|/|υ|``)."""
 
 
 def _is_forecast(cur) -> bool:
     """A forecast whose pattern is a vortex snapshot (the loop's belief of the current)."""
-    return type(cur) is ForecastCurrent and type(cur.base) is VortexCurrent
+    return type(cur) is ForecastCurrent and type(cur.base) is VortexCurrent and cur.frozen
 
 
 def _forecast_tables(cur: ForecastCurrent) -> tuple:
@@ -71,30 +78,62 @@ def _forecast_tables(cur: ForecastCurrent) -> tuple:
     one = slice(k, k + 1)
     vortex = (depths, *(K.frozen(a[one]) for a in (cx, cy, g2pi, inv_ell2, wfac)),
               math.inf)
-    extra = (K.frozen(np.reshape(cur.bias, 3)), K.frozen(np.reshape(cur.sites, (-1, 3))),
-             K.frozen(np.reshape(cur.residuals, (-1, 3))),
-             float(cur.length_scale) ** 2, float(cur.prior))
-    return vortex, extra
+    return vortex, _correction_tables(cur)
+
+
+def _correction_tables(cur: ForecastCurrent) -> tuple:
+    """A forecast's bias, HADCP sites, residuals, ``ℓ²`` and prior, as the kernel takes them."""
+    return (K.frozen(np.reshape(cur.bias, 3)), K.frozen(np.reshape(cur.sites, (-1, 3))),
+            K.frozen(np.reshape(cur.residuals, (-1, 3))),
+            float(cur.length_scale) ** 2, float(cur.prior))
+
+
+def _gridded(cur):
+    """``(field, t_fixed)`` if ``cur`` is a gridded field or a forecast on one, else None.
+
+    ``t_fixed`` is the time a frozen forecast reads its pattern at (NaN: the field is
+    read at each segment's mid-time, as it varies).
+    """
+    from armpa_opt.world.gridded import GriddedCurrent
+
+    if type(cur) is GriddedCurrent:
+        return cur, math.nan
+    if type(cur) is ForecastCurrent and type(cur.base) is GriddedCurrent:
+        return cur.base, (float(cur.base_time) if cur.frozen else math.nan)
+    return None
 
 
 def supported(problem: LegProblem) -> bool:
     """Whether the compiled cost handles this problem's current field."""
     cur = problem.current
-    return K.enabled() and (
-        cur.time_variation is TimeVariation.STEADY or type(cur) is VortexCurrent
-    )  # (a ForecastCurrent is steady)
+    if not K.enabled():
+        return False
+    if type(cur) is VortexCurrent or (cur.time_variation is TimeVariation.STEADY
+                                      and type(cur) is not ForecastCurrent):
+        return True
+    if type(cur) is ForecastCurrent:
+        return _is_forecast(cur) or _gridded(cur) is not None
+    return _gridded(cur) is not None
 
 
 def _tables(problem: LegProblem) -> tuple:
     tab = _TABLES.get(problem)
     if tab is None:
         cur = problem.current
+        gridded = _gridded(cur)
         mode = (_VORTEX if type(cur) is VortexCurrent else _FORECAST if _is_forecast(cur)
+                else _GRIDDED if gridded is not None
                 else _STILL if type(cur) is NoCurrent else _STEADY)
         vortex = K.cached_vortex_tables(cur) if mode == _VORTEX else _NO_VORTEX
         forecast = _NO_FORECAST
+        grid_cur = _NO_GRIDDED
         if mode == _FORECAST:
             vortex, forecast = _forecast_tables(cur)
+        if mode == _GRIDDED:
+            field, t_fixed = gridded
+            grid_cur = (*field.kernel_tables(), t_fixed)
+            if type(cur) is ForecastCurrent:
+                forecast = _correction_tables(cur)
         obs = (K.cached_obstacle_tables(problem.obstacles) if len(problem.obstacles)
                else _EMPTY_OBS)
         grid = K.grid_tables(problem.grid) if problem.grid is not None else _NO_GRID
@@ -110,7 +149,7 @@ def _tables(problem: LegProblem) -> tuple:
                            tan_pitch], dtype=float)
         weights = K.frozen([w[k] for k in VIOLATION_KINDS])
         basis_t = K.frozen(problem.basis.matrix.T)
-        tab = (mode, vortex, forecast, obs + (K.obstacle_slopes(*obs[:3]),),
+        tab = (mode, vortex, forecast, grid_cur, obs + (K.obstacle_slopes(*obs[:3]),),
                problem.grid is not None, grid, limits, weights, basis_t,
                K.frozen(problem.start), K.frozen(problem.goal))
         _TABLES[problem] = tab
@@ -120,7 +159,7 @@ def _tables(problem: LegProblem) -> tuple:
 def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
     """Cost (6-14) of decision vectors ``(pop, 3n)`` with the compiled kernel."""
     X = K.frozen(X)
-    (mode, vortex, forecast, obs, has_grid, grid, limits, weights, basis_t, start,
+    (mode, vortex, forecast, grid_cur, obs, has_grid, grid, limits, weights, basis_t, start,
      goal) = _tables(problem)
     if mode == _STEADY:
         pts = problem.sample(X)
@@ -131,7 +170,8 @@ def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
     return _cost_kernel(
         X, basis_t, start, goal, float(problem.t0), float(problem.speed),
         problem.kinematics == "crab",
-        MIN_GROUND_FRACTION * problem.speed, mode, cpre, *vortex, *forecast, *obs, has_grid,
+        MIN_GROUND_FRACTION * problem.speed, mode, cpre, *vortex, *forecast, *grid_cur, *obs,
+        has_grid,
         *grid,
         limits, weights, float(problem.reference), problem.objective == "time",
     )
@@ -331,6 +371,12 @@ def _forecast_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, bi
         _field_run(k, j, 0, seg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, bx, by, box,
                    acc, cu, cv, cw)
         k = j
+    _add_corrections(seg, nseg, bias, sites, residuals, ell2, prior, acc, cu, cv, cw, wsum)
+
+
+@K.jit
+def _add_corrections(seg, nseg, bias, sites, residuals, ell2, prior, acc, cu, cv, cw, wsum):
+    """Add a forecast's bias and HADCP correction at every midpoint to ``cu, cv, cw``."""
     for k in range(nseg):
         cu[k] += bias[0]
         cv[k] += bias[1]
@@ -378,6 +424,55 @@ def _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor):
         return surge, vg, disc > 0.0 and vg > floor
     vg = speed + along
     return speed, vg, vg > floor
+
+
+@K.jit
+def _gridded_mid(seg, k, t_k, dt_guess, speed, crab, floor, xs, ys, zs, ts, U, V, W, t_fixed,
+                 au, av, aw):
+    """Current at segment ``k``'s midpoint at its mid-time, as ``GriddedCurrent`` samples it.
+
+    The fixed point ``dt = ds / v_g(p_{k+½}, t_k + dt/2)`` of
+    :func:`armpa_opt.motion.kinematics._march_continuous`, solved segment by segment
+    from ``dt_guess``; ``(au, av, aw)`` is added to the gridded value (a forecast's
+    corrections); a finite ``t_fixed`` reads the field at that time instead (a frozen
+    forecast). The midpoint's cell in x, y, z is found once: the iterations move in
+    time only, blending the two time levels' trilinear values
+    (:func:`armpa_opt.world._gridkernel.spatial_value`, the sampler's own arithmetic).
+    """
+    mx, my, mz = seg[9, k], seg[10, k], seg[11, k]
+    tx, ty, tz = seg[4, k], seg[5, k], seg[6, k]
+    ds = seg[3, k]
+    G = _gridkernel
+    z0, z1, fz = G.grid_axis(zs, mz)
+    y0, y1, fy = G.grid_axis(ys, my)
+    x0, x1, fx = G.grid_axis(xs, mx)
+    frozen = t_fixed == t_fixed
+    dt = dt_guess
+    lo = -1
+    su0 = sv0 = sw0 = su1 = sv1 = sw1 = 0.0
+    u = v = w = 0.0
+    for _ in range(MID_TIME_ITER):
+        tq = t_fixed if frozen else t_k + 0.5 * dt
+        t0, t1, ft = G.grid_axis(ts, tq)
+        if t0 != lo:
+            lo = t0
+            su0 = G.spatial_value(U, t0, z0, z1, fz, y0, y1, fy, x0, x1, fx)
+            sv0 = G.spatial_value(V, t0, z0, z1, fz, y0, y1, fy, x0, x1, fx)
+            sw0 = G.spatial_value(W, t0, z0, z1, fz, y0, y1, fy, x0, x1, fx)
+            su1 = G.spatial_value(U, t1, z0, z1, fz, y0, y1, fy, x0, x1, fx)
+            sv1 = G.spatial_value(V, t1, z0, z1, fz, y0, y1, fy, x0, x1, fx)
+            sw1 = G.spatial_value(W, t1, z0, z1, fz, y0, y1, fy, x0, x1, fx)
+        gt = 1.0 - ft
+        u = gt * su0 + ft * su1 + au
+        v = gt * sv0 + ft * sv1 + av
+        w = gt * sw0 + ft * sw1 + aw
+        _, vg, ok = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
+        new = ds / (max(vg, floor) if ok else floor)
+        change = abs(new - dt)
+        dt = new
+        if frozen or change <= MID_TIME_TOL * new:
+            break
+    return u, v, w
 
 
 @K.jit
@@ -502,6 +597,7 @@ def _obstacle_violation(px, py, pz, tt, m, n_times, o_times, o_centres, o_radius
 def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
                  depths, cx, cy, g2pi, inv_ell2, wfac, period,
                  fc_bias, fc_sites, fc_res, fc_ell2, fc_prior,
+                 gxs, gys, gzs, gts, gU, gV, gW, g_tfix,
                  n_times, o_times, o_centres, o_radius, o_growth, o_t0, o_slopes,
                  has_grid, clr, ox, oy, res, xmin, xmax, ymin, ymax,
                  limits, weights, reference, objective_time):
@@ -556,6 +652,13 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
             _forecast_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, fc_bias,
                             fc_sites, fc_res, fc_ell2, fc_prior, bx, by, box, acc, cu, cv, cw,
                             wsum)
+        if mode == 4:  # the forecast's corrections (steady), or zeros
+            for k in range(nseg):
+                cu[k] = 0.0
+                cv[k] = 0.0
+                cw[k] = 0.0
+            _add_corrections(seg, nseg, fc_bias, fc_sites, fc_res, fc_ell2, fc_prior, acc, cu,
+                             cv, cw, wsum)
         cum, t_k, length = 0.0, t0, 0.0
         v_surge = v_sway = v_ground = 0.0
         tt[0] = t0
@@ -579,6 +682,12 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
                 c_u, c_v, c_w = cu[k], cv[k], cw[k]
             elif mode == 3:
                 c_u, c_v, c_w = cu[k], cv[k], cw[k]
+            elif mode == 4:
+                # the field at the midpoint when it is reached: dt = ds / v_g(mid, t_k + dt/2)
+                # (the guess: the last segment's ground speed)
+                c_u, c_v, c_w = _gridded_mid(seg, k, t_k, ds / v_pred, speed, crab, floor,
+                                             gxs, gys, gzs, gts, gU, gV, gW, g_tfix, cu[k],
+                                             cv[k], cw[k])
             elif mode == 2:
                 c_u, c_v, c_w = 0.0, 0.0, 0.0
             else:

@@ -192,8 +192,10 @@ def make_leg_problem(
     vehicle = vehicle or Vehicle()
     _check_settings(kinematics, objective, t0)
     _check_ends(a, b, vehicle)
-    window, bounds = _leg_window(a, b, grid, window_size)
     current = current if current is not None else NoCurrent()
+    window, bounds = _leg_window(a, b, grid, window_size, current)
+    _check_current_covers(current, a, b, bounds, t0, vehicle.speed)
+    window = _current_land(current, window, bounds, a, b)
     basis = SplineBasis(n_free=n_ctrl, degree=degree, samples=samples)
     problem = LegProblem(
         start=a,
@@ -241,11 +243,20 @@ def _check_ends(a: np.ndarray, b: np.ndarray, vehicle: Vehicle) -> None:
             )
 
 
-def _leg_window(a: np.ndarray, b: np.ndarray, grid: GridMap | None, size: float
+def _leg_window(a: np.ndarray, b: np.ndarray, grid: GridMap | None, size: float,
+                current: CurrentField | None = None
                 ) -> tuple[GridMap | None, tuple[float, float, float, float]]:
-    """The leg's map window (or ``None`` in open water) and its bounds (SPEC 3.1)."""
+    """The leg's map window (or ``None`` in open water) and its bounds (SPEC 3.1).
+
+    A current defined only over its data (a gridded ocean-model field) cuts the window
+    to the data's extent as the map does.
+    """
+    data = current.data_extent if current is not None else None
     if grid is None:
-        return None, leg_window_bounds(a, b, size)
+        bounds = leg_window_bounds(a, b, size)
+        if data is not None:
+            bounds = _intersect(bounds, data)
+        return None, bounds
     for p, nm in ((a, "start"), (b, "goal")):
         if not bool(grid.contains(p[:2])):
             raise InputError(
@@ -256,8 +267,60 @@ def _leg_window(a: np.ndarray, b: np.ndarray, grid: GridMap | None, size: float
                 f"{nm}: ({p[0]:g}, {p[1]:g}) lies on coast or uncertain water "
                 f"(cell value {float(grid.value_at(p[:2])):.2f})"
             )
-    window = grid.window(*grid.leg_bounds(a, b, size))
+    cut = grid.leg_bounds(a, b, size)
+    if data is not None:
+        cut = _intersect(cut, data)
+    window = grid.window(*cut)
     return window, window.extent
+
+
+def _intersect(box, other) -> tuple[float, float, float, float]:
+    """The overlap of two ``(xmin, xmax, ymin, ymax)`` boxes (empty: a degenerate box)."""
+    xmin, xmax = max(box[0], other[0]), min(box[1], other[1])
+    ymin, ymax = max(box[2], other[2]), min(box[3], other[3])
+    return (xmin, max(xmax, xmin), ymin, max(ymax, ymin))
+
+
+LEG_TIME_FACTOR = 2.0
+"""A leg's time window for coverage checks: from ``t0`` to ``t0 +`` this many straight
+still-water times (a current-limited path can take longer; beyond the data the
+planners hold its last values, see :meth:`CurrentField.sample`)."""
+
+
+def _check_current_covers(current: CurrentField, a: np.ndarray, b: np.ndarray, bounds,
+                          t0: float, speed: float) -> None:
+    """Refuse a leg whose ends, depths or time span lie outside the current's data."""
+    if current.data_extent is None:
+        return
+    ends = (min(a[0], b[0]), max(a[0], b[0]), min(a[1], b[1]), max(a[1], b[1]))
+    current.check_covers(bounds=ends, what="leg ends")
+    span = LEG_TIME_FACTOR * float(np.linalg.norm(b - a)) / speed
+    current.check_covers(depths=(min(a[2], b[2]), max(a[2], b[2])),
+                         times=(float(t0), float(t0) + span), what="leg")
+
+
+LAND_CELL = 10.0
+"""Cell side (m) of the land map built from a current's land cells in open water."""
+
+
+def _current_land(current: CurrentField, window: GridMap | None, bounds, a: np.ndarray,
+                  b: np.ndarray) -> GridMap | None:
+    """The window with the current's land cells (NaN in the data) as land.
+
+    In open water a map of the data's land is made for the window. Leg ends on the
+    data's land are refused.
+    """
+    if not current.has_land:
+        return window
+    for p, nm in ((a, "start"), (b, "goal")):
+        if bool(np.asarray(current.land_at(p[:2]))):
+            raise InputError(
+                f"{nm}: ({p[0]:g}, {p[1]:g}) lies on land of the current data (a NaN cell)")
+    if window is not None:
+        return current.merge_land(window)
+    xmin, xmax, ymin, ymax = bounds
+    cell = max(LAND_CELL, math.sqrt((xmax - xmin) * (ymax - ymin) / 1e6))
+    return current.land_map(bounds, cell)
 
 
 def _check_reachable(problem: LegProblem, n: int = 25) -> None:
@@ -274,7 +337,7 @@ def _check_reachable(problem: LegProblem, n: int = 25) -> None:
         [np.stack([gx, gy, np.full_like(gx, z)], -1).reshape(-1, 3) for z in zs]
         + [problem.start[None], problem.goal[None]]
     )
-    c = problem.current.velocity(pts, problem.t0)
+    c = problem.current.sample(pts, problem.t0)
     if float(np.linalg.norm(c, axis=-1).min()) >= problem.speed:
         raise InputError(
             f"goal unreachable: the current is at least as fast as the vehicle "

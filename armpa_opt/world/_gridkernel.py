@@ -72,6 +72,24 @@ def _blend(tab, t0, t1, ft, z0, z1, fz, y0, y1, fy, x0, x1, fx):
     return (1.0 - ft) * (gz * a0 + fz * a1) + ft * (gz * b0 + fz * b1)
 
 
+@jit(inline="always")
+def spatial_value(tab, ti, z0, z1, fz, y0, y1, fy, x0, x1, fx):
+    """Trilinear value of time level ``ti`` of ``tab``: :func:`_blend`'s inner part.
+
+    ``(1 − f_t)·spatial_value(t0) + f_t·spatial_value(t1)`` is :func:`_blend` to the
+    last bit (the same operations in the same order), so a caller that moves only in
+    time re-uses the spatial part.
+    """
+    gx = 1.0 - fx
+    gy = 1.0 - fy
+    gz = 1.0 - fz
+    a00 = gx * tab[ti, z0, y0, x0] + fx * tab[ti, z0, y0, x1]
+    a01 = gx * tab[ti, z0, y1, x0] + fx * tab[ti, z0, y1, x1]
+    a10 = gx * tab[ti, z1, y0, x0] + fx * tab[ti, z1, y0, x1]
+    a11 = gx * tab[ti, z1, y1, x0] + fx * tab[ti, z1, y1, x1]
+    return gz * (gy * a00 + fy * a01) + fz * (gy * a10 + fy * a11)
+
+
 @jit
 def gridded_point(x, y, z, t, xs, ys, zs, ts, U, V, W):
     """Velocity ``(u, v, w)`` at one point and time, linear in t, z, y, x, edges held.

@@ -107,6 +107,17 @@ class CurrentField(ABC):
         return np.zeros(np.shape(xy)[:-1], dtype=bool)
 
     @property
+    def data_extent(self) -> tuple[float, float, float, float] | None:
+        """``(xmin, xmax, ymin, ymax)`` the field is defined over (None: everywhere)."""
+        return None
+
+    def check_covers(self, bounds: tuple[float, float, float, float] | None = None,
+                     depths: tuple[float, float] | None = None,
+                     times: tuple[float, float] | None = None, what: str = "leg") -> None:
+        """Refuse an area, depth range or time span outside the field's data (analytic: none)."""
+        return None
+
+    @property
     def has_land(self) -> bool:
         """Whether :meth:`land_at` can be true anywhere (the field carries a land mask)."""
         return False
@@ -521,9 +532,12 @@ MAX_SAMPLES = 64
 
 @dataclass(frozen=True, eq=False)
 class ForecastCurrent(CurrentField):
-    """The current as the vehicle believes it: steady, the last pattern plus corrections.
+    """The current as the vehicle believes it: a pattern plus HADCP corrections.
 
-    ``velocity(p) = truth(p, base_time) + bias + Σ_i w_i(p) r_i / (prior + Σ_i w_i(p))``
+    ``velocity(p, t) = base(p, t_b) + bias + Σ_i w_i(p) r_i / (prior + Σ_i w_i(p))``
+    with ``t_b = base_time`` for a frozen forecast (the book's persistence of the last
+    pattern: steady) and ``t_b = t`` otherwise (a forecast dataset of its own, which
+    varies in time as it does),
     with ``w_i(p) = exp(−|p − s_i|² / 2ℓ²)`` for the HADCP bins ``s_i`` and their
     residuals ``r_i`` (measured minus the uncorrected forecast). Far from every
     bin the correction fades to zero and the pattern holds; at a bin it tends to
@@ -537,9 +551,9 @@ class ForecastCurrent(CurrentField):
         residuals: Measured minus uncorrected forecast at the bins ``(n, 3)``.
         length_scale: ℓ, metres over which a measurement is trusted.
         prior: Weight of the uncorrected pattern against the measurements.
+        frozen: Read the base at ``base_time`` (steady) rather than at each time.
     """
 
-    time_variation: ClassVar[TimeVariation] = TimeVariation.STEADY
     base: CurrentField
     base_time: float = 0.0
     bias: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -547,13 +561,37 @@ class ForecastCurrent(CurrentField):
     residuals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     length_scale: float = 500.0
     prior: float = 0.25
+    frozen: bool = True
 
-    def pattern(self, pts: np.ndarray) -> np.ndarray:
-        """The uncorrected forecast at ``pts``: the pattern plus its bias."""
-        return np.asarray(self.base.velocity(pts, self.base_time), dtype=float) + self.bias
+    @property
+    def time_variation(self) -> TimeVariation:  # type: ignore[override]
+        """Steady when the pattern is frozen at ``base_time``; else as the base varies."""
+        return TimeVariation.STEADY if self.frozen else self.base.time_variation
+
+    @property
+    def n_snapshots(self) -> int:
+        """The base's snapshots when it is not frozen (one when it is)."""
+        return 1 if self.frozen else self.base.n_snapshots
+
+    def snapshot_index(self, t: object) -> np.ndarray | int:
+        """The base's snapshot in force at ``t`` (0 when frozen)."""
+        return super().snapshot_index(t) if self.frozen else self.base.snapshot_index(t)
+
+    def snapshot_start(self, k: int) -> float:
+        """When the base's snapshot ``k`` takes over (0 when frozen)."""
+        return 0.0 if self.frozen else self.base.snapshot_start(k)
+
+    def pattern(self, pts: np.ndarray, t: object = None) -> np.ndarray:
+        """The uncorrected forecast at ``pts``: the pattern plus its bias.
+
+        A frozen forecast reads the base at ``base_time``; a forecast that is not (a
+        forecast dataset of its own, varying in time) reads it at ``t``.
+        """
+        when = self.base_time if self.frozen or t is None else t
+        return np.asarray(self.base.sample(pts, when), dtype=float) + self.bias
 
     def _velocity(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
-        out = self.pattern(pts)
+        out = self.pattern(pts, t)
         if len(self.sites):
             flat = pts.reshape(-1, 3)
             d2 = ((flat[:, None, :] - self.sites[None]) ** 2).sum(-1)
@@ -562,9 +600,10 @@ class ForecastCurrent(CurrentField):
             out = out + corr.reshape(out.shape)
         return out
 
-    def corrected(self, sites: np.ndarray, measured: np.ndarray) -> ForecastCurrent:
-        """This forecast with HADCP measurements ``measured`` at ``sites`` taken in."""
-        residuals = measured - self.pattern(sites)
+    def corrected(self, sites: np.ndarray, measured: np.ndarray,
+                  t: float | None = None) -> ForecastCurrent:
+        """This forecast with HADCP measurements ``measured`` at ``sites`` (time ``t``) taken in."""
+        residuals = measured - self.pattern(sites, t)
         keep = slice(-MAX_SAMPLES, None)
         return ForecastCurrent(
             base=self.base,
@@ -574,4 +613,5 @@ class ForecastCurrent(CurrentField):
             residuals=np.vstack([self.residuals, residuals])[keep],
             length_scale=self.length_scale,
             prior=self.prior,
+            frozen=self.frozen,
         )
