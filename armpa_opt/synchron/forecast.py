@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 
 from armpa_opt.core.errors import ConfigError
-from armpa_opt.world.current import MAX_SAMPLES, CurrentField, ForecastCurrent
+from armpa_opt.world.current import MAX_SAMPLES, CurrentField, ForecastCurrent, TimeVariation
 
 __all__ = ["MAX_SAMPLES", "CurrentKnowledge", "ForecastCurrent", "Hadcp", "Knowledge"]
 
@@ -66,16 +66,28 @@ class Hadcp:
         self, truth: CurrentField, sites: np.ndarray, t: float, rng: np.random.Generator
     ) -> np.ndarray:
         """The true current at ``sites`` at time ``t``, with measurement noise."""
-        v = np.asarray(truth.velocity(sites, t), dtype=float)
+        v = np.asarray(truth.sample(sites, t), dtype=float)
         return v + rng.normal(0.0, self.noise, size=v.shape) if self.noise else v
 
 
 class CurrentKnowledge:
     """The run's knowledge of the current, updated as the mission goes on.
 
+    Where the forecast comes from:
+
+    * by default (the book's persistence), the true field frozen when a pattern is
+      issued: at each snapshot change of a piecewise field, and every
+      ``pattern_period`` seconds of a field without snapshots (a gridded field that
+      varies continuously), with an optional bias per pattern;
+    * with ``forecast`` (a forecast dataset of its own, e.g. an ocean model's forecast
+      while the world flies in its analysis or hindcast), that field as it varies in
+      time, issued once; the HADCP corrects it as it corrects the persistence.
+
     Args:
         truth: The true current of the world.
         mode: ``"forecast"`` (plan on the forecast) or ``"foresight"`` (on the truth).
+        forecast: A forecast field of its own (None: persistence of the truth).
+        pattern_period: Seconds between the patterns of a truth without snapshots.
         hadcp: The profiler (``None``: no measurements).
         threshold: Departure (m/s, largest over the bins of a profile) of the
             measured current from the forecast that triggers a motion re-plan.
@@ -93,10 +105,16 @@ class CurrentKnowledge:
         threshold: float = 0.1,
         forecast_error: float = 0.0,
         rng: np.random.Generator | None = None,
+        forecast: CurrentField | None = None,
+        pattern_period: float = 600.0,
     ) -> None:
         if mode not in KNOWLEDGE:
             raise ConfigError("current_knowledge", f"must be one of {KNOWLEDGE}, got {mode!r}")
+        if not (math.isfinite(pattern_period) and pattern_period > 0):
+            raise ConfigError("update_period", f"must be > 0 s, got {pattern_period}")
         self.truth, self.mode, self.hadcp = truth, mode, hadcp
+        self.source = forecast
+        self.pattern_period = float(pattern_period)
         self.threshold, self.forecast_error = float(threshold), float(forecast_error)
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._snapshot = -1
@@ -121,7 +139,7 @@ class CurrentKnowledge:
 
         In foresight mode this only reports a snapshot change of the true field.
         """
-        k = int(self.truth.snapshot_index(t))
+        k, start = self._pattern(float(t))
         if k == self._snapshot:
             return False
         first = self._snapshot < 0
@@ -130,15 +148,29 @@ class CurrentKnowledge:
             bias = np.zeros(3)
             if self.forecast_error:
                 bias[:2] = self._rng.normal(0.0, self.forecast_error, size=2)
-            start = self.truth.snapshot_start(k) if self.truth.n_snapshots > 1 else float(t)
+            own = self.source is not None
             self._forecast = ForecastCurrent(
-                base=self.truth,
+                base=self.source if own else self.truth,
                 base_time=float(start),
                 bias=bias,
                 length_scale=0.5 * (self.hadcp.range if self.hadcp else 1000.0),
+                frozen=not own,
             )
             self.pattern_updates += 0 if first else 1
         return not first
+
+    def _pattern(self, t: float) -> tuple[int, float]:
+        """The pattern in force at ``t``: its number and the time it was issued."""
+        if self.source is not None and not self.foresight:
+            return 0, 0.0  # a forecast dataset of its own is issued once
+        truth = self.truth
+        if truth.n_snapshots > 1:
+            k = int(truth.snapshot_index(t))
+            return k, float(truth.snapshot_start(k))
+        if truth.time_variation is TimeVariation.CONTINUOUS:
+            k = max(int(math.floor(t / self.pattern_period)), 0)
+            return k, k * self.pattern_period
+        return 0, 0.0
 
     def measure(
         self, position: np.ndarray, heading: np.ndarray, t: float, rng: np.random.Generator
@@ -156,8 +188,8 @@ class CurrentKnowledge:
         measured = self.hadcp.measure(self.truth, sites, t, rng)
         self.measurements += 1
         departure = float(
-            np.linalg.norm((measured - self._forecast.velocity(sites))[:, :2], axis=1).max()
+            np.linalg.norm((measured - self._forecast.sample(sites, t))[:, :2], axis=1).max()
         )
         if departure > self.threshold:
-            self._forecast = self._forecast.corrected(sites, measured)
+            self._forecast = self._forecast.corrected(sites, measured, t)
         return departure

@@ -123,6 +123,11 @@ class Synchron:
                 raise ConfigError(
                     name, f"waypoint {node} at ({p[0]:.0f}, {p[1]:.0f}) is not in open water"
                 )
+        # a current defined over data only (a gridded field) must last the mission
+        for label, field in (("current", self.world.current), ("forecast", self.world.forecast)):
+            if field is not None:
+                field.check_covers(times=(0.0, float(net.budget)),
+                                   what=f"the mission's T_nabla ({label})")
         fastest = net.shortest_time()
         if fastest > net.budget:
             raise ConfigError(
@@ -183,6 +188,8 @@ class Synchron:
             threshold=cfg.replan_threshold,
             forecast_error=cfg.forecast_error,
             rng=np.random.default_rng(seeds.seed(Stream.FORECAST, 0)),
+            forecast=self.world.forecast,
+            pattern_period=cfg.update_period,
         )
 
     @staticmethod
