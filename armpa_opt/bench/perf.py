@@ -122,6 +122,64 @@ def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[di
     ]
 
 
+GRID_SPACING = 100.0
+"""Node spacing (m) of the gridded copy of a leg's vortex field in the gridded-cost case."""
+
+
+def gridded_leg(seed: int):
+    """A ch6-s2 leg and the same leg in a gridded copy of its vortex field.
+
+    The field is sampled every :data:`GRID_SPACING` metres over the leg's window, at
+    its layers' depths and every 300 s over the leg's first hour and a half (a
+    NetCDF-like field of 36 × 36 × 3 × 19 nodes for a 3.5 km window), and read back
+    as a :class:`~armpa_opt.world.gridded.GriddedCurrent`.
+    """
+    from armpa_opt.world.gridded import open_current, to_dataset
+
+    p = _leg(seed)
+    field = p.current
+    times = p.t0 + np.arange(0.0, 5401.0, 300.0)
+    ds = to_dataset(field, bounds=p.bounds, spacing=GRID_SPACING, depths=field.depths,
+                    times=times)
+    return p, p.replace(current=open_current(ds))
+
+
+def bench_gridded_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[dict]:
+    """µs per path in a gridded current vs the analytic vortex field it was sampled from.
+
+    The same decision vectors on the same ch6-s2 leg, both with the compiled kernel
+    (A B A B …); the gridded field is read at each segment's mid-time (a fixed point
+    per segment), the vortex field once per segment in its snapshot.
+    """
+    from armpa_opt.motion.cost import cost, reference_cost
+
+    grid_us, vortex_us, ratio, err = [], [], [], []
+    for seed in seeds:
+        p, pg = gridded_leg(seed)
+        rng = np.random.default_rng(seed)
+        X = p.lower + rng.random((pop, p.n_var)) * (p.upper - p.lower)
+        cost(p, X), cost(pg, X)  # compile / load
+        a, b = [], []
+        for _ in range(3):
+            a.append(_cpu(lambda X=X, pg=pg: cost(pg, X), reps))
+            b.append(_cpu(lambda X=X, p=p: cost(p, X), reps))
+        fa, fb = min(a) / pop * 1e6, min(b) / pop * 1e6
+        grid_us.append(fa)
+        vortex_us.append(fb)
+        ratio.append(fa / fb)
+        ca, cb = cost(pg, X), reference_cost(pg, X)
+        fin = np.isfinite(cb)
+        err.append(float(np.max(np.abs(ca[fin] - cb[fin]) / np.abs(cb[fin]))))
+    return [
+        _row("path cost, gridded current", "compiled", "µs/path", grid_us),
+        _row("path cost, gridded current", "analytic vortex field (same leg)", "µs/path",
+             vortex_us),
+        _row("path cost, gridded current", "ratio gridded / analytic", "×", ratio, "≤ 2×"),
+        _row("path cost, gridded current", "max relative difference (compiled vs numpy)", "",
+             err, "≤ 1e-9"),
+    ]
+
+
 def _motion(name: str, problem, seed: int, **settings):
     from armpa_opt.motion.solvers import get_solver
 
@@ -465,6 +523,7 @@ def run_all(quick: bool = False) -> list[dict]:
     seeds = [1, 2] if quick else [1, 2, 3, 4, 5]
     rows: list[dict] = []
     rows += bench_path_cost(seeds[:1] if quick else seeds, reps=2 if quick else 20)
+    rows += bench_gridded_cost(seeds[:1] if quick else seeds, reps=2 if quick else 20)
     if quick:
         rows += bench_motion([1], peers=("scipy-de",), pop=20, iterations=5, numpy_seeds=1)
         rows.append(_row("nlp-ipopt", "not run in --quick", "s CPU/leg", []))
@@ -486,6 +545,7 @@ def run_all(quick: bool = False) -> list[dict]:
 # ---------------------------------------------------------------- study cells
 CASES: dict[str, tuple[Callable[[int], list[dict]], str, str]] = {
     "path_cost": (lambda s: bench_path_cost([s]), "compiled", "µs/path"),
+    "gridded_cost": (lambda s: bench_gridded_cost([s]), "ratio gridded / analytic", "×"),
     "motion": (lambda s: bench_motion([s], numpy_seeds=1), "compiled cost", "s CPU/leg"),
     "nlp": (lambda s: bench_nlp([s]), "default starts", "s CPU/leg"),
     "mission": (lambda s: bench_mission([s]), "de", "s CPU/solve"),
