@@ -179,7 +179,8 @@ def snapshot_function(problem: LegProblem, k: int) -> ca.Function:
         expr = _tabulated_expr(problem, p[0], p[1], p[2], k)
     c = ca.vertcat(*expr)
     fn = ca.Function(f"current{k}", [p], [c, ca.jacobian(c, p)], ["p"], ["c", "dc"])
-    if not tabulated:
+    # (a continuously varying field frozen at the leg's start depends on the leg)
+    if not tabulated and field.time_variation is not TimeVariation.CONTINUOUS:
         cached[k] = fn
     return fn
 
@@ -246,6 +247,66 @@ def time_function(field: CurrentField, problem: LegProblem, method: str = "bspli
     f = grid_interpolant("current_xyt", [xs, ys, ts], vals, method)
     p, t = ca.SX.sym("p", 3), ca.SX.sym("t")
     return ca.Function("current_t", [p, t], [f(ca.vertcat(p[0], p[1], t))], ["p", "t"], ["c"])
+
+
+def _gridded_interpolant(field, method: str, t_fixed: float | None = None):
+    """``f([x; y; z; t]) -> (u, v, w)`` of a gridded field's own grid (edges held).
+
+    With ``t_fixed`` the time axis is read at that time (a steady use of the field).
+    """
+    vals = np.stack([field.u, field.v, field.w], axis=-1)  # (nt, nz, ny, nx, 3)
+    axes = [field.x, field.y, field.z, field.t]
+    if method == "bspline" and any(1 < len(a) < 4 for a in axes):
+        method = "linear"  # (CasADi's cubic B-spline needs four nodes per axis)
+    if t_fixed is not None and len(field.t) > 1:
+        tc = float(np.clip(t_fixed, field.t[0], field.t[-1]))
+        i = int(np.clip(np.searchsorted(field.t, tc, side="right") - 1, 0, len(field.t) - 2))
+        f = (tc - field.t[i]) / (field.t[i + 1] - field.t[i])
+        vals = ((1.0 - f) * vals[i] + f * vals[i + 1])[None]
+        axes[3] = np.array([tc])
+    return grid_interpolant("gridded", axes, vals, method)
+
+
+def _register_gridded() -> None:
+    """Symbolic forms of the gridded field (and of a forecast on one): its own grid."""
+    from armpa_opt.world.current import ForecastCurrent
+    from armpa_opt.world.gridded import GriddedCurrent
+
+    @time_function.register(GriddedCurrent)
+    def _(field, problem, method="linear", t_end=None):
+        f = _gridded_interpolant(field, method)
+        p, t = ca.SX.sym("p", 3), ca.SX.sym("t")
+        return ca.Function("current_t", [p, t], [f(ca.vertcat(p, t))], ["p", "t"], ["c"])
+
+    @snapshot_expr.register(GriddedCurrent)
+    def _(field, k, x, y, z, problem):
+        f = _gridded_interpolant(field, "linear", problem.t0)
+        c = f(ca.vertcat(x, y, z, problem.t0))
+        return (c[0], c[1], c[2])
+
+    def corrections(fc, p):
+        """A forecast's bias and HADCP correction at ``p`` (SX), as ForecastCurrent's."""
+        out = [fc.bias[i] + 0 * p[0] for i in range(3)]
+        if len(fc.sites):
+            w = [ca.exp(-0.5 * ca.sumsqr(p - ca.DM(s)) / fc.length_scale**2)
+                 for s in np.asarray(fc.sites)]
+            den = fc.prior + sum(w)
+            for i in range(3):
+                num = sum(wi * float(r[i]) for wi, r in zip(w, np.asarray(fc.residuals),
+                                                             strict=True))
+                out[i] = out[i] + num / den
+        return out
+
+    @time_function.register(ForecastCurrent)
+    def _(field, problem, method="linear", t_end=None):
+        p, t = ca.SX.sym("p", 3), ca.SX.sym("t")
+        if isinstance(field.base, GriddedCurrent):
+            c = _gridded_interpolant(field.base, method)(ca.vertcat(p, t))
+        else:
+            c = time_function(field.base, problem, method, t_end)(p, t)
+        corr = corrections(field, p)
+        return ca.Function("current_t", [p, t], [ca.vertcat(*[c[i] + corr[i] for i in range(3)])],
+                           ["p", "t"], ["c"])
 
 
 def is_continuous(problem: LegProblem, mode: str = "piecewise") -> bool:
@@ -426,3 +487,6 @@ class DeadlineCallback(ca.Callback):
             self.halted = True
             return [1]
         return [0]
+
+
+_register_gridded()
