@@ -61,7 +61,9 @@ def test_a_mission_planned_on_a_forecast_flies_in_the_truth(tmp_path, monkeypatc
         "obstacles": {"n_static": 0, "n_buoyant": 0},
     })
     assert world.forecast is not None and world.current is not world.forecast
-    h = harness(world, square_network(budget=3600.0), mission="milp-cpsat", motion="de")
+    # (planning time out of the clock: the same mission on any machine, at any load)
+    h = harness(world, square_network(budget=3600.0), mission="milp-cpsat", motion="de",
+                planning_time_in_clock=False)
     seen = []
     real = legs.make_leg_problem
 
