@@ -68,3 +68,22 @@ def test_run_mission_writes_fig_7_8_and_table_7_1(tmp_path):
     folder = tmp_path / "mission-out"
     assert is_png(folder / "fig_7_8.png")
     assert (folder / "table_7_1.md").read_text().startswith("| Mission |")
+
+
+@pytest.mark.slow
+def test_gridded_current_plans_in_netcdf_files(tmp_path):
+    out = run_example("gridded_current.py", tmp_path, "gc")
+    rows = re.findall(r"^(de|nlp-ipopt|hybrid)\s+(\w+)\s+T =\s+([\d.]+) s .* "
+                      r"collision-free = (\w+)", out, flags=re.M)
+    assert [r[0] for r in rows] == ["de", "nlp-ipopt", "hybrid"]
+    assert all(r[1] == "feasible" and r[3] == "True" for r in rows)
+    still = float(re.search(r"still water: (\d+) s", out).group(1))
+    times = [float(r[2]) for r in rows]
+    # the tide runs along the leg (0.4 m/s against 2.5 m/s): faster than still water
+    assert all(0.8 * still < t < still for t in times)
+    flown = float(re.search(r"s as forecast, ([\d.]+) s flown", out).group(1))
+    assert min(times) * (1 - 1e-3) <= flown < still
+    folder = tmp_path / "gc"
+    for name in ("field.png", "leg.png", "forecast_vs_truth.png"):
+        assert is_png(folder / name)
+    assert (folder / "truth.nc").read_bytes()[:4] in (b"\x89HDF", b"CDF\x01", b"CDF\x02")

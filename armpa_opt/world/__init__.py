@@ -25,6 +25,13 @@ from armpa_opt.world.current import (
     lamb_oseen,
 )
 from armpa_opt.world.grid import LEG_WINDOW_SIZE, UNCERTAIN_MAX, WATER_MIN, GridMap
+from armpa_opt.world.gridded import (
+    GriddedCurrent,
+    export_netcdf,
+    open_current,
+    synthetic_pair,
+    to_dataset,
+)
 from armpa_opt.world.imagemap import map_from_image, render_map_image
 from armpa_opt.world.obstacles import (
     Z98,
@@ -57,6 +64,7 @@ __all__ = [
     "FixedObstacle",
     "GeoWindow",
     "GridMap",
+    "GriddedCurrent",
     "MapConfig",
     "MapDataUnavailableError",
     "NoCurrent",
@@ -74,13 +82,17 @@ __all__ = [
     "build_world",
     "default_world",
     "drift_trajectory",
+    "export_netcdf",
     "extract_gshhg",
     "generate_leg_obstacles",
     "lamb_oseen",
     "load_world",
     "map_from_image",
+    "open_current",
     "read_world_config",
     "render_map_image",
     "synthetic_map",
+    "synthetic_pair",
+    "to_dataset",
     "whitsunday_map",
 ]

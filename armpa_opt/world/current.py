@@ -602,7 +602,7 @@ class ForecastCurrent(CurrentField):
 
     def corrected(self, sites: np.ndarray, measured: np.ndarray,
                   t: float | None = None) -> ForecastCurrent:
-        """This forecast with HADCP measurements ``measured`` at ``sites`` (time ``t``) taken in."""
+        """This forecast with the HADCP measurements ``measured`` at ``sites`` (time ``t``)."""
         residuals = measured - self.pattern(sites, t)
         keep = slice(-MAX_SAMPLES, None)
         return ForecastCurrent(
