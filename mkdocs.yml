@@ -63,6 +63,7 @@ nav:
   - Architecture: architecture.md
   - Layers:
       - World: world.md
+      - Currents from ocean models: currents.md
       - Mission: mission.md
       - Motion: motion.md
       - Synchron: synchron.md
