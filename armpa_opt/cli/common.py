@@ -53,8 +53,11 @@ def _os_error_text(exc: OSError) -> str:
 
 def error(message: str) -> None:
     """Print ``error: message`` on stderr as one line."""
-    err_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True,
-                      markup=True)
+    from rich.markup import escape
+
+    # the message is text, not markup: a "[current]" in it must be printed as written
+    err_console.print(f"[bold red]error:[/] {escape(message)}", highlight=False,
+                      soft_wrap=True, markup=True)
 
 
 def _usage_text(exc: typer.TyperException) -> str:

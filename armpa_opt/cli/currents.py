@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -187,3 +189,23 @@ def with_forecast(cc: CurrentConfig, text: str, option: str = "--forecast-curren
     data = cc.model_dump(exclude_unset=True)
     data.update(kind="netcdf", forecast=dataset_path(path, option))
     return validate(CurrentConfig, data)
+
+
+@contextmanager
+def named_by_options(current: str | None, forecast: str | None = None) -> Iterator[None]:
+    """Errors of the ``[current]`` settings the options gave, named by the options.
+
+    A world built from ``--current`` reports a bad setting as ``current.KEY`` (the
+    table it became); the user wrote ``--current``, so that is what the error names.
+    """
+    try:
+        yield
+    except ConfigError as exc:
+        head, _, key = exc.field.partition(".")
+        given = forecast if key == "forecast" else current
+        if head != "current" or not key or given is None:
+            raise
+        message = str(exc).removeprefix(f"{exc.field}: ")
+        if key == "forecast":
+            raise ConfigError("--forecast-current", message) from None
+        raise ConfigError("--current", f"{key}: {message}") from None

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -18,6 +17,7 @@ from armpa_opt.cli.common import (
     solver_settings,
     value_of,
 )
+from armpa_opt.cli.currents import CURRENT_HELP
 from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.motion.scenarios import SCENARIOS
 from armpa_opt.motion.solvers import REGISTRY
@@ -29,8 +29,8 @@ ScenarioName = choice_enum("ScenarioName", list(SCENARIOS))
 Kinematics = choice_enum("Kinematics", ["crab", "book"])
 VehicleKind = choice_enum("VehicleKind", ["remus-100", "none"])
 
-CURRENT_KINDS = {"none": set(), "uniform": {"u", "v", "w"}, "shear": {"k"},
-                 "vortices": {"seed", "speed", "count"}}
+COORDINATE_LIMIT = 1e7
+"""Largest |x| or |y| of a leg end, metres: a quarter of the Earth's circumference."""
 
 
 def parse_point(text: str, name: str) -> np.ndarray:
@@ -41,52 +41,46 @@ def parse_point(text: str, name: str) -> np.ndarray:
         raise ConfigError(name, f"expected x,y,z in metres, got {text!r}") from None
     if len(vals) != 3 or not np.all(np.isfinite(vals)):
         raise ConfigError(name, f"expected three finite numbers x,y,z, got {text!r}")
+    if max(abs(vals[0]), abs(vals[1])) > COORDINATE_LIMIT:
+        # past this a local east/north frame means nothing, and lengths overflow
+        raise ConfigError(name, f"x and y must be within ±{COORDINATE_LIMIT:g} m of the "
+                          f"map's origin, got {text!r}")
     return np.array(vals)
 
 
-def parse_current(text: str, extent=(0.0, 10_000.0, 0.0, 10_000.0)):
-    """Parse ``none``, ``uniform:u=..,v=..[,w=..]``, ``shear:k=..``, ``vortices:seed=..``."""
-    from armpa_opt.world import NoCurrent, ShearCurrent, UniformCurrent, VortexCurrent
+def leg_current(text: str, a: np.ndarray, b: np.ndarray, bounds: tuple, anchored: bool,
+                vortex_extent: tuple) -> Any:
+    """The current of a leg from a ``--current`` value.
 
-    kind, _, rest = text.strip().partition(":")
-    params: dict[str, float] = {}
-    if rest:
-        for item in rest.split(","):
-            m = re.fullmatch(r"\s*([a-z_]+)\s*=\s*(\S+)\s*", item)
-            if not m:
-                raise ConfigError("--current", f"malformed parameter {item!r} in {text!r}")
-            try:
-                value = float(m.group(2))
-            except ValueError:
-                raise ConfigError("--current", f"not a number in {item!r}") from None
-            if not math.isfinite(value):
-                raise ConfigError("--current", f"{m.group(1)} must be finite, got {value}")
-            params[m.group(1)] = value
-    if kind not in CURRENT_KINDS:
-        raise ConfigError(
-            "--current", f"kind must be one of {', '.join(CURRENT_KINDS)}, got {kind!r}"
-        )
-    extra = set(params) - CURRENT_KINDS[kind]
-    if extra:
-        raise ConfigError("--current", f"{kind} takes {sorted(CURRENT_KINDS[kind]) or 'no '}"
-                          f"parameters, got {sorted(extra)}")
-    if kind == "none":
-        return NoCurrent()
-    if kind == "uniform":
-        return UniformCurrent(params.get("u", 0.0), params.get("v", 0.0), params.get("w", 0.0))
-    if kind == "shear":
-        if "k" not in params:
-            raise ConfigError("--current", "shear needs k, e.g. shear:k=0.002")
-        return ShearCurrent(params["k"])
-    count, seed = params.get("count", 6), params.get("seed", 0)
-    if count != int(count) or not 1 <= count <= 50:
-        raise ConfigError("--current", f"count must be an integer in [1, 50], got {count:g}")
-    if seed != int(seed) or seed < 0:
-        raise ConfigError("--current", f"seed must be an integer >= 0, got {seed:g}")
-    speed = params.get("speed", 1.0)
-    if speed <= 0:
-        raise ConfigError("--current", f"speed must be > 0 m/s, got {speed:g}")
-    return VortexCurrent.random(extent, n_vortices=int(count), speed_max=speed, seed=int(seed))
+    An analytic field is built as before the datasets came (vortices over
+    ``vortex_extent``, seed 0 unless given). A dataset is read for the leg's
+    window ``bounds`` in the map's frame (the Whitsunday window when ``anchored``,
+    else the data's own); the leg problem then cuts the window to the data, checks
+    that the data covers the leg and makes the data's land land of the window. No
+    field may exceed :data:`~armpa_opt.world.world.MAX_CURRENT_SPEED` over the window.
+
+    Raises:
+        ConfigError: For a bad ``--current`` value or a field too fast over ``bounds``.
+        InputError: For a missing or unreadable dataset.
+    """
+    from armpa_opt.cli.currents import current_config
+    from armpa_opt.world.world import (
+        build_current,
+        check_current_speed,
+        open_dataset_current,
+        whitsunday_window,
+    )
+
+    cc = current_config(text, vortex_seed=0)
+    depths = (float(min(a[2], b[2])), float(max(a[2], b[2])))
+    if cc.kind == "netcdf":
+        field = open_dataset_current(cc.path, cc, frame=whitsunday_window() if anchored else None,
+                                     bounds=bounds, depths=depths, settings="--current")
+    else:
+        field = build_current(cc, extent=vortex_extent)
+    check_current_speed(field, bounds, depths, kind=cc.kind, field="--current",
+                        what="the leg window")
+    return field
 
 
 def build_vehicle(base: Any, kind: str, speed: float | None, settings: dict[str, Any]):
@@ -142,11 +136,7 @@ VehicleOpt = Annotated[
     typer.Option("--vehicle", help="remus-100 (book limits) or none (a point vehicle without "
                  "surge, sway and yaw-rate limits)."),
 ]
-CurrentOpt = Annotated[
-    str,
-    typer.Option("--current", help="none | uniform:u=..,v=..[,w=..] | shear:k=.. | "
-                 "vortices:seed=..,count=..,speed=.."),
-]
+CurrentOpt = Annotated[str, typer.Option("--current", help=CURRENT_HELP)]
 MapOpt = Annotated[
     str, typer.Option("--map", help="default (Whitsunday) | none | FILE (.npz or image).")
 ]
@@ -267,10 +257,15 @@ def _leg(scenario: str | None, scenario_seed: int, start: str | None, goal: str 
     extent = grid.extent if grid is not None else (
         min(a[0], b[0]) - 2000, max(a[0], b[0]) + 2000,
         min(a[1], b[1]) - 2000, max(a[1], b[1]) + 2000)
-    field = parse_current(current, extent)
     veh = build_vehicle(REMUS_100, vehicle, speed, vehicle_settings)
+    # the leg's ends checked against the map, and its window, before any current is read
+    bounds = make_leg_problem(a, b, grid=grid, vehicle=veh, kinematics=kinematics).bounds
+    field = leg_current(current, a, b, bounds, anchored=map_ == "default",
+                        vortex_extent=extent)
     problem = make_leg_problem(a, b, grid=grid, current=field, vehicle=veh,
                                kinematics=kinematics)
+    if grid is not None and field.has_land:
+        grid = field.merge_land(grid)  # the figure shows the current's land as the planner did
     return _Leg(problem, grid, f"leg:{start}->{goal},current={current},map={map_}")
 
 

@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from armpa_opt.cli.common import choice_enum, err_console, is_terminal, print_json, value_of
+from armpa_opt.cli.currents import CURRENT_HELP, named_by_options
 from armpa_opt.mission.solvers import REGISTRY as MISSION_REGISTRY
 from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
 
@@ -71,6 +72,16 @@ ConcurrentOpt = Annotated[
                  "current one."),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+CurrentOpt = Annotated[
+    str | None,
+    typer.Option("--current", help="Replace the world's current (the truth the vehicle "
+                 "flies in): " + CURRENT_HELP),
+]
+ForecastOpt = Annotated[
+    str | None,
+    typer.Option("--forecast-current", help="A NetCDF forecast the planners plan on while "
+                 "the world flies --current (same variable names)."),
+]
 PlotOpt = Annotated[bool, typer.Option("--plot/--no-plot", help="Write the Fig 7.8 picture.")]
 ThreeDOpt = Annotated[bool, typer.Option("--3d", help="Add a 3-D view to the figure.")]
 
@@ -82,6 +93,8 @@ def run(
     seed: SeedOpt = None,
     out: OutOpt = Path("armpa-out"),
     concurrent: ConcurrentOpt = None,
+    current: CurrentOpt = None,
+    forecast_current: ForecastOpt = None,
     json_out: JsonOpt = False,
     plot: PlotOpt = True,
     three_d: ThreeDOpt = False,
@@ -103,11 +116,13 @@ def run(
         cfg = cfg.model_copy(
             update={"loop": cfg.loop.model_copy(update={"concurrent": concurrent})}
         )
+    cfg = _with_currents(cfg, current, forecast_current)
     check_out_dir(out)
-    world, network, harness = build_mission(
-        cfg, seed=seed, mission_solver=value_of(mission_solver),
-        motion_solver=value_of(motion_solver), base_dir=path.parent if path else None,
-    )
+    with named_by_options(current, forecast_current):
+        world, network, harness = build_mission(
+            cfg, seed=seed, mission_solver=value_of(mission_solver),
+            motion_solver=value_of(motion_solver), base_dir=path.parent if path else None,
+        )
     console = err_console if json_out else Console()
     run_seed = cfg.seed if seed is None else seed
     if not json_out:
@@ -126,6 +141,18 @@ def run(
     _report(result, out, console, json_out, plot, instance=instance, config=cfg)
     if not result.success:
         raise typer.Exit(1)
+
+
+def _with_currents(cfg, current: str | None, forecast: str | None):
+    """``cfg`` with its world's current replaced (``--current``) and a forecast added."""
+    from armpa_opt.cli.currents import current_config, with_forecast
+
+    if current is None and forecast is None:
+        return cfg
+    cc = current_config(current) if current is not None else cfg.world.current
+    if forecast is not None:
+        cc = with_forecast(cc, forecast)
+    return cfg.model_copy(update={"world": cfg.world.model_copy(update={"current": cc})})
 
 
 def _run_with_progress(harness, seed: int, console, *, live: bool):

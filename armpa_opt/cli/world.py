@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from armpa_opt.cli.common import check_out_path, print_json
+from armpa_opt.cli.currents import CURRENT_HELP
 from armpa_opt.core.errors import ConfigError, InputError
 
 app = typer.Typer(help="Maps, currents, obstacles and the vehicle.", no_args_is_help=True)
@@ -21,15 +22,32 @@ SeedOpt = Annotated[int | None, typer.Option("--seed", help="Root seed (override
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
 
 
-def _world(config: str | None, seed: int | None):
+CurrentOpt = Annotated[
+    str | None,
+    typer.Option("--current", help="Replace the world's current: " + CURRENT_HELP),
+]
+
+
+def _world(config: str | None, seed: int | None, current: str | None = None):
+    """The world of ``--config`` (default: Whitsunday), ``--seed`` and ``--current``."""
+    from armpa_opt.cli.currents import current_config, named_by_options
     from armpa_opt.core.resources import formulation_path
-    from armpa_opt.world.world import default_world, load_world
+    from armpa_opt.world.config import WorldConfig
+    from armpa_opt.world.world import build_world, read_world_config
 
     if seed is not None and not 0 <= seed < 2**32:
         raise ConfigError("--seed", f"must be an integer in [0, 2^32), got {seed}")
-    if config is not None:
-        return load_world(formulation_path(config), seed=seed)
-    return default_world(seed=0 if seed is None else seed)
+    path = formulation_path(config) if config is not None else None
+    cfg = read_world_config(path) if path is not None else WorldConfig()
+    update: dict = {}
+    if seed is not None:
+        update["seed"] = seed
+    if current is not None:
+        update["current"] = current_config(current)
+    if update:
+        cfg = cfg.model_copy(update=update)
+    with named_by_options(current):
+        return build_world(cfg, base_dir=path.parent if path is not None else None)
 
 
 def _wrote(path: Path, as_json: bool, text: str = "", **facts) -> None:
@@ -46,10 +64,11 @@ _out_path = check_out_path
 def info(
     config: ConfigOpt = None,
     seed: SeedOpt = None,
+    current: CurrentOpt = None,
     json: JsonOpt = False,
 ) -> None:
     """Print facts about a world: map size, land fraction, current, vehicle."""
-    summary = _world(config, seed).summary()
+    summary = _world(config, seed, current).summary()
     if json:
         print_json(summary)
         return
@@ -64,6 +83,7 @@ def show(
     time: Annotated[float, typer.Option("--time", "-t", help="Time, seconds.")] = 0.0,
     seed: SeedOpt = None,
     depth: Annotated[float, typer.Option("--depth", help="Depth of the current slice, m.")] = 0.0,
+    current: CurrentOpt = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="Image file to write.")] = Path(
         "armpa-out/world.png"
     ),
@@ -81,7 +101,9 @@ def show(
     if not (math.isfinite(depth) and 0 <= depth <= 6000):
         raise InputError(f"--depth must be a depth in [0, 6000] m, got {depth}")
     path = _out_path(out)
-    world = _world(config, seed)
+    world = _world(config, seed, current)
+    world.current.check_covers(world.grid.extent, (depth, depth), (time, time),
+                               f"the map at --time {time:g} s, --depth {depth:g} m")
     a, b = demo_leg(world, seed=world.config.seed)
     obstacles = world.leg_obstacles(a, b)
     ax = plot_world(world, time, obstacles=obstacles, leg=(a, b), depth=depth)
@@ -158,3 +180,133 @@ def from_image(
            f"{grid.land_fraction:.1%}, uncertain {grid.uncertain_fraction:.1%}",
            shape=list(grid.shape), land_fraction=grid.land_fraction,
            uncertain_fraction=grid.uncertain_fraction)
+
+
+# ---------------------------------------------------------------- world current
+
+current_app = typer.Typer(help="The world's ocean current as a dataset.", no_args_is_help=True)
+app.add_typer(current_app, name="current")
+
+EXPORT_FORMATS = ("netcdf",)
+"""Formats ``world current export`` writes."""
+
+MAX_EXPORT_VALUES = 50_000_000
+"""Largest number of grid nodes (x · y · depth · time) an export may have."""
+
+
+def _numbers(text: str, option: str, lo: float, hi: float) -> tuple[float, ...]:
+    """``"0,50,100"`` → strictly increasing finite numbers in ``[lo, hi]``."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise ConfigError(option, f"expected comma-separated numbers, got {text!r}") from None
+    import numpy as np
+
+    arr = np.array(values)
+    if not (np.all(np.isfinite(arr)) and np.all((lo <= arr) & (arr <= hi))):
+        raise ConfigError(option, f"every value must be a finite number in [{lo:g}, {hi:g}], "
+                          f"got {text!r}")
+    if np.any(np.diff(arr) <= 0):
+        raise ConfigError(option, f"values must be strictly increasing, got {text!r}")
+    return values
+
+
+def _export_times(field, times: str | None, horizon: float | None, step: float | None
+                  ) -> tuple[float, ...]:
+    """The export's times: ``--times``, or ``0, step, …, horizon`` (default: the field's)."""
+    import math
+
+    from armpa_opt.world import VortexCurrent
+
+    if times is not None:
+        if horizon is not None or step is not None:
+            raise InputError("give either --times or --horizon/--step, not both")
+        return _numbers(times, "--times", 0.0, 1e9)
+    vortex = isinstance(field, VortexCurrent)
+    if horizon is None:
+        horizon = field.horizon if vortex else 0.0
+    if step is None:
+        step = field.update_period if vortex else max(horizon, 1.0)
+    if not (math.isfinite(horizon) and 0 <= horizon <= 1e9):
+        raise ConfigError("--horizon", f"must be a number of seconds in [0, 1e9], got {horizon}")
+    if not (math.isfinite(step) and step > 0):
+        raise ConfigError("--step", f"must be a number of seconds > 0, got {step}")
+    n = math.floor(horizon / step + 1e-9) + 1
+    if n > 100_000:
+        raise ConfigError("--step", f"--horizon / --step makes {n:,} times; at most 100,000")
+    return tuple(k * step for k in range(n))
+
+
+@current_app.command("export")
+def export_current(
+    out: Annotated[Path, typer.Argument(help="File to write (e.g. current.nc).")],
+    config: ConfigOpt = None,
+    seed: SeedOpt = None,
+    current: CurrentOpt = None,
+    fmt: Annotated[str, typer.Option("--format", help="File format: netcdf.")] = "netcdf",
+    spacing: Annotated[float, typer.Option("--spacing", help="Grid spacing, m.")] = 100.0,
+    depths: Annotated[
+        str | None,
+        typer.Option("--depths", help="Depths, m, e.g. 0,50,100 (default: the vortex "
+                     "layers, or the vehicle's depth range)."),
+    ] = None,
+    times: Annotated[
+        str | None, typer.Option("--times", help="Times, s, e.g. 0,600,1200.")
+    ] = None,
+    horizon: Annotated[
+        float | None,
+        typer.Option("--horizon", help="Last time, s (default: the vortex field's horizon)."),
+    ] = None,
+    step: Annotated[
+        float | None,
+        typer.Option("--step", help="Time step, s (default: the vortex update period)."),
+    ] = None,
+    lonlat: Annotated[
+        bool | None,
+        typer.Option("--lonlat/--metres", help="Coordinates: lon/lat (needs a map with a "
+                     "geographic anchor, the Whitsunday map) or x/y metres (default: lon/lat "
+                     "where the map has an anchor)."),
+    ] = None,
+    json: JsonOpt = False,
+) -> None:
+    """Write the world's current on a regular grid as a CF NetCDF file (SPEC 6.2)."""
+    import math
+
+    from armpa_opt.world import VortexCurrent
+    from armpa_opt.world.gridded import export_netcdf
+    from armpa_opt.world.world import map_frame
+
+    if fmt.lower() not in EXPORT_FORMATS:
+        raise ConfigError("--format", f"must be one of {', '.join(EXPORT_FORMATS)} (the only "
+                          f"format written for now), got {fmt!r}")
+    if not (math.isfinite(spacing) and 1.0 <= spacing <= 100_000.0):
+        raise ConfigError("--spacing", f"must be a number of metres in [1, 100000], "
+                          f"got {spacing}")
+    path = _out_path(out, "OUT")
+    world = _world(config, seed, current)
+    frame = map_frame(world.config.map)
+    if lonlat and frame is None:
+        raise ConfigError("--lonlat", f"the {world.config.map.source} map has no geographic "
+                          "anchor (only the Whitsunday map has one); use --metres")
+    if lonlat is False:
+        frame = None
+    field = world.current
+    if depths is not None:
+        zs = _numbers(depths, "--depths", 0.0, 11_000.0)
+    elif isinstance(field, VortexCurrent):
+        zs = tuple(float(z) for z in field.depths)
+    else:
+        zs = (world.vehicle.depth_min, world.vehicle.depth_max)
+    ts = _export_times(field, times, horizon, step)
+    xmin, xmax, ymin, ymax = world.grid.extent
+    nodes = (math.floor((xmax - xmin) / spacing) + 1) * (math.floor((ymax - ymin) / spacing)
+                                                         + 1) * len(zs) * len(ts)
+    if nodes > MAX_EXPORT_VALUES:
+        raise ConfigError("--spacing", f"the grid would have {nodes:,} nodes (x · y · depth · "
+                          f"time); at most {MAX_EXPORT_VALUES:,}: widen --spacing or --step")
+    export_netcdf(field, path, bounds=world.grid.extent, spacing=spacing, depths=zs, times=ts,
+                  frame=frame)
+    coords = "lon/lat" if frame is not None else "x/y metres"
+    _wrote(path, json, f"{world.config.current.kind} current, {coords}, {len(zs)} depths, "
+           f"{len(ts)} times", coordinates=coords, depths=list(zs), times=list(ts),
+           spacing=spacing, nodes=nodes)

@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 
 from armpa_opt.core.errors import ConfigError
-from armpa_opt.world.current import MAX_SAMPLES, CurrentField, ForecastCurrent, TimeVariation
+from armpa_opt.world.current import MAX_SAMPLES, CurrentField, ForecastCurrent
 
 __all__ = ["MAX_SAMPLES", "CurrentKnowledge", "ForecastCurrent", "Hadcp", "Knowledge"]
 
@@ -76,9 +76,9 @@ class CurrentKnowledge:
     Where the forecast comes from:
 
     * by default (the book's persistence), the true field frozen when a pattern is
-      issued: at each snapshot change of a piecewise field, and every
-      ``pattern_period`` seconds of a field without snapshots (a gridded field that
-      varies continuously), with an optional bias per pattern;
+      issued (:meth:`~armpa_opt.world.current.CurrentField.issued_pattern`: at each snapshot
+      change of a piecewise field, at each data time step of a gridded one, once for
+      any other field), with an optional bias per pattern;
     * with ``forecast`` (a forecast dataset of its own, e.g. an ocean model's forecast
       while the world flies in its analysis or hindcast), that field as it varies in
       time, issued once; the HADCP corrects it as it corrects the persistence.
@@ -87,7 +87,6 @@ class CurrentKnowledge:
         truth: The true current of the world.
         mode: ``"forecast"`` (plan on the forecast) or ``"foresight"`` (on the truth).
         forecast: A forecast field of its own (None: persistence of the truth).
-        pattern_period: Seconds between the patterns of a truth without snapshots.
         hadcp: The profiler (``None``: no measurements).
         threshold: Departure (m/s, largest over the bins of a profile) of the
             measured current from the forecast that triggers a motion re-plan.
@@ -106,15 +105,11 @@ class CurrentKnowledge:
         forecast_error: float = 0.0,
         rng: np.random.Generator | None = None,
         forecast: CurrentField | None = None,
-        pattern_period: float = 600.0,
     ) -> None:
         if mode not in KNOWLEDGE:
             raise ConfigError("current_knowledge", f"must be one of {KNOWLEDGE}, got {mode!r}")
-        if not (math.isfinite(pattern_period) and pattern_period > 0):
-            raise ConfigError("update_period", f"must be > 0 s, got {pattern_period}")
         self.truth, self.mode, self.hadcp = truth, mode, hadcp
         self.source = forecast
-        self.pattern_period = float(pattern_period)
         self.threshold, self.forecast_error = float(threshold), float(forecast_error)
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._snapshot = -1
@@ -163,14 +158,7 @@ class CurrentKnowledge:
         """The pattern in force at ``t``: its number and the time it was issued."""
         if self.source is not None and not self.foresight:
             return 0, 0.0  # a forecast dataset of its own is issued once
-        truth = self.truth
-        if truth.n_snapshots > 1:
-            k = int(truth.snapshot_index(t))
-            return k, float(truth.snapshot_start(k))
-        if truth.time_variation is TimeVariation.CONTINUOUS:
-            k = max(int(math.floor(t / self.pattern_period)), 0)
-            return k, k * self.pattern_period
-        return 0, 0.0
+        return self.truth.issued_pattern(t)
 
     def measure(
         self, position: np.ndarray, heading: np.ndarray, t: float, rng: np.random.Generator

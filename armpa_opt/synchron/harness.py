@@ -189,7 +189,6 @@ class Synchron:
             forecast_error=cfg.forecast_error,
             rng=np.random.default_rng(seeds.seed(Stream.FORECAST, 0)),
             forecast=self.world.forecast,
-            pattern_period=cfg.update_period,
         )
 
     @staticmethod

@@ -72,6 +72,15 @@ class CurrentField(ABC):
         """Time at which snapshot ``k`` takes over, seconds (0 for a field without any)."""
         return 0.0
 
+    def issued_pattern(self, t: float) -> tuple[int, float]:
+        """The forecast pattern a persistence forecast would hold at ``t``: ``(number, issued)``.
+
+        A pattern is issued at each snapshot change (a field without snapshots: once, at
+        0); a gridded ocean-model field issues one at each of its data's time steps.
+        """
+        k = int(self.snapshot_index(t))
+        return k, float(self.snapshot_start(k)) if self.n_snapshots > 1 else 0.0
+
     def snapshot_time(self, k: int) -> float:
         """A time at which snapshot ``k`` is in force (the middle of its interval)."""
         k = int(k)

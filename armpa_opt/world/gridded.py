@@ -135,6 +135,11 @@ class GriddedCurrent(CurrentField):
         """``(xmin, xmax, ymin, ymax)`` of the grid nodes, metres."""
         return float(self.x[0]), float(self.x[-1]), float(self.y[0]), float(self.y[-1])
 
+    def issued_pattern(self, t: float) -> tuple[int, float]:
+        """The data's time step in force at ``t`` and its time (a persistence pattern)."""
+        k = int(np.clip(np.searchsorted(self.t, float(t), side="right") - 1, 0, self.t.size - 1))
+        return k, float(self.t[k]) if self.t.size > 1 else 0.0
+
     @property
     def data_extent(self) -> tuple[float, float, float, float]:
         """The area the data covers (the leg windows of planners are cut to it)."""

@@ -327,7 +327,9 @@ def drift_trajectory(start: object, current: CurrentField | None, t0: float, hor
         return times, (out[0] if single else out)
 
     def rate(p: np.ndarray, t: float) -> np.ndarray:
-        return vs if current is None else current.velocity(p, t) + vs
+        # an object drifts on where the data ends (a gridded field holds its edge values):
+        # the simulation, unlike a query, is never refused for leaving the data
+        return vs if current is None else current.sample(p, t) + vs
 
     for i in range(n):
         h = times[i + 1] - times[i]

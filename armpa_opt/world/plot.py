@@ -138,6 +138,30 @@ def demo_leg(world: World, seed: int | None = 0, min_length: float = 3000.0,
     return np.array([*(lo + 0.1 * (hi - lo)), 10.0]), np.array([*(lo + 0.9 * (hi - lo)), 10.0])
 
 
+def draw_current_land(ax: Any, current: Any, extent: tuple[float, float, float, float],
+                      n: int = 300, *, zorder: float = 1) -> bool:
+    """Hatch where a gridded current has no water (its NaN cells); True if any.
+
+    The map already shows these cells as land once the current's mask is merged
+    into it; the hatching tells the current's land from the coastline's.
+    """
+    if not current.has_land:
+        return False
+    xmin, xmax, ymin, ymax = extent
+    xs = np.linspace(xmin, xmax, n + 1)
+    ys = np.linspace(ymin, ymax, n + 1)
+    xc, yc = 0.5 * (xs[1:] + xs[:-1]), 0.5 * (ys[1:] + ys[:-1])
+    gx, gy = np.meshgrid(xc, yc)
+    land = np.asarray(current.land_at(np.stack([gx, gy], axis=-1)), dtype=bool)
+    if not land.any():
+        return False
+    ax.contourf(xc * KM, yc * KM, land.astype(float), levels=[0.5, 1.5], colors="none",
+                hatches=["////"], zorder=zorder)
+    ax.contour(xc * KM, yc * KM, land.astype(float), levels=[0.5], colors="0.25",
+               linewidths=0.6, zorder=zorder)
+    return True
+
+
 def plot_world(world: World, t: float = 0.0, *, ax: Any = None,
                obstacles: ObstacleSet | None = None, leg: tuple[Any, Any] | None = None,
                depth: float = 0.0, arrows: int = 24, title: str | None = None,
@@ -182,6 +206,8 @@ def plot_world(world: World, t: float = 0.0, *, ax: Any = None,
         else:
             ax.figure.colorbar(q, cax=cax, label="current speed (m/s)")
 
+    current_land = draw_current_land(ax, world.current, grid.extent)
+
     everything = world.obstacles + (obstacles if obstacles is not None else ObstacleSet())
     kinds = set()
     for o in everything:
@@ -196,6 +222,11 @@ def plot_world(world: World, t: float = 0.0, *, ax: Any = None,
             tr = o.centre_at(np.linspace(o.t0, max(t, o.times[-1]), 60))
             ax.plot(tr[:, 0] * km, tr[:, 1] * km, color=colour, lw=0.8, ls=":")
     handles = map_handles(grid)
+    if current_land:
+        from matplotlib.patches import Patch
+
+        handles.append(Patch(fc="none", ec="0.25", hatch="////", lw=0.5,
+                             label="current's land (NaN cells)"))
     if leg is not None:
         a, b = np.asarray(leg[0]), np.asarray(leg[1])
         ax.plot([a[0] * km, b[0] * km], [a[1] * km, b[1] * km], "k--", lw=1,
@@ -210,7 +241,12 @@ def plot_world(world: World, t: float = 0.0, *, ax: Any = None,
     ax.set_ylim(ymin * km, ymax * km)
     label_axes_km(ax)
     if title is None:
+        kind = world.config.current.kind
+        if kind == "netcdf":
+            from pathlib import Path
+
+            kind = Path(str(world.config.current.path)).name
         title = (f"{world.config.map.source} map, land {grid.land_fraction:.1%}; "
-                 f"{world.config.current.kind} current at t = {t:g} s, z = {depth:g} m")
+                 f"{kind} current at t = {t:g} s, z = {depth:g} m")
     ax.set_title(title, fontsize=10)
     return ax

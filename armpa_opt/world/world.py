@@ -25,7 +25,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from armpa_opt.core.config import read_model
-from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.core.rng import as_generator, spawn_seeds
 from armpa_opt.world.coastline import WHITSUNDAY, GeoWindow, whitsunday_map
 from armpa_opt.world.config import (
@@ -214,89 +214,116 @@ def resolve_path(path: str | Path, base_dir: Path | None) -> Path:
     return p
 
 
+def _setting(settings: str, key: str) -> str:
+    """How a setting is named in errors: ``current.path`` in a file, ``--current`` on a CLI."""
+    return settings if settings.startswith("-") else f"{settings}.{key}"
+
+
+def is_netcdf(path: Path) -> bool:
+    """Whether ``path`` starts like a NetCDF file: classic (``CDF`` + version 1, 2, 5) or HDF5.
+
+    An HDF5 (NetCDF-4) signature may follow a user block of 512, 1024, 2048, … bytes.
+    """
+    hdf5 = b"\x89HDF\r\n\x1a\n"
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        head = fh.read(8)
+        if head[:3] == b"CDF" and head[3:4] in (b"\x01", b"\x02", b"\x05"):
+            return True
+        offset = 0
+        while offset + 8 <= size:
+            fh.seek(offset)
+            if fh.read(8) == hdf5:
+                return True
+            offset = 512 if offset == 0 else offset * 2
+    return False
+
+
 def open_dataset_current(
     path: str | Path, cc: CurrentConfig, *, frame: GeoWindow | None,
-    bounds: tuple[float, float, float, float], depths: tuple[float, ...],
-    times: tuple[float, ...] = (0.0,), what: str = "the map", field: str = "current.path",
-    base_dir: Path | None = None,
+    bounds: tuple[float, float, float, float], depths: tuple[float, float],
+    settings: str = "current", key: str = "path", base_dir: Path | None = None,
 ) -> CurrentField:
-    """A gridded current read for ``bounds``, checked to cover them (SPEC 6.2).
+    """A gridded current read for ``bounds`` (SPEC 6.2); whether it covers them is the caller's.
 
     Args:
         path: The NetCDF file (relative: against ``base_dir``).
         cc: The ``[current]`` table (variable names, start time, extrapolation).
         frame: The map's geographic anchor (:func:`map_frame`), or None.
-        bounds: ``(xmin, xmax, ymin, ymax)`` the field is used over, local metres.
-        depths: Depths the field must cover, metres.
-        times: Mission times the field must cover, seconds.
-        what: How the covered area is named in an error ("the map", "the leg window").
-        field: Config field (or CLI option) named when the file does not exist.
+        bounds: ``(xmin, xmax, ymin, ymax)`` the field is read for, local metres.
+        depths: Shallowest and deepest depth used, metres (the levels read, and so the
+            land mask, are those around this range).
+        settings: Name of the current's settings in errors: ``current`` (a TOML table,
+            whose ``key`` holds the file) or a CLI option such as ``--current``.
+        key: The table's key holding the file (``path`` or ``forecast``).
         base_dir: Folder of the TOML file the path came from.
 
     Raises:
-        InputError: If the file is missing, not NetCDF, or does not cover the area.
+        InputError: If the file is missing, not NetCDF or unusable.
+        ConfigError: If a variable name or another setting is invalid.
     """
-    from armpa_opt.core.errors import InputError
     from armpa_opt.world.gridded import open_current
 
     p = resolve_path(path, base_dir)
     if not p.exists():
-        raise InputError(f"{field} {p}: file does not exist")
+        raise InputError(f"{_setting(settings, key)} {p}: file does not exist")
     if not p.is_file():
-        raise InputError(f"{field} {p}: is a folder; give a NetCDF file")
-    start = start_instant(cc.start_time, "current.start_time") if cc.start_time else None
-    current = open_current(p, variables=dict(cc.variables) or None, frame=frame,
-                           start_time=start, extrapolate=cc.extrapolate, bounds=bounds)
-    current.check_covers(bounds, depths, times, what)
+        raise InputError(f"{_setting(settings, key)} {p}: is a folder; give a NetCDF file")
+    if not is_netcdf(p):
+        raise InputError(f"{_setting(settings, key)} {p}: not a NetCDF file (no NetCDF-3 or "
+                         f"NetCDF-4/HDF5 signature at its start)")
+    start = (start_instant(cc.start_time, _setting(settings, "start_time"))
+             if cc.start_time else None)
+    try:
+        current = open_current(p, variables=dict(cc.variables) or None, frame=frame,
+                               start_time=start, extrapolate=cc.extrapolate, bounds=bounds,
+                               depths=depths)
+    except ConfigError as exc:
+        if settings.startswith("-"):
+            raise ConfigError(settings, str(exc)) from None
+        raise ConfigError(f"{settings}.{exc.field}",
+                          str(exc).removeprefix(f"{exc.field}: ")) from None
     return current
 
 
 def build_current(
     cc: CurrentConfig, *, extent: tuple[float, float, float, float],
     depths: tuple[float, float] = (0.0, 100.0), seed: int | None = None,
-    frame: GeoWindow | None = None, base_dir: Path | None = None, what: str = "the map",
-    field: str = "current",
+    frame: GeoWindow | None = None, base_dir: Path | None = None,
 ) -> CurrentField:
-    """The current field a ``[current]`` table describes, over ``extent``.
+    """The current field a ``[current]`` table describes, for ``extent``.
 
     Args:
         cc: The validated ``[current]`` table.
         extent: ``(xmin, xmax, ymin, ymax)`` the field is used over (the map, or a
-            leg's window): vortices are placed in it, a dataset must cover it, and
-            no field may exceed :data:`MAX_CURRENT_SPEED` in it.
+            leg's window): vortices are placed in it, a dataset is read for it.
+            Whether a dataset covers it is :meth:`CurrentField.check_covers`' business,
+            and :func:`check_current_speed` checks the field's speed over it.
         depths: Shallowest and deepest depth used, metres (vortex layers span
             ``[0, depths[1]]``).
         seed: Seed of a vortex field's draw.
         frame: The map's geographic anchor, for a dataset in lon/lat.
         base_dir: Folder against which a relative dataset path is resolved.
-        what: How ``extent`` is named in an error.
-        field: Name of the current's settings in errors (``current`` of a TOML file,
-            or a CLI option such as ``--current``).
 
     Raises:
-        ConfigError: If the field exceeds :data:`MAX_CURRENT_SPEED` over ``extent``.
-        InputError: If a dataset is missing, unreadable or does not cover ``extent``.
+        InputError: If a dataset is missing or unreadable.
     """
     if cc.kind == "none":
-        current: CurrentField = NoCurrent()
-    elif cc.kind == "uniform":
-        current = UniformCurrent(cc.u, cc.v, cc.w)
-    elif cc.kind == "shear":
-        current = ShearCurrent(cc.k)
-    elif cc.kind == "netcdf":
+        return NoCurrent()
+    if cc.kind == "uniform":
+        return UniformCurrent(cc.u, cc.v, cc.w)
+    if cc.kind == "shear":
+        return ShearCurrent(cc.k)
+    if cc.kind == "netcdf":
         assert cc.path is not None  # the config refuses a netcdf current without a path
-        current = open_dataset_current(
-            cc.path, cc, frame=frame, bounds=extent, depths=depths, what=what,
-            field=f"{field}.path" if field == "current" else field, base_dir=base_dir)
-    else:
-        current = VortexCurrent.random(
-            extent, n_vortices=cc.count, n_layers=cc.layers, depth_max=depths[1],
-            horizon=cc.horizon, update_period=cc.update_period, noise=cc.noise,
-            layer_noise=cc.layer_noise, speed_max=cc.speed_max,
-            radius_range=(cc.radius_min, cc.radius_max), gamma=cc.gamma, seed=seed,
-        )
-    check_current_speed(current, extent, depths, kind=cc.kind, field=field, what=what)
-    return current
+        return open_dataset_current(cc.path, cc, frame=frame, bounds=extent, depths=depths,
+                                    base_dir=base_dir)
+    return VortexCurrent.random(
+        extent, n_vortices=cc.count, n_layers=cc.layers, depth_max=depths[1],
+        horizon=cc.horizon, update_period=cc.update_period, noise=cc.noise,
+        layer_noise=cc.layer_noise, speed_max=cc.speed_max,
+        radius_range=(cc.radius_min, cc.radius_max), gamma=cc.gamma, seed=seed,
+    )
 
 
 def check_current_speed(current: CurrentField, extent: tuple[float, float, float, float],
@@ -336,7 +363,10 @@ def check_current_speed(current: CurrentField, extent: tuple[float, float, float
 
 def _build_current(cfg: WorldConfig, grid: GridMap, seed: int, base_dir: Path | None
                    ) -> tuple[CurrentField, CurrentField | None]:
-    """The world's current and, for a dataset with a ``forecast``, the forecast field."""
+    """The world's current and, for a dataset with a ``forecast``, the forecast field.
+
+    Both must cover the whole map at every depth the vehicle may dive to, from t = 0.
+    """
     cc = cfg.current
     frame = map_frame(cfg.map)
     depths = (cfg.vehicle.depth_min, cfg.vehicle.depth_max)
@@ -345,10 +375,11 @@ def _build_current(cfg: WorldConfig, grid: GridMap, seed: int, base_dir: Path | 
     forecast = None
     if cc.kind == "netcdf" and cc.forecast is not None:
         forecast = open_dataset_current(cc.forecast, cc, frame=frame, bounds=grid.extent,
-                                        depths=depths, field="current.forecast",
-                                        base_dir=base_dir)
-        check_current_speed(forecast, grid.extent, depths, kind="netcdf",
-                            field="current.forecast")
+                                        depths=depths, key="forecast", base_dir=base_dir)
+    for name, field in (("current", current), ("current.forecast", forecast)):
+        if field is not None:
+            field.check_covers(grid.extent, depths, (0.0, 0.0), "the map")
+            check_current_speed(field, grid.extent, depths, kind=cc.kind, field=name)
     return current, forecast
 
 

@@ -118,7 +118,35 @@ def _files() -> dict[str, bytes]:
         "bad.npz": BINARY,
         # a regular file where a folder is expected
         "somefile": b"I am a file\n",
+        # currents
+        "binary.nc": BINARY,
+        "world_netcdf_no_path.toml": b'[current]\nkind = "netcdf"\n',
     }
+
+
+def _netcdf_files(folder: Path, ocean) -> None:
+    """The bad (and one good) NetCDF currents of the catalogue, CMEMS layout on the map."""
+    import numpy as np
+
+    lon, lat = ocean.LON, ocean.LAT
+    u, v = ocean.flow(lon, lat)
+    ocean.cmems(folder / "good.nc")
+    shuffled = lon.copy()
+    shuffled[[4, 5]] = shuffled[[5, 4]]
+    ocean.cmems(folder / "lon_unsorted.nc", lon=shuffled)
+    ocean.cmems(folder / "all_nan.nc", u=np.full_like(u, np.nan), v=np.full_like(v, np.nan))
+    ocean.cmems(folder / "furlongs.nc", u_attrs={"units": "furlongs per fortnight"})
+    # NaN (land) around the south-west corner of the map, where WATER lies
+    land = np.zeros(u.shape, dtype=bool)
+    land[..., : 5, : 4] = True
+    ocean.cmems(folder / "land_at_start.nc", u=np.where(land, np.nan, u),
+                v=np.where(land, np.nan, v))
+    ocean.cmems(folder / "south_half.nc", lat=lat[:8], u=u[..., :8, :], v=v[..., :8, :])
+    import xarray as xr
+
+    xr.Dataset({"thetao": (("latitude", "longitude"), np.zeros((lat.size, lon.size)))},
+               coords={"latitude": lat, "longitude": lon}).to_netcdf(folder / "no_uv.nc")
+
 
 
 @dataclass(frozen=True)
@@ -276,6 +304,37 @@ CASES = [
          "pop_sise"),
     case("motion-config-zero-population",
          "motion solve --scenario ch6-s1 --config settings_zero_pop.toml", "pop_size"),
+    # ---------------------------------------------------------------- currents
+    case("motion-current-shear-overflow", ["motion", "solve", "--start", WATER, "--goal", WATER_2,
+                                           "--current", "shear:k=1e308"], "--current", "k"),
+    case("motion-netcdf-missing", ["motion", "solve", "--start", WATER, "--goal", WATER_2,
+                                   "--current", "no_such.nc"], "no_such.nc", "does not exist"),
+    case("motion-netcdf-not-netcdf", ["motion", "solve", "--start", WATER, "--goal", WATER_2,
+                                      "--current", "binary.nc"], "binary.nc", "not a NetCDF"),
+    case("motion-netcdf-no-velocity", ["motion", "solve", "--start", WATER, "--goal", WATER_2,
+                                       "--current", "no_uv.nc"], "velocity", "thetao"),
+    case("motion-netcdf-lon-unsorted", ["motion", "solve", "--start", WATER, "--goal", WATER_2,
+                                        "--current", "lon_unsorted.nc"],
+         "longitude", "monotonic"),
+    case("motion-netcdf-all-nan", ["motion", "solve", "--start", WATER, "--goal", WATER_2,
+                                   "--current", "all_nan.nc"], "uo", "NaN"),
+    case("motion-netcdf-unknown-units", ["motion", "solve", "--start", WATER, "--goal", WATER_2,
+                                         "--current", "furlongs.nc"], "uo", "furlongs"),
+    case("motion-netcdf-start-on-land", ["motion", "solve", "--start", WATER, "--goal", WATER_2,
+                                         "--current", "land_at_start.nc"],
+         "start", "land of the current"),
+    case("motion-netcdf-not-covering", ["motion", "solve", "--start", WATER, "--goal", WATER_2,
+                                        "--current", "south_half.nc"],
+         "leg", "9000", "not covered", "south_half.nc"),
+    case("motion-netcdf-missing-variable", ["motion", "solve", "--start", WATER, "--goal",
+                                            WATER_2, "--current", "good.nc:u=nope,v=vo"],
+         "nope", "no such"),
+    case("world-info-netcdf-no-path", "world info --config world_netcdf_no_path.toml",
+         "current.path"),
+    case("world-current-export-format", "world current export out.zarr --format zarr",
+         "--format", "zarr"),
+    case("run-forecast-without-netcdf", "run --forecast-current good.nc --no-plot",
+         "--forecast-current", "NetCDF"),
     # ---------------------------------------------------------------- run
     case("run-config-missing", "run --config no_such.toml", "no_such.toml", "does not exist"),
     case("run-misspelt-key", "run --config run_misspelt.toml", "loop.objectiv", "unknown key"),
@@ -298,11 +357,21 @@ CASES = [
 ]
 
 
+@pytest.fixture(scope="module")
+def netcdf_folder(tmp_path_factory, ocean) -> Path:
+    """The catalogue's NetCDF files, written once."""
+    folder = tmp_path_factory.mktemp("netcdf")
+    _netcdf_files(folder, ocean)
+    return folder
+
+
 @pytest.fixture
-def workdir(tmp_path, monkeypatch):
+def workdir(tmp_path, monkeypatch, netcdf_folder):
     """A working folder holding every bad file of the catalogue."""
     for name, data in _files().items():
         (tmp_path / name).write_bytes(data)
+    for f in netcdf_folder.iterdir():
+        shutil.copy(f, tmp_path / f.name)
     locked = tmp_path / "locked"
     locked.mkdir()
     locked.chmod(0o555)

@@ -84,10 +84,11 @@ def test_a_mission_planned_on_a_forecast_flies_in_the_truth(tmp_path, monkeypatc
     assert any(abs(leg.path_time - leg.planned_cost) > 1.0 for leg in res.legs)
 
 
-def test_a_gridded_truth_without_forecast_issues_a_pattern_every_update_period(tmp_path):
-    truth = open_current(_pair(tmp_path)[1])
-    k = CurrentKnowledge(truth, mode="forecast", pattern_period=600.0)
+def test_a_gridded_truth_without_forecast_issues_a_pattern_at_each_data_step(tmp_path):
+    truth = open_current(_pair(tmp_path)[1])  # half-hourly steps
+    k = CurrentKnowledge(truth, mode="forecast")
     assert k.update(0.0) is False  # the first pattern
     assert k.field.frozen and k.field.base_time == 0.0
-    assert k.update(599.0) is False
-    assert k.update(600.0) is True and k.field.base_time == 600.0
+    assert k.update(1799.0) is False
+    assert k.update(1800.0) is True and k.field.base_time == 1800.0
+    assert k.update(5000.0) is True and k.field.base_time == 3600.0

@@ -100,6 +100,16 @@ def test_fixed_obstacles(tmp_path):
         ("[map]\nland_fraction = 2.0\n", ["map.land_fraction", "0.95"]),
         ('[map]\nsource = "image"\n', ["map", "image"]),
         ("[[obstacles.fixed]]\ncentre = [0, 0, 0]\nradius = -3\n", ["obstacles.fixed.0.radius"]),
+        ('[current]\nkind = "netcdf"\n', ["current.path", "needs"]),
+        ('[current]\npath = "a.nc"\n', ["current.path", "netcdf", "vortices"]),
+        ('[current]\nkind = "netcdf"\npath = "a.nc"\n[current.variables]\nspeed = "s"\n',
+         ["current.variables.speed", "unknown name"]),
+        ('[current]\nkind = "netcdf"\npath = "a.nc"\nstart_time = "noon"\n',
+         ["current.start_time", "ISO"]),
+        ('[current]\nkind = "netcdf"\npath = "a.nc"\nextrapolate = "clip"\n',
+         ["current.extrapolate", "hold"]),
+        ('[map]\nsource = "none"\nwidth_km = 100\nheight_km = 100\nresolution = 100\n'
+         '[current]\nkind = "shear"\nk = 0.002\n', ["current.k", "200 m/s", "100 m/s"]),
     ],
 )
 def test_bad_config_names_field_and_range(tmp_path, text, needles):
@@ -118,3 +128,91 @@ def test_bad_files(tmp_path):
         load_world(write(tmp_path, '[map]\nsource = "nowhere.png"\n'))
     with pytest.raises(ConfigError, match="seed"):
         default_world(seed=-1)
+
+
+# ---------------------------------------------------------------- gridded currents
+
+
+@pytest.fixture(scope="module")
+def pair_files(tmp_path_factory):
+    """A forecast/truth pair over the Whitsunday map (lon/lat) and one in metres (5 km)."""
+    from armpa_opt.world.gridded import synthetic_pair
+    from armpa_opt.world.world import whitsunday_window
+
+    folder = tmp_path_factory.mktemp("pair")
+    kw = {"depths": (0.0, 100.0), "times": (0.0, 3600.0, 7200.0), "n": 20}
+    f, t = synthetic_pair((0.0, 10_000.0, 0.0, 10_000.0), seed=1, frame=whitsunday_window(),
+                          **kw)
+    f.to_netcdf(folder / "forecast.nc")
+    t.to_netcdf(folder / "truth.nc")
+    f, t = synthetic_pair((0.0, 5000.0, 0.0, 5000.0), seed=2, **kw)
+    t.to_netcdf(folder / "small.nc")
+    return folder
+
+
+def test_netcdf_world_on_the_whitsunday_map(pair_files):
+    from armpa_opt.world import GriddedCurrent, whitsunday_map
+    from armpa_opt.world.world import whitsunday_window
+
+    cfg = write(pair_files, '[current]\nkind = "netcdf"\npath = "truth.nc"\n'
+                            'forecast = "forecast.nc"\n')
+    w = load_world(cfg)  # paths relative to the TOML file
+    assert isinstance(w.current, GriddedCurrent) and isinstance(w.forecast, GriddedCurrent)
+    assert w.current.frame == whitsunday_window()  # the coastline's frame
+    assert w.current.extent == pytest.approx((0.0, 10_000.0, 0.0, 10_000.0), abs=1e-6)
+    # the current's island is land of the map, on top of the coastline
+    coast = whitsunday_map()
+    assert w.current.has_land and w.grid.land_fraction > coast.land_fraction
+    assert np.all(w.grid.values <= coast.values)
+    info = w.summary()
+    assert info["current"] == "netcdf" and "truth.nc" in info["current_source"]
+    assert "forecast.nc" in info["forecast_source"]
+    assert info["current_time_range"] == [0.0, 7200.0]
+    assert info["current_depth_range"] == [0.0, 100.0]
+    assert info["current_land"] is True
+    assert default_world().forecast is None and "current_source" not in default_world().summary()
+
+
+def test_netcdf_world_must_cover_the_map(pair_files):
+    with pytest.raises(InputError, match="the map: x range .* not covered"):
+        build_world({"current": {"kind": "netcdf", "path": str(pair_files / "small.nc")}})
+    # a 5 km open-water map has no geographic anchor: the data's own corner is the origin
+    w = build_world({"map": {"source": "none", "width_km": 5, "height_km": 5},
+                     "current": {"kind": "netcdf", "path": str(pair_files / "small.nc")}})
+    assert w.current.frame is None and w.grid.land_fraction > 0
+    # a vehicle diving deeper than the data: refused, unless the edge values hold
+    deep = {"map": {"source": "none", "width_km": 5, "height_km": 5},
+            "current": {"kind": "netcdf", "path": str(pair_files / "small.nc")},
+            "vehicle": {"depth_max": 200.0}}
+    with pytest.raises(InputError, match="depth range"):
+        build_world(deep)
+    deep["current"]["extrapolate"] = "hold"
+    assert build_world(deep).current.extrapolate == "hold"
+
+
+def test_netcdf_world_file_errors(tmp_path):
+    cfg = write(tmp_path, '[current]\nkind = "netcdf"\npath = "nowhere.nc"\n')
+    with pytest.raises(InputError, match="current.path .*nowhere.nc: file does not exist"):
+        load_world(cfg)
+    (tmp_path / "text.nc").write_text("not a dataset\n")
+    cfg = write(tmp_path, '[current]\nkind = "netcdf"\npath = "text.nc"\n')
+    with pytest.raises(InputError, match="text.nc: not a NetCDF file"):
+        load_world(cfg)
+
+
+def test_current_speed_check_refuses_overflow_without_warnings():
+    import warnings
+
+    from armpa_opt.world.world import MAX_CURRENT_SPEED, check_current_speed
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ConfigError, match="--current: the shear current .* overflows"):
+            check_current_speed(ShearCurrent(1e308), (0.0, 1e4, 0.0, 1e4), (0.0, 100.0),
+                                kind="shear", field="--current")
+        with pytest.raises(ConfigError, match="current.u"):
+            check_current_speed(UniformCurrent(150.0), (0.0, 1e4, 0.0, 1e4), (0.0, 100.0),
+                                kind="uniform")
+        peak = check_current_speed(ShearCurrent(0.002), (0.0, 1e4, 0.0, 1e4), (0.0, 100.0),
+                                   kind="shear")
+    assert peak == pytest.approx(20.0) and peak < MAX_CURRENT_SPEED
