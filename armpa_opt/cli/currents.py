@@ -34,13 +34,13 @@ ANALYTIC = {
 }
 """Analytic kinds and their parameters: option name → ``[current]`` key."""
 
-DATASET_OPTIONS = (*DATASET_NAMES, "extrapolate", "start")
+DATASET_OPTIONS = (*DATASET_NAMES, "extrapolate", "start", "time_varying")
 """Options after a dataset path: variable/coordinate names, ``extrapolate``, ``start``."""
 
 CURRENT_HELP = (
     "none | uniform:u=..,v=..[,w=..] | shear:k=.. | vortices:seed=..,count=..,speed=.. | "
     "FILE.nc[:u=NAME,v=NAME,depth=NAME,time=NAME,lon=NAME,lat=NAME,extrapolate=hold,"
-    "start=ISO-TIME] (an ocean-model dataset)."
+    "start=ISO-TIME,time_varying=true|false] (an ocean-model dataset)."
 )
 
 
@@ -138,6 +138,8 @@ def current_table(text: str, option: str = "--current", *,
             table["extrapolate"] = value
         elif key == "start":
             table["start_time"] = value
+        elif key == "time_varying":
+            table["time_varying"] = value
         else:
             raise ConfigError(option, f"unknown option {key!r} after {path} (known: "
                               f"{', '.join(DATASET_OPTIONS)})")

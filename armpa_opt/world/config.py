@@ -83,7 +83,7 @@ class MapConfig(_Strict):
 DATASET_NAMES = ("u", "v", "w", "depth", "time", "lon", "lat", "x", "y")
 """Keys of ``[current.variables]``: names of a dataset's velocity variables and coordinates."""
 
-_NETCDF_KEYS = ("path", "variables", "start_time", "forecast")
+_NETCDF_KEYS = ("path", "variables", "start_time", "forecast", "time_varying")
 
 
 class CurrentConfig(_Strict):
@@ -94,8 +94,10 @@ class CurrentConfig(_Strict):
     file's velocity variables and coordinates when they are not the CF ones the
     reader recognises), ``start_time`` (the dataset time of mission time 0; default:
     the data's first time), ``extrapolate`` (``"error"`` or ``"hold"`` the edge
-    values outside the data) and ``forecast`` (a second dataset of the same layout
-    the planners plan on, while the world flies ``path``).
+    values outside the data), ``forecast`` (a second dataset of the same layout
+    the planners plan on, while the world flies ``path``) and ``time_varying``
+    (true: refuse a dataset of one time step; false: the steady current at mission
+    time 0; default: as the data is).
     """
 
     kind: Literal["none", "uniform", "shear", "vortices", "netcdf"] = "vortices"
@@ -119,6 +121,7 @@ class CurrentConfig(_Strict):
     start_time: str | None = None
     extrapolate: Literal["error", "hold"] = "error"
     forecast: str | None = None
+    time_varying: bool | None = None
 
     @model_validator(mode="after")
     def _radius_order(self) -> CurrentConfig:

@@ -277,7 +277,7 @@ def open_dataset_current(
     try:
         current = open_current(p, variables=dict(cc.variables) or None, frame=frame,
                                start_time=start, extrapolate=cc.extrapolate, bounds=bounds,
-                               depths=depths)
+                               depths=depths, time_varying=cc.time_varying)
     except ConfigError as exc:
         if settings.startswith("-"):
             raise ConfigError(settings, str(exc)) from None

@@ -146,6 +146,8 @@ def _netcdf_files(folder: Path, ocean) -> None:
 
     xr.Dataset({"thetao": (("latitude", "longitude"), np.zeros((lat.size, lon.size)))},
                coords={"latitude": lat, "longitude": lon}).to_netcdf(folder / "no_uv.nc")
+    with xr.open_dataset(folder / "good.nc") as good:
+        good.isel(time=[0]).load().to_netcdf(folder / "one_step.nc")
 
 
 
@@ -329,6 +331,10 @@ CASES = [
     case("motion-netcdf-missing-variable", ["motion", "solve", "--start", WATER, "--goal",
                                             WATER_2, "--current", "good.nc:u=nope,v=vo"],
          "nope", "no such"),
+    case("motion-netcdf-one-step-varying", ["motion", "solve", "--start", WATER, "--goal",
+                                            WATER_2, "--current",
+                                            "one_step.nc:time_varying=true"],
+         "time", "one time step"),
     case("world-info-netcdf-no-path", "world info --config world_netcdf_no_path.toml",
          "current.path"),
     case("world-current-export-format", "world current export out.zarr --format zarr",
