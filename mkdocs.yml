@@ -79,6 +79,7 @@ nav:
       - studies/ch6_scenario2.md
       - studies/ch7_montecarlo.md
       - studies/exact_gap.md
+      - studies/motion_multimodal.md
       - studies/motion_vs_nlp.md
       - studies/orienteering_benchmarks.md
       - studies/perf.md

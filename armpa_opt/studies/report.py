@@ -398,6 +398,9 @@ def write_report(spec: StudySpec, store_path: str | Path, out: str | Path,
         if table.caption:
             lines += [table.caption, ""]
     fig_dir = out.parent / out.stem
+    from armpa_opt.studies.tasks import TASKS
+
+    lines += TASKS.get(spec.task).report_sections(df, spec, fig_dir)
     for fig_spec in spec.figures:
         path = draw_figure(df, fig_spec, fig_dir / fig_spec.file)
         title = fig_spec.title or f"{fig_spec.metric} by {fig_spec.by}"

@@ -77,6 +77,16 @@ class Task:
     def run(cls, cell: CellInput) -> dict[str, Any]:
         raise NotImplementedError
 
+    @classmethod
+    def report_sections(cls, df: Any, spec: Any, fig_dir: Any) -> list[str]:
+        """Markdown lines of the task's own on its study's page (after the spec's tables).
+
+        For what the spec's table and figure kinds cannot say; ``df`` is the study's
+        frame (:func:`armpa_opt.studies.report.frame`), figures go into ``fig_dir``
+        (a :class:`~pathlib.Path`, linked as ``fig_dir.name/FILE``). Default: none.
+        """
+        return []
+
 
 TASKS: Registry[type[Task]] = Registry("study task")
 
