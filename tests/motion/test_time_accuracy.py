@@ -289,3 +289,28 @@ def test_a_solver_cannot_beat_the_closed_form_minimum():
     pts = res.solution.points
     assert abs(T - fine_time(field, pts, t0)) <= REL * T
 
+
+
+@pytest.mark.parametrize("kind", ["gridded", "forecast-varying", "forecast-frozen"])
+def test_compiled_cost_in_a_gridded_current_equals_the_reference(kind):
+    """The fused kernel's mid-time fixed point against the numpy march, to 1e-9."""
+    from armpa_opt.world.current import ForecastCurrent
+    from armpa_opt.world.gridded import open_current, synthetic_pair
+
+    _, truth = synthetic_pair((0.0, 8000.0, 0.0, 8000.0), depths=(0.0, 50.0, 100.0),
+                              times=tuple(range(0, 10_801, 1800)), seed=2, n=20)
+    field = open_current(truth)
+    if kind != "gridded":
+        field = ForecastCurrent(base=field, base_time=900.0, bias=np.array([0.05, -0.02, 0.0]),
+                                sites=np.array([[2500.0, 2000.0, 30.0]]),
+                                residuals=np.array([[0.1, 0.05, 0.0]]),
+                                frozen=kind == "forecast-frozen")
+    problem = make_leg_problem((600, 700, 20), (3600, 1500, 60), current=field, t0=250.0)
+    rng = np.random.default_rng(4)
+    X = problem.lower + rng.random((48, problem.n_var)) * (problem.upper - problem.lower)
+    X[0] = problem.straight()
+    np.testing.assert_allclose(cost(problem, X), reference_cost(problem, X), rtol=1e-9)
+    # and the time is the fine integration's on the straight leg
+    pts = problem.sample(X[:1])[0]
+    T = march(pts, field, 250.0, V).duration[0]
+    assert abs(T - fine_time(field, pts, 250.0)) <= REL * T
