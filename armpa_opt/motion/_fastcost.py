@@ -522,6 +522,56 @@ def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, d
     return t - t_in, ok
 
 
+@K.jit
+def march_vortex(pts, t0, speed, crab, floor, depths, cx, cy, g2pi, inv_ell2, wfac, period):
+    """Times ``(pop, m)``, midpoint currents ``(pop, m−1, 3)`` and feasibility of the march.
+
+    :func:`armpa_opt.motion.kinematics.march`'s piecewise rule for a vortex field,
+    path by path: each segment at its midpoint in the snapshot in force when it is
+    entered, cut where a snapshot change falls inside it (:func:`_split_vortex`).
+    """
+    pop, m = pts.shape[0], pts.shape[1]
+    n_snap = cx.shape[0]
+    times = np.empty((pop, m))
+    cur = np.empty((pop, m - 1, 3))
+    feasible = np.empty((pop, m - 1), dtype=np.bool_)
+    px = np.empty(m)
+    py = np.empty(m)
+    pz = np.empty(m)
+    for q in range(pop):
+        for k in range(m):
+            px[k] = pts[q, k, 0]
+            py[k] = pts[q, k, 1]
+            pz[k] = pts[q, k, 2]
+        t = t0
+        cum = 0.0
+        times[q, 0] = t0
+        for k in range(m - 1):
+            dx, dy, dz = px[k + 1] - px[k], py[k + 1] - py[k], pz[k + 1] - pz[k]
+            ds = math.sqrt(dx * dx + dy * dy + dz * dz)
+            inv = max(ds, 1e-12)
+            tx, ty, tz = dx / inv, dy / inv, dz / inv
+            ks = int(min(max(math.floor(t / period), 0.0), n_snap - 1.0))
+            u, v, w = K.vortex_point(0.5 * (px[k + 1] + px[k]), 0.5 * (py[k + 1] + py[k]),
+                                     0.5 * (pz[k + 1] + pz[k]), ks, depths, cx, cy, g2pi,
+                                     inv_ell2, wfac)
+            _, vg, ok = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
+            seg_dt = ds / (max(vg, floor) if ok else floor)
+            if ks < n_snap - 1 and t + seg_dt > (ks + 1.0) * period:
+                seg_dt, ok_cut = _split_vortex(px, py, pz, k, tx, ty, tz, ds, t, ks, speed,
+                                               crab, floor, depths, cx, cy, g2pi, inv_ell2,
+                                               wfac, period, n_snap)
+                ok = ok and ok_cut
+            cum += seg_dt
+            t = t0 + cum
+            times[q, k + 1] = t
+            cur[q, k, 0] = u
+            cur[q, k, 1] = v
+            cur[q, k, 2] = w
+            feasible[q, k] = ok
+    return times, cur, feasible
+
+
 @_inline
 def _yaw_excess(ax, ay, bx, by, dt_in, dt_out, yaw_max):
     """(6-10) yaw-rate excess at the sample between segments ``(ax, ay)`` and ``(bx, by)``."""

@@ -108,10 +108,12 @@ def obstacle_clearance(problem: LegProblem, points: np.ndarray, times: np.ndarra
     return problem.obstacles.clearance(points, times)
 
 
-def evaluate_points(problem: LegProblem, points: np.ndarray) -> Evaluation:
-    """Evaluate already sampled paths ``(pop, m, 3)``."""
+def evaluate_points(problem: LegProblem, points: np.ndarray, *,
+                    reference: bool = False) -> Evaluation:
+    """Evaluate already sampled paths ``(pop, m, 3)`` (``reference``: numpy code only)."""
     v = problem.vehicle
-    kin = march(points, problem.current, problem.t0, problem.speed, problem.kinematics)
+    kin = march(points, problem.current, problem.t0, problem.speed, problem.kinematics,
+                compiled=not reference)
     z = points[..., 2]
     clr_c = coast_clearance(problem, points)
     clr_o = obstacle_clearance(problem, points, kin.times)
@@ -143,10 +145,10 @@ def evaluate_points(problem: LegProblem, points: np.ndarray) -> Evaluation:
     return Evaluation(points, kin, clr_c, clr_o, viol, base, cost)
 
 
-def evaluate(problem: LegProblem, X: np.ndarray) -> Evaluation:
-    """Evaluate decision vectors ``X`` of shape ``(pop, 3n)``."""
+def evaluate(problem: LegProblem, X: np.ndarray, *, reference: bool = False) -> Evaluation:
+    """Evaluate decision vectors ``X`` of shape ``(pop, 3n)`` (``reference``: numpy code only)."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
-    return evaluate_points(problem, problem.sample(X))
+    return evaluate_points(problem, problem.sample(X), reference=reference)
 
 
 def cost(problem: LegProblem, X: np.ndarray) -> np.ndarray:
@@ -166,5 +168,5 @@ def cost(problem: LegProblem, X: np.ndarray) -> np.ndarray:
 
 
 def reference_cost(problem: LegProblem, X: np.ndarray) -> np.ndarray:
-    """Path cost (6-14) by the numpy reference code alone (what :func:`cost` must equal)."""
-    return evaluate(problem, X).cost
+    """Path cost (6-14) by the numpy reference march (what :func:`cost` must equal)."""
+    return evaluate(problem, X, reference=True).cost

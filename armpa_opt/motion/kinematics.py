@@ -113,6 +113,8 @@ def march(
     t0: float,
     speed: float,
     model: str = "crab",
+    *,
+    compiled: bool = True,
 ) -> Kinematics:
     """Integrate travel time and kinematic profiles along sampled paths.
 
@@ -123,6 +125,8 @@ def march(
         t0: Time at the first sample.
         speed: Water-referenced speed ``|υ|``.
         model: Kinematics model, ``"crab"`` or ``"book"``.
+        compiled: March a vortex field's snapshots with the compiled kernel where it
+            is available (the same rule; ``False``: the numpy reference).
     """
     if model not in MODELS:
         raise ConfigError("kinematics", f"must be one of {MODELS}, got {model!r}")
@@ -144,8 +148,14 @@ def march(
         # (6-13) T = sum ds / v_g with the floor where the vehicle cannot make way
         times[:, 1:] = t0 + np.cumsum(ds / np.where(ok, np.maximum(vg, floor), floor), axis=1)
     elif variation is TimeVariation.PIECEWISE and current.n_snapshots > 1:
-        c, vg, surge, cross, ok = _march_piecewise(current, mid, tangent, ds, times, t0, speed,
-                                                   model, floor, pts)
+        fast = _compiled_vortex_march(current, pts, t0, speed, model, floor) if compiled else None
+        if fast is None:
+            c, vg, surge, cross, ok = _march_piecewise(current, mid, tangent, ds, times, t0,
+                                                       speed, model, floor, pts)
+        else:
+            times[:], c, ok_cut = fast
+            vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
+            ok &= ok_cut
     elif variation is TimeVariation.PIECEWISE:
         c = np.asarray(current.sample(mid, t0), dtype=float)
         vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
@@ -178,6 +188,24 @@ def march(
         yaw_rate=yaw_rate,
         infeasible=~ok,
     )
+
+
+def _compiled_vortex_march(current, pts, t0, speed, model, floor):
+    """``(times, c, ok)`` of a vortex field's march by the compiled kernel, or None.
+
+    The numpy march of a piecewise field pays Python per snapshot change (a flight's
+    single path meets several); the kernel runs the same rule path by path.
+    """
+    from armpa_opt.world import _kernels as K
+    from armpa_opt.world.current import VortexCurrent
+
+    if type(current) is not VortexCurrent or not K.enabled():
+        return None
+    from armpa_opt.motion._fastcost import march_vortex
+
+    tab = K.cached_vortex_tables(current)
+    return march_vortex(K.frozen(pts), float(t0), float(speed), model == "crab", float(floor),
+                        *tab)
 
 
 def _speed_step(c, tangent, speed, model, floor):

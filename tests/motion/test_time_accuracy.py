@@ -314,3 +314,15 @@ def test_compiled_cost_in_a_gridded_current_equals_the_reference(kind):
     pts = problem.sample(X[:1])[0]
     T = march(pts, field, 250.0, V).duration[0]
     assert abs(T - fine_time(field, pts, 250.0)) <= REL * T
+
+
+def test_compiled_march_of_a_vortex_field_equals_the_numpy_march():
+    field = VortexCurrent.random((0, 6000, 0, 6000), update_period=37.0, horizon=4000,
+                                 noise=0.7, speed_max=1.2, seed=9)
+    paths = _wavy_paths(np.random.default_rng(3), np.array([500.0, 700, 20]),
+                        np.array([5200.0, 4800, 60]), 5)
+    a = march(paths, field, 11.0, V)
+    b = march(paths, field, 11.0, V, compiled=False)
+    for name in ("times", "ground_speed", "surge", "sway", "yaw_rate"):
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(a.infeasible, b.infeasible)
