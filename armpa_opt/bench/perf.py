@@ -78,6 +78,16 @@ def _cpu(fn: Callable[[], object], reps: int = 1) -> float:
     return (time.process_time() - t) / reps
 
 
+def _side_by_side(fa: Callable[[], object], reps_a: int, fb: Callable[[], object], reps_b: int,
+                  pop: int) -> tuple[float, float]:
+    """µs per path of two evaluations of ``pop`` paths timed A B A B A B (best of three each)."""
+    a, b = [], []
+    for _ in range(3):
+        a.append(_cpu(fa, reps_a))
+        b.append(_cpu(fb, reps_b))
+    return min(a) / pop * 1e6, min(b) / pop * 1e6
+
+
 def _leg(seed: int):
     from armpa_opt.motion.scenarios import build_scenario
 
@@ -103,11 +113,8 @@ def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[di
         rng = np.random.default_rng(seed)
         X = p.lower + rng.random((pop, p.n_var)) * (p.upper - p.lower)
         cost(p, X)  # compile / load
-        a, b = [], []
-        for _ in range(3):  # alternate A B A B ...
-            a.append(_cpu(lambda p=p, X=X: cost(p, X), reps))
-            b.append(_cpu(lambda p=p, X=X: numpy_cost(p, X), max(reps // 10, 1)))
-        fa, fb = min(a) / pop * 1e6, min(b) / pop * 1e6
+        fa, fb = _side_by_side(lambda p=p, X=X: cost(p, X), reps,
+                               lambda p=p, X=X: numpy_cost(p, X), max(reps // 10, 1), pop)
         fast.append(fa)
         ref.append(fb)
         ratio.append(fb / fa)
@@ -159,11 +166,8 @@ def bench_gridded_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list
         rng = np.random.default_rng(seed)
         X = p.lower + rng.random((pop, p.n_var)) * (p.upper - p.lower)
         cost(p, X), cost(pg, X)  # compile / load
-        a, b = [], []
-        for _ in range(3):
-            a.append(_cpu(lambda X=X, pg=pg: cost(pg, X), reps))
-            b.append(_cpu(lambda X=X, p=p: cost(p, X), reps))
-        fa, fb = min(a) / pop * 1e6, min(b) / pop * 1e6
+        fa, fb = _side_by_side(lambda X=X, pg=pg: cost(pg, X), reps,
+                               lambda X=X, p=p: cost(p, X), reps, pop)
         grid_us.append(fa)
         vortex_us.append(fb)
         ratio.append(fa / fb)

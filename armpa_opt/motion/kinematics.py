@@ -10,11 +10,15 @@ tangent ``t̂`` into an along-track ground speed ``v_g``:
 * ``book``: the body axis lies along the tangent and the current simply adds,
   ``v_g = |υ| + c·t̂``.
 
-Travel time is marched along the samples so that the field is read at the
-time each segment is entered: ``t_{k+1} = t_k + ds_k / v_g(p_{k+½}, t_k)``,
-with ``p_{k+½}`` the segment midpoint (second-order accurate in space for
-static fields). The march is vectorised over the population; only the ``m``
-samples are looped over, and a static field is evaluated in one call.
+Travel time integrates ``dt/ds = 1/v_g`` along the chords between the samples
+to second order (SPEC 6.1), by the midpoint rule in space and time: a steady
+field is read at each segment midpoint ``p_{k+½}`` (one call for the whole
+population); a continuously varying one at ``p_{k+½}`` when it is reached,
+``dt_k = ds_k / v_g(p_{k+½}, t_k + dt_k/2)`` (a fixed point over the population);
+a piecewise-constant one in the snapshot in force when the segment is entered,
+the segment cut where a snapshot change falls inside it and each piece flown in
+its own snapshot (a vortex field by a compiled kernel, the numpy code the
+reference).
 """
 
 from __future__ import annotations
@@ -214,7 +218,15 @@ def _speed_step(c, tangent, speed, model, floor):
     return np.where(ok, np.maximum(vg, floor), floor), ok
 
 
-def _split_time(current, pts, tangent, ds, t_in, speed, model, floor):
+def _snapshot_tables(current) -> tuple[np.ndarray, np.ndarray]:
+    """``(probe, next_start)`` per snapshot: a time inside it, and when the next one begins."""
+    last = current.n_snapshots - 1
+    probe = np.array([current.snapshot_time(j) for j in range(last + 1)])
+    nxt = np.array([current.snapshot_start(j) for j in range(1, last + 1)] + [np.inf])
+    return probe, nxt
+
+
+def _split_time(current, pts, tangent, ds, t_in, speed, model, floor, tables):
     """Time to fly segments ``pts[:, 0] → pts[:, 1]`` entered at ``t_in``, snapshot changes inside.
 
     Each piece between two snapshot changes is flown at the ground speed at its own
@@ -232,8 +244,7 @@ def _split_time(current, pts, tangent, ds, t_in, speed, model, floor):
     ok = np.ones(n, dtype=bool)
     live = np.ones(n, dtype=bool)
     last = current.n_snapshots - 1
-    probe_of = np.array([current.snapshot_time(j) for j in range(last + 1)])
-    start_of = np.array([current.snapshot_start(j) for j in range(1, last + 1)] + [np.inf])
+    probe_of, start_of = tables
     for _ in range(last + 2):
         if not live.any():
             break
@@ -285,7 +296,7 @@ def _march_piecewise(current, mid, tangent, ds, times, t0, speed, model, floor, 
     guess = np.concatenate(
         [np.zeros((pop, 1)), np.cumsum(ds / speed, axis=1)[:, :-1]], axis=1
     ) + t0
-    last = current.n_snapshots - 1
+    tables = _snapshot_tables(current)
     for _ in range(current.n_snapshots + 2):
         c = np.asarray(current.sample(mid, guess), dtype=float)
         vg, surge, cross, ok = ground_speed(c, tangent, speed, model)
@@ -295,8 +306,7 @@ def _march_piecewise(current, mid, tangent, ds, times, t0, speed, model, floor, 
             times[:, 1:] = t0 + np.cumsum(dt, axis=1)
             entry = times[:, :-1]
             kin = np.asarray(current.snapshot_index(entry), dtype=np.int64)
-            t_switch = np.where(kin < last, _starts(current, np.minimum(kin + 1, last)),
-                                np.inf)
+            t_switch = tables[1][kin]
             cut = (entry + dt > t_switch) & ~done
             rows = np.nonzero(cut.any(axis=1))[0]
             if rows.size == 0:
@@ -304,7 +314,7 @@ def _march_piecewise(current, mid, tangent, ds, times, t0, speed, model, floor, 
             cols = np.argmax(cut[rows], axis=1)  # the first cut segment of each path
             seg = np.stack([pts[rows, cols], pts[rows, cols + 1]], axis=1)
             dts, oks = _split_time(current, seg, tangent[rows, cols], ds[rows, cols],
-                                   entry[rows, cols], speed, model, floor)
+                                   entry[rows, cols], speed, model, floor, tables)
             dt[rows, cols] = dts
             ok[rows, cols] &= oks
             done[rows, cols] = True
@@ -312,12 +322,6 @@ def _march_piecewise(current, mid, tangent, ds, times, t0, speed, model, floor, 
             break
         guess = entry.copy()
     return c, vg, surge, cross, ok
-
-
-def _starts(current, k: np.ndarray) -> np.ndarray:
-    """``snapshot_start`` of every entry of the integer array ``k``."""
-    table = np.array([current.snapshot_start(j) for j in range(current.n_snapshots)])
-    return table[k]
 
 
 CONTINUOUS_TOL = 1e-12

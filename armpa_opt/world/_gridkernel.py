@@ -52,33 +52,11 @@ def grid_axis(a, x):
 
 
 @jit(inline="always")
-def _blend(tab, t0, t1, ft, z0, z1, fz, y0, y1, fy, x0, x1, fx):
-    """Quadrilinear value of ``tab`` in the cell found by :func:`grid_axis` on each axis."""
-    gx = 1.0 - fx
-    gy = 1.0 - fy
-    gz = 1.0 - fz
-    a00 = gx * tab[t0, z0, y0, x0] + fx * tab[t0, z0, y0, x1]
-    a01 = gx * tab[t0, z0, y1, x0] + fx * tab[t0, z0, y1, x1]
-    a10 = gx * tab[t0, z1, y0, x0] + fx * tab[t0, z1, y0, x1]
-    a11 = gx * tab[t0, z1, y1, x0] + fx * tab[t0, z1, y1, x1]
-    b00 = gx * tab[t1, z0, y0, x0] + fx * tab[t1, z0, y0, x1]
-    b01 = gx * tab[t1, z0, y1, x0] + fx * tab[t1, z0, y1, x1]
-    b10 = gx * tab[t1, z1, y0, x0] + fx * tab[t1, z1, y0, x1]
-    b11 = gx * tab[t1, z1, y1, x0] + fx * tab[t1, z1, y1, x1]
-    a0 = gy * a00 + fy * a01
-    a1 = gy * a10 + fy * a11
-    b0 = gy * b00 + fy * b01
-    b1 = gy * b10 + fy * b11
-    return (1.0 - ft) * (gz * a0 + fz * a1) + ft * (gz * b0 + fz * b1)
-
-
-@jit(inline="always")
 def spatial_value(tab, ti, z0, z1, fz, y0, y1, fy, x0, x1, fx):
-    """Trilinear value of time level ``ti`` of ``tab``: :func:`_blend`'s inner part.
+    """Trilinear value of time level ``ti`` of ``tab`` (x first, then y, then z).
 
-    ``(1 − f_t)·spatial_value(t0) + f_t·spatial_value(t1)`` is :func:`_blend` to the
-    last bit (the same operations in the same order), so a caller that moves only in
-    time re-uses the spatial part.
+    :func:`_blend` blends two of them in time, so a caller that moves only in time
+    re-uses the spatial part and gets :func:`_blend`'s value to the last bit.
     """
     gx = 1.0 - fx
     gy = 1.0 - fy
@@ -88,6 +66,14 @@ def spatial_value(tab, ti, z0, z1, fz, y0, y1, fy, x0, x1, fx):
     a10 = gx * tab[ti, z1, y0, x0] + fx * tab[ti, z1, y0, x1]
     a11 = gx * tab[ti, z1, y1, x0] + fx * tab[ti, z1, y1, x1]
     return gz * (gy * a00 + fy * a01) + fz * (gy * a10 + fy * a11)
+
+
+@jit(inline="always")
+def _blend(tab, t0, t1, ft, z0, z1, fz, y0, y1, fy, x0, x1, fx):
+    """Quadrilinear value of ``tab`` in the cell found by :func:`grid_axis` on each axis."""
+    a = spatial_value(tab, t0, z0, z1, fz, y0, y1, fy, x0, x1, fx)
+    b = spatial_value(tab, t1, z0, z1, fz, y0, y1, fy, x0, x1, fx)
+    return (1.0 - ft) * a + ft * b
 
 
 @jit
