@@ -56,6 +56,23 @@ class Path:
         }
 
 
+def own_problem(problem: LegProblem, x: np.ndarray | Path) -> LegProblem:
+    """The leg problem a path was planned in: ``problem``, or it with the path's own spline.
+
+    Most solvers plan in the problem's spline (``n`` free control points, ``m``
+    samples). A path with more control points or samples (the reachability
+    reference follows routes the leg's spline cannot) is evaluated with a basis of
+    its own size and the problem's degree, so every metric reads it unchanged.
+    """
+    if not isinstance(x, Path):
+        return problem
+    n_free, m = x.x.size // 3, len(x.points)
+    if n_free == problem.basis.n_free and m == problem.basis.samples:
+        return problem
+    basis = SplineBasis(n_free=n_free, degree=problem.basis.degree, samples=m)
+    return problem.replace(basis=basis)
+
+
 def make_path(problem: LegProblem, x: np.ndarray) -> Path:
     """Build the :class:`Path` of decision vector ``x`` in ``problem``."""
     x = np.asarray(x, dtype=float).reshape(-1)
@@ -90,6 +107,7 @@ def path_metrics(problem: LegProblem, x: np.ndarray | Path) -> dict[str, float |
     Time, length, cost and violations use the problem's samples (what the
     optimisers saw); collisions and clearances use a dense resampling.
     """
+    problem = own_problem(problem, x)
     xv = x.x if isinstance(x, Path) else np.asarray(x, dtype=float).reshape(-1)
     ev = evaluate(problem, xv[None])
     dense = dense_evaluation(problem, xv)
@@ -133,6 +151,7 @@ def profiles(problem: LegProblem, x: np.ndarray | Path) -> dict[str, np.ndarray]
         ``pitch`` (per segment) and ``yaw_rate`` (per interior sample, aligned
         with ``s[1:]``), plus the limits ``u_max``, ``sway_max``, ``yaw_rate_max``.
     """
+    problem = own_problem(problem, x)
     xv = x.x if isinstance(x, Path) else np.asarray(x, dtype=float).reshape(-1)
     kin = evaluate(problem, xv[None]).kin
     s_nodes = np.r_[0.0, np.cumsum(kin.ds[0])]

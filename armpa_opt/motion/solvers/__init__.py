@@ -6,7 +6,7 @@ multistart) and ``hybrid`` (DE result polished by IPOPT), and the peers
 """
 
 # importing the solver modules registers their classes
-from armpa_opt.motion.solvers import metaheuristics, nlp, peers  # noqa: F401
+from armpa_opt.motion.solvers import metaheuristics, nlp, peers, reference  # noqa: F401
 from armpa_opt.motion.solvers.base import REGISTRY, MotionSolver, RunOutcome
 from armpa_opt.motion.solvers.nlp import STATUS_MAP
 
