@@ -121,6 +121,17 @@ class MotionLeg(Task):
         "time_ratio": "path_time / zermelo_time",
         "profiles": "surge, sway and yaw rate along the path with their limits (Fig 6.12)",
         "path": "the path's x, y (and the obstacles at departure, the ends) (Figs 6.8-6.9)",
+        "homotopy": "side of each obstacle, vortex core and island the path passes "
+                    "(motion.homotopy.signature)",
+        "grid_time": "reachability: the front's arrival time at the goal, s (unpolished)",
+        "unpolished_time": "reachability: the same as grid_time, s",
+        "fit_time": "reachability: time of the spline fitted to the front's route, s",
+        "grid_resolution": "reachability: node spacing of the front, m",
+        "front_cpu_time": "reachability: CPU time of the front alone, s",
+        "n_ctrl": "free control points of the path's spline",
+        "reference_source": "reachability: 'route' (polished from the front's route) or "
+                            "'straight' (the route could not be flown)",
+        "front": "reachability: the arrival-time field, thinned, for the figure",
     }
 
     @classmethod
@@ -163,8 +174,34 @@ class MotionLeg(Task):
         if t is not None and "zermelo_time" in facts:
             row["time_ratio"] = t / facts["zermelo_time"]
         if result.solution is not None:
+            from armpa_opt.motion.homotopy import signature
+
             row.update(path_figures(problem, result.solution))
+            row["homotopy"] = signature(problem, result.solution.points)
+        if "front" in result.extra:
+            row["front"] = thin_front(result.extra["front"])
         return metric_row(row)
+
+    @classmethod
+    def report_sections(cls, df: Any, spec: Any, fig_dir: Any) -> list[str]:
+        from armpa_opt.studies.tasks.reference_report import sections
+
+        return sections(df, spec, fig_dir)
+
+
+FRONT_CELLS = 48
+"""Nodes a side kept of a reference's arrival-time field in the store."""
+
+
+def thin_front(front: Any) -> dict[str, Any]:
+    """The arrival times of a front on at most ``FRONT_CELLS`` nodes a side (s from t0)."""
+    import numpy as np
+
+    ny, nx = front.arrival.shape
+    step = max(1, int(np.ceil(max(ny, nx) / FRONT_CELLS)))
+    a = front.arrival[::step, ::step] - front.t0
+    return {"x": [float(v) for v in front.x[::step]], "y": [float(v) for v in front.y[::step]],
+            "t": [[round(float(v), 1) if np.isfinite(v) else None for v in row] for row in a]}
 
 
 PROFILE_POINTS = 60
