@@ -35,6 +35,7 @@ ROWS = (
     "motion de",
     "motion peers",
     "nlp-ipopt",
+    "reachability",
     "mission solvers",
     "priority decoding",
     "cp-sat 50 nodes",
@@ -259,6 +260,27 @@ def bench_nlp(seeds: list[int]) -> list[dict]:
         t, _ = _motion("nlp-ipopt", _leg(seed), seed)
         cpu.append(t)
     return [_row("nlp-ipopt", "default starts", "s CPU/leg", cpu, "≤ 2 s")]
+
+
+def bench_reference(seeds: list[int]) -> list[dict]:
+    """The ``reachability`` reference per ch6-s2 leg (CPU seconds, one-shot).
+
+    The front alone, the whole solve, and the whole solve against ``nlp-ipopt`` on
+    the same leg; each solve builds its own leg window, currents and NLP.
+    """
+    from armpa_opt.motion.reachability import arrival_front
+
+    front, whole, ratio = [], [], []
+    for seed in seeds:
+        leg = _leg(seed)
+        front.append(_cpu(lambda leg=leg: arrival_front(leg, 20.0)))
+        t_ref, _ = _motion("reachability", leg, seed)
+        t_nlp, _ = _motion("nlp-ipopt", leg, seed)
+        whole.append(t_ref)
+        ratio.append(t_ref / t_nlp)
+    return [_row("reachability", "front at 20 m", "s CPU/leg", front, "≤ 30 s"),
+            _row("reachability", "front + fit + polish", "s CPU/leg", whole),
+            _row("reachability", "whole solve / nlp-ipopt", "×", ratio)]
 
 
 # ---------------------------------------------------------------- mission layer
@@ -531,10 +553,12 @@ def run_all(quick: bool = False) -> list[dict]:
     if quick:
         rows += bench_motion([1], peers=("scipy-de",), pop=20, iterations=5, numpy_seeds=1)
         rows.append(_row("nlp-ipopt", "not run in --quick", "s CPU/leg", []))
+        rows.append(_row("reachability", "not run in --quick", "s CPU/leg", []))
         rows += bench_mission([1], pop=10, iterations=5)
     else:
         rows += bench_motion(seeds, numpy_seeds=2)
         rows += bench_nlp(seeds[:2])
+        rows += bench_reference(seeds[:2])
         rows += bench_mission(seeds)
     rows += bench_decode(seeds[:1], n=200 if quick else 5000)
     rows += bench_cpsat(seeds[:1] if quick else seeds, time_limit=10.0 if quick else 30.0)
@@ -552,6 +576,7 @@ CASES: dict[str, tuple[Callable[[int], list[dict]], str, str]] = {
     "gridded_cost": (lambda s: bench_gridded_cost([s]), "ratio gridded / analytic", "×"),
     "motion": (lambda s: bench_motion([s], numpy_seeds=1), "compiled cost", "s CPU/leg"),
     "nlp": (lambda s: bench_nlp([s]), "default starts", "s CPU/leg"),
+    "reference": (lambda s: bench_reference([s]), "front at 20 m", "s CPU/leg"),
     "mission": (lambda s: bench_mission([s]), "de", "s CPU/solve"),
     "decode": (lambda s: bench_decode([s], n=5000), "compiled", "routes/s"),
     "cpsat": (lambda s: bench_cpsat([s], time_limit=30.0), "milp-cpsat", "s wall"),

@@ -51,7 +51,7 @@ def _crab_root(f2, cross2):
 
 
 @jit
-def support(cx, cy, px, py, speed, sway_max):
+def support(cx, cy, px, py, speed, sway_max, cone):
     """``(H, vx, vy)``: the largest ``v·p`` over the ground velocities and its maximiser.
 
     ``c = (cx, cy)`` is the horizontal current, ``p`` the front's normal direction
@@ -61,6 +61,13 @@ def support(cx, cy, px, py, speed, sway_max):
     ``±ĉ``; the maximum is then at the unconstrained point if it is allowed, else on
     one of the four boundary rays (at the end of the allowed speed range that ``p``
     favours), or at rest (holding station, when the vehicle outruns the current).
+
+    ``cone`` picks the ground directions where the sway limit binds: ``+1`` only those
+    about ``+ĉ`` (with the current), ``-1`` only those about ``−ĉ``, ``0`` both. The two
+    are disjoint there, so a vehicle can only change from one to the other where the
+    current is below the limit; the front keeps one level set per cone (see
+    :func:`armpa_opt.motion.reachability.arrival_front`) so that it never combines
+    them (a zigzag through a forbidden heading).
     """
     pn = math.sqrt(px * px + py * py)
     cn = math.sqrt(cx * cx + cy * cy)
@@ -72,7 +79,7 @@ def support(cx, cy, px, py, speed, sway_max):
     if cn <= sway_max:
         return h, vx, vy
     vn = math.sqrt(vx * vx + vy * vy)
-    if abs(cx * vy - cy * vx) <= sway_max * vn:
+    if abs(cx * vy - cy * vx) <= sway_max * vn and (cone == 0 or cone * (cx * vx + cy * vy) > 0):
         return h, vx, vy
     # the unconstrained direction is forbidden: best of the four boundary rays
     sa = sway_max / cn
@@ -84,6 +91,8 @@ def support(cx, cy, px, py, speed, sway_max):
         best = 0.0
     for k in range(4):
         sgn = 1.0 if k < 2 else -1.0
+        if cone != 0 and sgn != cone:
+            continue
         rot = 1.0 if k % 2 == 0 else -1.0
         dx = sgn * (ca * ex - rot * sa * ey)
         dy = sgn * (rot * sa * ex + ca * ey)
@@ -103,11 +112,12 @@ def support(cx, cy, px, py, speed, sway_max):
 
 
 @jit
-def rate(phi, cx, cy, speed, sway_max, h, j0, j1, i0, i1, out):
-    """``out = −Ĥ(φ)`` on rows ``j0:j1``, columns ``i0:i1`` (LLF with WENO5).
+def rate(phi, cx, cy, speed, sway_max, cone, h, j0, j1, i0, i1, active, out):
+    """``out = −Ĥ(φ)`` on the active nodes of rows ``j0:j1``, columns ``i0:i1`` (LLF, WENO5).
 
     ``cx, cy`` are ``(nz, ny, nx)``: the current at each candidate depth. Indices
-    beyond the grid are clamped (zero-gradient walls).
+    beyond the grid are clamped (zero-gradient walls). Inactive nodes (far from
+    the front: see :func:`armpa_opt.motion.reachability.arrival_front`) get rate 0.
     """
     nz, ny, nx = cx.shape
     eps = WENO_EPS * h * h
@@ -116,6 +126,9 @@ def rate(phi, cx, cy, speed, sway_max, h, j0, j1, i0, i1, out):
         jm3, jm2, jm1 = max(j - 3, 0), max(j - 2, 0), max(j - 1, 0)
         jp1, jp2, jp3 = min(j + 1, ny - 1), min(j + 2, ny - 1), min(j + 3, ny - 1)
         for i in range(i0, i1):
+            if active[j, i] == 0:
+                out[j, i] = 0.0
+                continue
             im3, im2, im1 = max(i - 3, 0), max(i - 2, 0), max(i - 1, 0)
             ip1, ip2, ip3 = min(i + 1, nx - 1), min(i + 2, nx - 1), min(i + 3, nx - 1)
             r = phi[j]
@@ -143,7 +156,7 @@ def rate(phi, cx, cy, speed, sway_max, h, j0, j1, i0, i1, out):
             for k in range(nz):
                 c1 = cx[k, j, i]
                 c2 = cy[k, j, i]
-                hk, _, _ = support(c1, c2, px, py, speed, sway_max)
+                hk, _, _ = support(c1, c2, px, py, speed, sway_max, cone)
                 if hk > hmax:
                     hmax = hk
                 ax = max(ax, speed + abs(c1))
@@ -162,24 +175,25 @@ def constrain(phi, dist, j0, j1, i0, i1):
 
 
 @jit
-def rk3_step(phi, cx, cy, dist, speed, sway_max, h, dt, j0, j1, i0, i1, k1, k2, out):
+def rk3_step(phi, cx, cy, dist, speed, sway_max, cone, h, dt, j0, j1, i0, i1, active, k1,
+             k2, out):
     """One TVD-RK3 step of ``phi`` into ``out`` on the block (``k1, k2, out`` scratch)."""
     ny, nx = phi.shape
     for j in range(ny):
         for i in range(nx):
             out[j, i] = phi[j, i]
             k2[j, i] = phi[j, i]
-    rate(phi, cx, cy, speed, sway_max, h, j0, j1, i0, i1, k1)
+    rate(phi, cx, cy, speed, sway_max, cone, h, j0, j1, i0, i1, active, k1)
     for j in range(j0, j1):
         for i in range(i0, i1):
             k2[j, i] = phi[j, i] + dt * k1[j, i]
     constrain(k2, dist, j0, j1, i0, i1)
-    rate(k2, cx, cy, speed, sway_max, h, j0, j1, i0, i1, k1)
+    rate(k2, cx, cy, speed, sway_max, cone, h, j0, j1, i0, i1, active, k1)
     for j in range(j0, j1):
         for i in range(i0, i1):
             k2[j, i] = 0.75 * phi[j, i] + 0.25 * (k2[j, i] + dt * k1[j, i])
     constrain(k2, dist, j0, j1, i0, i1)
-    rate(k2, cx, cy, speed, sway_max, h, j0, j1, i0, i1, k1)
+    rate(k2, cx, cy, speed, sway_max, cone, h, j0, j1, i0, i1, active, k1)
     for j in range(j0, j1):
         for i in range(i0, i1):
             out[j, i] = phi[j, i] / 3.0 + 2.0 / 3.0 * (k2[j, i] + dt * k1[j, i])
@@ -199,3 +213,15 @@ def record(phi_old, phi_new, t, dt, arrival):
                 arrival[j, i] = t + dt * a / (a - b)
                 n += 1
     return n
+
+
+@jit
+def couple(phi_a, phi_b, free):
+    """Where the current is below the sway limit the vehicle may change cone: both sets merge."""
+    ny, nx = phi_a.shape
+    for j in range(ny):
+        for i in range(nx):
+            if free[j, i] != 0:
+                m = min(phi_a[j, i], phi_b[j, i])
+                phi_a[j, i] = m
+                phi_b[j, i] = m

@@ -59,7 +59,7 @@ def features(problem: LegProblem) -> np.ndarray:
 
 
 def winding(points: np.ndarray, q: np.ndarray) -> int:
-    """Winding number of the closed polygon ``points`` (closed back to its first point) around ``q``."""
+    """Winding number about ``q`` of the polygon ``points``, closed back to its first point."""
     d = np.asarray(points, dtype=float)[:, :2] - q
     a = np.arctan2(d[:, 1], d[:, 0])
     da = np.diff(np.r_[a, a[0]])

@@ -22,14 +22,19 @@ feasible path's, up to discretisation):
 
 * honoured — the water speed ``|υ|`` (never exceeded; slower is allowed); the
   sway limit of the crab model, as the ground directions it forbids where the
-  current is stronger than ``sway_max``; land and the known obstacles grown by
-  their margins, at the time the front passes them (buoyant obstacles move and
-  every boundary grows); the leg's window;
+  current is stronger than ``sway_max``: there the allowed directions form two
+  disjoint cones (about the current and against it), and the front keeps one level
+  set per cone, merged only where the current is below the limit, so it never
+  combines the two (a zigzag through a forbidden heading); land and the known
+  obstacles grown by their margins, at the time the front passes them (buoyant
+  obstacles move and every boundary grows); the leg's window;
 * relaxed — the depth: the front moves in the horizontal plane with, at every
   point and time, the best of the currents at the depths the field distinguishes
   within the depth band (the path's own depth changes cost nothing), and an
   obstacle blocks only where it blocks at every depth of the band; the yaw-rate
-  and pitch limits; the vertical current; the crab model's ground-speed floor.
+  limit (turns are instant, and within one cone a zigzag is allowed, though never
+  faster than the straight heading it averages) and the pitch limit; the vertical
+  current; the crab model's ground-speed floor.
 
 The polished path of :class:`armpa_opt.motion.solvers.reference.Reachability`
 honours everything, like every solver's path.
@@ -50,7 +55,13 @@ from armpa_opt.motion.problem import LegProblem
 from armpa_opt.world.current import CurrentField, TimeVariation
 
 BAND_CELLS = 8
-"""Cells kept updated beyond the block the front has reached (WENO needs three)."""
+"""Half-width of the band updated about the front, in ``φ`` units of cells (``|φ| < 8h``)."""
+
+BAND_DILATE = 6
+"""Cells the band is widened by, so the nodes just outside it keep moving towards it."""
+
+BAND_EVERY = 3
+"""Steps between rebuilds of the band (the front moves at most half a cell a step)."""
 
 INIT_CELLS = 3.0
 """Radius of the start disc, in cells, set from the locally uniform current's closed form."""
@@ -60,6 +71,9 @@ CURRENT_KNOT = 30.0
 
 PROBE_DEPTHS = 11
 """Depths probed over the band to decide whether a field depends on depth."""
+
+DIST_CAP = 24
+"""Cells beyond which the distance to the blocked set is not measured (see ``_Leg.distance``)."""
 
 GOAL_PATCH = 2
 """Nodes each side of the goal that must be reached before the march stops (backtracking)."""
@@ -81,6 +95,9 @@ class Front:
         steps: Time steps marched.
         reason: Why the goal was not reached (empty when it was).
         blocked: Nodes blocked at the leg's start ``(ny, nx)`` (land, obstacles).
+        cones: The level sets marched: ``(0,)`` where the sway limit never binds,
+            else ``(1, -1)``: ground directions about ``+ĉ`` and about ``−ĉ``.
+        by_cone: The arrival times of each (``arrival`` is their minimum).
     """
 
     x: np.ndarray
@@ -93,6 +110,8 @@ class Front:
     steps: int
     reason: str = ""
     blocked: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+    cones: tuple[int, ...] = (0,)
+    by_cone: tuple[np.ndarray, ...] = field(default=(), repr=False)
 
     @property
     def reached(self) -> bool:
@@ -137,10 +156,10 @@ def candidate_depths(problem: LegProblem) -> np.ndarray:
     """The depths whose currents the front takes the best of.
 
     One depth (the leg's mean) where the field does not depend on depth over the
-    band; else the band's ends, the leg's end depths and every depth of the field's
-    own vertical grid inside the band (between them a layered field is linear in
-    depth, so the best current lies at one of them), or eleven evenly spaced depths
-    for a field that does not say.
+    band; else the band's ends and every depth of the field's own vertical grid
+    inside the band (between them a layered field is linear in depth, so the best
+    current lies at one of them), or eleven evenly spaced depths and the leg's end
+    depths for a field that does not say.
     """
     v = problem.vehicle
     z_leg = 0.5 * (problem.start[2] + problem.goal[2])
@@ -154,12 +173,11 @@ def candidate_depths(problem: LegProblem) -> np.ndarray:
     if float(np.abs(c - c[:1]).max()) <= 1e-12 * max(1.0, float(np.abs(c).max())):
         return np.array([z_leg])
     known = _known_depth_nodes(problem.current)
-    ends = [v.depth_min, v.depth_max, float(problem.start[2]), float(problem.goal[2])]
+    band = [v.depth_min, v.depth_max]
     if known is None:
-        nodes = np.r_[zs, ends]
+        nodes = np.r_[zs, band, problem.start[2], problem.goal[2]]
     else:
-        inside = known[(known > v.depth_min) & (known < v.depth_max)]
-        nodes = np.r_[inside, ends]
+        nodes = np.r_[known[(known > v.depth_min) & (known < v.depth_max)], band]
     return np.unique(np.round(nodes, 9))
 
 
@@ -193,16 +211,34 @@ class _Leg:
         return max(abs(zc - v.depth_min), abs(v.depth_max - zc))
 
     def distance(self, t: float) -> np.ndarray:
-        """Signed distance (m) to the blocked set at time ``t`` (positive where free)."""
-        d = self.coast.copy()
+        """Signed distance (m) to the blocked set at time ``t``, capped at ``DIST_CAP`` cells.
+
+        Positive where free. The cap is harmless: the constraint ``φ ≥ −d`` only acts
+        near blocked nodes or deep inside the reached set, where ``φ`` no longer
+        matters; it lets each obstacle be measured on its own box only.
+        """
         p = self.problem
+        d = self.coast.copy()
+        cap = DIST_CAP * self.h
+        np.minimum(d, cap, out=d)
+        x0, y0, h = self.x[0], self.y[0], self.h
+        ny, nx = self.shape
         for o, dz in zip(p.obstacles, self._obs_depth, strict=True):
             r = float(o.radius_at(t)) + p.obstacle_margin
             if dz >= r:  # the vehicle may pass over or under it within the depth band
                 continue
             reach = math.sqrt(r * r - dz * dz)  # its section at the band's farthest depth
             c = np.asarray(o.centre_at(t), dtype=float)
-            np.minimum(d, np.hypot(self.gx - c[0], self.gy - c[1]) - reach, out=d)
+            span = reach + cap
+            i0 = max(int(math.floor((c[0] - span - x0) / h)), 0)
+            i1 = min(int(math.ceil((c[0] + span - x0) / h)) + 1, nx)
+            j0 = max(int(math.floor((c[1] - span - y0) / h)), 0)
+            j1 = min(int(math.ceil((c[1] + span - y0) / h)) + 1, ny)
+            if i0 >= i1 or j0 >= j1:
+                continue
+            sub = d[j0:j1, i0:i1]
+            np.minimum(sub, np.hypot(self.gx[j0:j1, i0:i1] - c[0],
+                                     self.gy[j0:j1, i0:i1] - c[1]) - reach, out=sub)
         return d
 
     def _evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -236,6 +272,10 @@ class _Leg:
             got = self._knots[key] = self._evaluate(key if t is None else t)
         return got
 
+    def free(self, cx: np.ndarray, cy: np.ndarray, sway: float) -> np.ndarray:
+        """Nodes where the current at some candidate depth is below the sway limit."""
+        return np.ascontiguousarray((np.hypot(cx, cy) <= sway).any(axis=0), np.uint8)
+
     def next_change(self, t: float) -> float:
         """The next time the current in force changes after ``t`` (``inf``: never)."""
         cur = self.problem.current
@@ -252,7 +292,8 @@ START_DIRECTIONS = 720
 """Normal directions over which the start's reachable set is computed (its gauge)."""
 
 
-def _start_disc(leg: _Leg, t0: float, sway: float) -> tuple[np.ndarray, np.ndarray, float]:
+def _start_disc(leg: _Leg, t0: float, sway: float, cone: int = 0
+                ) -> tuple[np.ndarray, np.ndarray, float]:
     """``φ`` and arrival times after a short time ``τ`` (``INIT_CELLS`` cells of travel).
 
     Over so short a time the current is that at the start, and the set reachable
@@ -268,7 +309,7 @@ def _start_disc(leg: _Leg, t0: float, sway: float) -> tuple[np.ndarray, np.ndarr
     ang = np.linspace(0.0, 2.0 * np.pi, START_DIRECTIONS, endpoint=False)
     normals = np.column_stack([np.cos(ang), np.sin(ang)])
     support = np.array([max(RK.support(float(ck[0]), float(ck[1]), float(n[0]), float(n[1]),
-                                       speed, sway)[0] for ck in c) for n in normals])
+                                       speed, sway, cone)[0] for ck in c) for n in normals])
     tau = INIT_CELLS * leg.h / speed
     dx, dy = leg.gx - s[0], leg.gy - s[1]
     reach = support > 1e-12 * speed
@@ -363,15 +404,28 @@ def arrival_front(problem: LegProblem, resolution: float, *, cfl: float = 0.5,
         return done("the goal is enclosed: no water connects it to the start inside the leg "
                     "window, with land and the known obstacles grown by their margins",
                     np.full(leg.shape, np.inf), 0)
-    phi, arrival, t = _start_disc(leg, t0, sway)
-    np.maximum(phi, -dist, out=phi)
-    arrival[blocked0] = np.inf
-    k1, k2, nxt = (np.empty_like(phi) for _ in range(3))
-    ny, nx = leg.shape
+    cones = (1, -1) if _sway_binds(leg, sway) else (0,)
+    phis, arrivals = [], []
+    for cone in cones:
+        phi_c, arr_c, t = _start_disc(leg, t0, sway, cone)
+        np.maximum(phi_c, -dist, out=phi_c)
+        arr_c[blocked0] = np.inf
+        phis.append(phi_c)
+        arrivals.append(arr_c)
+    k1, k2, nxt = (np.empty_like(phis[0]) for _ in range(3))
     goal = problem.goal
     rows, cols = _goal_patch(leg, goal)
-    g_prev = _bilinear(phi, leg, goal)
+
+    def at_goal() -> float:
+        return min(_bilinear(ph, leg, goal) for ph in phis)
+
+    def first(arrs: list[np.ndarray]) -> np.ndarray:
+        return arrs[0] if len(arrs) == 1 else np.minimum(arrs[0], arrs[1])
+
+    g_prev = at_goal()
     goal_time, steps, last_new, stop_at = math.inf, 0, t, math.inf
+    active = np.ones(leg.shape, dtype=np.uint8)
+    bounds = (0, 1, 0, 1)
     while t < min(t_end, stop_at):
         if time.perf_counter() > deadline:
             raise FrontTimeout(f"{t - t0:.0f} s of leg time marched in {steps} steps")
@@ -385,31 +439,58 @@ def arrival_front(problem: LegProblem, resolution: float, *, cfl: float = 0.5,
             cx, cy = leg.current(t + 0.5 * dt)
         if leg.moving:
             dist = np.ascontiguousarray(leg.distance(t + dt))
-        near = phi <= BAND_CELLS * h
-        rr, cc = np.nonzero(near.any(axis=1))[0], np.nonzero(near.any(axis=0))[0]
-        j0, j1 = max(rr[0] - BAND_CELLS, 0), min(rr[-1] + BAND_CELLS + 1, ny)
-        i0, i1 = max(cc[0] - BAND_CELLS, 0), min(cc[-1] + BAND_CELLS + 1, nx)
-        RK.rk3_step(phi, cx, cy, dist, speed, sway, h, dt, j0, j1, i0, i1, k1, k2, nxt)
-        new = RK.record(phi, nxt, t, dt, arrival)
-        phi, nxt = nxt, phi
+        if steps % BAND_EVERY == 0:
+            # the narrow band: nodes within 8h of a zero level (in φ), widened; deep
+            # inside nothing moves the front any more, far outside is downstream of it
+            band = np.zeros(leg.shape, dtype=bool)
+            for ph in phis:
+                band |= np.abs(ph) < BAND_CELLS * h
+            active = ndimage.maximum_filter(band.view(np.uint8), size=2 * BAND_DILATE + 1)
+            rr = np.nonzero(active.any(axis=1))[0]
+            cc = np.nonzero(active.any(axis=0))[0]
+            if len(rr) == 0:
+                return done("the front vanished (the reachable set left the leg window)",
+                            first(arrivals), steps)
+            bounds = (rr[0], rr[-1] + 1, cc[0], cc[-1] + 1)
+        new = 0
+        for k, cone in enumerate(cones):
+            RK.rk3_step(phis[k], cx, cy, dist, speed, sway, cone, h, dt, *bounds, active,
+                        k1, k2, nxt)
+            new += RK.record(phis[k], nxt, t, dt, arrivals[k])
+            phis[k], nxt = nxt, phis[k]
+        if len(cones) == 2:
+            # where the current is below the sway limit the vehicle may change cone
+            RK.couple(phis[0], phis[1], leg.free(cx, cy, sway))
         steps += 1
         if new:
             last_new = t
-        g = _bilinear(phi, leg, goal)
+        g = at_goal()
         if goal_time == math.inf and g <= 0.0 < g_prev:
             goal_time = t + dt * g_prev / (g_prev - g)
             stop_at = goal_time + 4.0 * h / speed
         g_prev = g
         t += dt
-        if goal_time < math.inf and np.isfinite(arrival[rows, cols]).all():
+        if goal_time < math.inf and np.isfinite(first(arrivals)[rows, cols]).all():
             break
         if not leg.moving and t - last_new > 20.0 * h / speed and goal_time == math.inf:
             return done("the front stopped before the goal: the current is stronger than "
-                        "the vehicle across every way there", arrival, steps)
+                        "the vehicle across every way there", first(arrivals), steps)
     if goal_time == math.inf:
         return done(f"the goal was not reached within {t_end - t0:.0f} s of the leg's start "
-                    "(the current or moving obstacles bar every way there)", arrival, steps)
-    return Front(leg.x, leg.y, arrival, goal_time, t0, h, leg.depths, steps, "", blocked0)
+                    "(the current or moving obstacles bar every way there)", first(arrivals),
+                    steps)
+    return Front(leg.x, leg.y, first(arrivals), goal_time, t0, h, leg.depths, steps, "",
+                 blocked0, cones, tuple(arrivals))
+
+
+def _sway_binds(leg: _Leg, sway: float) -> bool:
+    """Whether the sway limit may forbid headings anywhere on the leg (then two cones)."""
+    if sway >= 1e299:
+        return False
+    cx, cy = leg.current(leg.problem.t0)
+    if leg.problem.current.time_variation is not TimeVariation.STEADY:
+        return True
+    return bool(np.max(np.hypot(cx, cy)) > sway)
 
 
 # ---------------------------------------------------------------- the optimal path
@@ -449,8 +530,9 @@ def backtrack(problem: LegProblem, front: Front, *, sway_slack: float = SWAY_SLA
     good the ground velocity that maximises ``v·∇T`` there (the maximiser of the
     front's Hamiltonian). The path is integrated backwards in time from the goal by
     Heun's method until it is within half a cell of the start. Where the sway limit
-    binds, the traced directions keep to ``sway_slack`` of it, so that a spline
-    following the path stays inside the limit.
+    binds, the path keeps to one cone of directions (that of the earlier arrival,
+    changed only where the current is below the limit), and to ``sway_slack`` of the
+    limit, so that a spline following it stays inside the limit.
 
     Returns:
         ``(points, times)``: the path from start to goal ``(k, 3)`` (depth linear in
@@ -462,9 +544,11 @@ def backtrack(problem: LegProblem, front: Front, *, sway_slack: float = SWAY_SLA
     if not front.reached:
         raise ConfigError("front", f"the goal was not reached: {front.reason}")
     leg_h = front.resolution
-    gx, gy = _gradient(front.arrival, leg_h)
+    fields = front.by_cone or (front.arrival,)
+    grads = [_gradient(a, leg_h) for a in fields]
     speed = problem.speed
-    sway = float(problem.vehicle.sway_max) * sway_slack
+    limit_sway = float(problem.vehicle.sway_max)
+    sway = limit_sway * sway_slack
     sway = sway if math.isfinite(sway) else 1e300
     depths = front.depths
     x0, y0 = front.x[0], front.y[0]
@@ -479,29 +563,45 @@ def backtrack(problem: LegProblem, front: Front, *, sway_slack: float = SWAY_SLA
         return float(f[j, i] * (1 - tx) * (1 - ty) + f[j, i + 1] * tx * (1 - ty)
                      + f[j + 1, i] * (1 - tx) * ty + f[j + 1, i + 1] * tx * ty)
 
-    def velocity(p: np.ndarray, t: float) -> np.ndarray:
-        px, py = interp(gx, p), interp(gy, p)
+    def currents(p: np.ndarray, t: float) -> np.ndarray:
         pts = np.column_stack([np.full(len(depths), p[0]), np.full(len(depths), p[1]),
                                depths])
-        c = problem.current.sample(pts, t)
+        return problem.current.sample(pts, t)
+
+    def velocity(p: np.ndarray, t: float, k: int) -> np.ndarray:
+        c = currents(p, t)
+        gx, gy = grads[k]
+        px, py = interp(gx, p), interp(gy, p)
         best, v = -math.inf, np.zeros(2)
-        for k in range(len(depths)):
-            hk, vx, vy = RK.support(float(c[k, 0]), float(c[k, 1]), px, py, speed, sway)
+        for d in range(len(depths)):
+            hk, vx, vy = RK.support(float(c[d, 0]), float(c[d, 1]), px, py, speed, sway,
+                                    front.cones[k])
             if hk > best:
                 best, v = hk, np.array([vx, vy])
         return v
 
+    def cone_at(p: np.ndarray, t: float, k: int) -> int:
+        """The cone to trace back in: the earlier arrival, changing only where one may."""
+        if len(fields) == 1:
+            return 0
+        c = currents(p, t)
+        if k >= 0 and not bool((np.hypot(c[:, 0], c[:, 1]) <= limit_sway).any()):
+            return k
+        return int(np.argmin([interp(np.where(np.isfinite(a), a, 1e30), p) for a in fields]))
+
     start, goal = problem.start[:2], problem.goal[:2]
     p, t = goal.astype(float).copy(), front.goal_time
+    k = cone_at(p, t, -1)
     pts, times = [p.copy()], [t]
     dt = 0.5 * leg_h / speed
     limit = int(8 * front.duration / dt) + 100
     for _ in range(limit):
         if np.hypot(*(p - start)) <= 0.5 * leg_h or t - dt <= problem.t0:
             break
-        v1 = velocity(p, t)
+        k = cone_at(p, t, k)
+        v1 = velocity(p, t, k)
         q = p - dt * v1
-        v2 = velocity(q, t - dt)
+        v2 = velocity(q, t - dt, k)
         p = p - 0.5 * dt * (v1 + v2)
         t = t - dt
         pts.append(p.copy())

@@ -34,8 +34,9 @@ from armpa_opt.motion.solvers.base import REGISTRY, MotionSolver, MotionSolverCo
 from armpa_opt.optim.base import check_int, check_range
 
 RELAXED = ("depth (best current of the band's depths; obstacles block only where they "
-           "block at every depth)", "yaw rate", "pitch", "vertical current",
-           "ground-speed floor")
+           "block at every depth)", "yaw rate (turns are instant; a cone of headings may "
+           "only be left where the current is below the sway limit)", "pitch",
+           "vertical current", "ground-speed floor")
 """What the front relaxes (its time is a lower bound); the polished path honours all."""
 
 
@@ -113,11 +114,13 @@ class Reachability(MotionSolver):
     def _polish(self, problem: LegProblem, front, rng, time_limit) -> RunOutcome:
         """Fit the front's route and polish it; the best feasible path of every attempt.
 
-        Attempts, in order: the spline with the fewest control points that follows the
-        route within the margins (the leg's own if it can), then the leg's own spline
-        from the same route; and only if neither gives a feasible path, the leg's spline
-        from the straight leg (``reference_source = "straight"``: the route could not
-        be flown, the reference is then no better than a local solver's).
+        Attempts: the spline with the fewest control points that follows the route
+        within the margins (the leg's own if it can), the leg's own spline from the
+        same route (if that one differs and the first gave no feasible path), and the
+        multistart of ``nlp-ipopt`` (straight leg and perturbations of it) on the leg's
+        own spline. ``reference_source`` says which gave the path: ``route`` or
+        ``straight`` (the front's route could not be flown better than a local search
+        from the straight leg).
         """
         from armpa_opt.motion.reachability import backtrack
 
@@ -146,11 +149,15 @@ class Reachability(MotionSolver):
                     best = (key, q, x, polished, out)
             if best[0][0] is False or time.perf_counter() >= deadline:
                 break
-        if best[0][0]:  # the route could not be flown: the straight leg as a last start
-            out, met = self._ipopt(problem, problem.straight(), rng, deadline)
+        # the local multistart of nlp-ipopt on the leg's own spline as well: the front
+        # relaxes the depth, the heading's continuity and the yaw rate, so the route it
+        # traces is not always the best one a spline can fly
+        if time.perf_counter() < deadline:
+            out, met = self._multistart(problem, rng, deadline)
             evals, iters = evals + out.evaluations, iters + out.iterations
-            if met["feasible"]:
-                best = ((False, met["cost"]), problem, out.x, True, out)
+            key = (not met["feasible"], met["cost"] / problem.reference)
+            if key < best[0]:
+                best = (key, problem, out.x, True, out)
                 facts["reference_source"] = "straight"
         _, q, x, polished, out = best
         facts["polished"] = bool(polished)
@@ -161,6 +168,17 @@ class Reachability(MotionSolver):
             message=out.message if polished else "IPOPT did not improve the fitted front path",
             extra={**(out.extra or {}), "facts": facts, "problem": q},
         )
+
+    def _multistart(self, problem: LegProblem, rng, deadline: float):
+        from armpa_opt.motion.solvers.nlp import NLPConfig, multistart, perturbed_starts
+
+        cfg = self.config
+        left = None if deadline == math.inf else max(deadline - time.perf_counter(), 1e-3)
+        nlp = NLPConfig(max_iter=cfg.max_iter, refine_iterations=cfg.refine_iterations)
+        starts = [problem.straight(), *perturbed_starts(problem, rng, problem.straight(),
+                                                        nlp.n_starts - 1, nlp.start_spread)]
+        out = multistart(problem, nlp, starts, left, rng)
+        return out, path_metrics(problem, out.x)
 
     def _ipopt(self, q: LegProblem, x0: np.ndarray, rng, deadline: float):
         from armpa_opt.motion.solvers.nlp import NLPConfig, multistart
