@@ -87,3 +87,14 @@ def test_gridded_current_plans_in_netcdf_files(tmp_path):
     for name in ("field.png", "leg.png", "forecast_vs_truth.png"):
         assert is_png(folder / name)
     assert (folder / "truth.nc").read_bytes()[:4] in (b"\x89HDF", b"CDF\x01", b"CDF\x02")
+
+
+def test_reference_convergence_table_meets_the_closed_forms(tmp_path):
+    out = run_example("reference_convergence.py", tmp_path)
+    rows = {r.split("|")[1].strip(): [c.strip() for c in r.split("|")[2:-1]]
+            for r in out.splitlines() if r.startswith("| ") and "---" not in r}
+    times = [float(t) for t in rows["Zermelo shear"][1].split(" / ")]
+    limit, exact = float(rows["Zermelo shear"][3]), float(rows["Zermelo shear"][4])
+    assert times[0] > times[1] > times[2] > exact * (1 - 1e-4)
+    assert abs(limit - exact) < abs(times[2] - exact)
+    assert abs(float(rows["uniform current"][3]) / float(rows["uniform current"][4]) - 1) < 1e-3

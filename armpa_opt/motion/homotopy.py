@@ -2,10 +2,11 @@
 
 Two paths between the same ends are in the same homotopy class relative to a set of
 features (points they cannot cross: an obstacle's centre, a vortex core, an island)
-when the closed loop of one path and the other reversed winds around none of them.
-The signature of a path is, per feature, the winding number of the loop formed by the
-path and the straight chord back from the goal to the start; two paths are in one
-class exactly when their signatures agree (the chord cancels).
+when the closed loop of one path and the other reversed winds around none of them
+(:func:`sides_differ`). The signature of a single path (:func:`signature`) is, per
+feature, the winding number of the loop the path makes with the straight chord back
+from the goal; it names a class only while no feature lies on that chord (obstacles
+are often drawn on it), so comparisons use the loop of the two paths.
 
 Features of a leg (:func:`features`): the known obstacles' centres at the leg's start,
 the vortex centres of the current in force at the start (the layer nearest the leg's
@@ -74,3 +75,13 @@ def signature(problem: LegProblem, points: np.ndarray, feats: np.ndarray | None 
     chord = np.linspace(problem.goal[:2], problem.start[:2], 50)[1:-1]
     loop = np.concatenate([pts, chord])
     return "".join(SIGNS[int(np.clip(winding(loop, q), -1, 1))] for q in feats)
+
+
+def sides_differ(a: np.ndarray, b: np.ndarray, feats: np.ndarray) -> list[int]:
+    """Features that paths ``a`` and ``b`` (same ends, ``(k, 2+)``) pass on different sides.
+
+    The loop ``a`` then ``b`` reversed winds around exactly those features.
+    """
+    loop = np.concatenate([np.asarray(a, dtype=float)[:, :2],
+                           np.asarray(b, dtype=float)[::-1, :2]])
+    return [i for i, q in enumerate(feats) if winding(loop, q) != 0]

@@ -31,11 +31,51 @@ def _blocks(df: Any, spec: Any) -> list[str]:
 def _gap_rows(df: Any, spec: Any) -> tuple[Any, list[str]]:
     block = _blocks(df, spec)
     ok = df[df["status"] == "ok"]
-    ref = ok[ok["solver"] == REFERENCE][[*block, "path_time", "feasible", "homotopy"]]
+    cols = [*block, "seed", "path_time", "feasible"] + (["path"] if "path" in ok else [])
+    ref = ok[ok["solver"] == REFERENCE][cols]
     ref = ref.rename(columns={"path_time": "ref_time", "feasible": "ref_feasible",
-                              "homotopy": "ref_homotopy"})
+                              "path": "ref_path", "seed": "ref_seed"})
     other = ok[ok["solver"] != REFERENCE]
-    return other.merge(ref, on=block, how="inner"), block
+    pairs = other.merge(ref, on=block, how="inner")
+    pairs["other_side"] = _other_side(pairs, spec)
+    return pairs, block
+
+
+def _leg_problem(spec: Any, row: Any):
+    """The leg of a cell, rebuilt from its seed and factors (what the cell planned)."""
+    from armpa_opt.core.rng import spawn_seeds
+    from armpa_opt.studies.tasks.base import CellInput
+    from armpa_opt.studies.tasks.motion import _scenario_problem, _zermelo_problem
+
+    factors = {f: row[f] for f in spec.factor_names if f in row.index}
+    cell = CellInput(task=spec.task, key="", seed=int(row["ref_seed"]), factors=factors,
+                     formulation=spec.formulation, options=dict(spec.options))
+    name = cell.param("scenario")
+    if name == "zermelo":
+        return _zermelo_problem(cell)[0]
+    return _scenario_problem(cell, name, spawn_seeds(cell.seed, 2)[0])[0]
+
+
+def _other_side(pairs: Any, spec: Any) -> list[bool | None]:
+    """Per pair: does the solver pass a feature of the leg on the other side than the reference?"""
+    from armpa_opt.motion.homotopy import features, sides_differ
+
+    if "path" not in pairs or "ref_path" not in pairs:
+        return [None] * len(pairs)
+    feats: dict[int, np.ndarray] = {}
+    out: list[bool | None] = []
+    for _, r in pairs.iterrows():
+        a, b = r["path"], r["ref_path"]
+        if not isinstance(a, dict) or not isinstance(b, dict):
+            out.append(None)
+            continue
+        key = int(r["ref_seed"])
+        if key not in feats:
+            feats[key] = features(_leg_problem(spec, r))
+        pa = np.column_stack([a["x"], a["y"]])
+        pb = np.column_stack([b["x"], b["y"]])
+        out.append(bool(sides_differ(pa, pb, feats[key])))
+    return out
 
 
 def _wilcoxon(d: np.ndarray) -> float:
@@ -64,8 +104,10 @@ def sections(df: Any, spec: Any, fig_dir: Any) -> list[str]:
              "paths are feasible. *faster* counts legs where the solver beat the reference "
              f"by more than {BEATS} % (the reference failed there); *other side* counts legs "
              "where the solver passes an obstacle, a vortex core or an island on the other "
-             "side than the reference and is slower. *p* is the Wilcoxon signed-rank test "
-             "of the paired times, Holm-adjusted over the solvers.", ""]
+             "side than the reference and is slower (the loop of the two paths winds round "
+             "it: `armpa_opt.motion.homotopy.sides_differ`, on the stored 60-point "
+             "outlines). *p* is the Wilcoxon signed-rank test of the paired times, "
+             "Holm-adjusted over the solvers.", ""]
     lines += _reference_table(df, spec)
     scen = [c for c in block if c != "replicate"]
     rows, pvals = [], []
@@ -73,7 +115,7 @@ def sections(df: Any, spec: Any, fig_dir: Any) -> list[str]:
         key = key if isinstance(key, tuple) else (key,)
         both = g[(g["feasible"] == True) & (g["ref_feasible"] == True)]  # noqa: E712
         gap = 100.0 * (both["path_time"].to_numpy(float) / both["ref_time"].to_numpy(float) - 1)
-        other = (both["homotopy"] != both["ref_homotopy"]) & (gap > 0)
+        other = (both["other_side"] == True).to_numpy() & (gap > 0)  # noqa: E712
         n = len(gap)
         rows.append([*key, f"{n}/{len(g)}",
                      _pct(float(np.median(gap))) if n else "–",
