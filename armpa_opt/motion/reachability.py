@@ -1,4 +1,4 @@
-"""Time-optimal arrival over a fine grid: the global reference of a leg (SPEC 6.2).
+"""Time-optimal arrival over a fine grid: the global reference of a leg (SPEC 6.3).
 
 The set of points the vehicle can reach from the leg's start by time ``t`` is the
 zero sub-level set of a function ``φ(x, t)`` that obeys the Hamilton–Jacobi

@@ -59,3 +59,21 @@ def test_list_solvers():
     assert code == 0, err
     rows = json.loads(out)
     assert rows["nlp-ipopt"]["stochastic"] is True and rows["de"]["exact"] is False
+
+
+def test_reachability_reference_as_a_user_runs_it():
+    code, out, err = run(["motion", "solve", "--solver", "reachability", "--scenario", "ch6-s2",
+                          "--seed", "2", "--json"])
+    assert code == 0, err
+    row = json.loads(out)
+    assert row["status"] == "feasible" and row["feasible"]
+    assert row["grid_resolution"] == 20.0 and row["unpolished_time"] == row["grid_time"]
+    # the front (a relaxation) is within its discretisation error of the polished path
+    assert abs(row["grid_time"] / row["path_time"] - 1) < 0.02
+    assert row["reference_source"] in ("route", "straight") and row["n_ctrl"] >= 5
+
+
+def test_reachability_refuses_the_book_kinematics_in_one_line():
+    code, out, err = run(["motion", "solve", "--solver", "reachability", "--start", "0,0,30",
+                          "--goal", "1500,0,30", "--map", "none", "--kinematics", "book"])
+    assert code == 2 and "kinematics" in err and "Traceback" not in err

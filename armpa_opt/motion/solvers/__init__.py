@@ -1,8 +1,9 @@
 """Motion-layer solvers, registered by name in :data:`REGISTRY`.
 
 ``de``, ``pso``, ``bbo`` (the book's planners), ``nlp-ipopt`` (CasADi/IPOPT
-multistart) and ``hybrid`` (DE result polished by IPOPT), and the peers
-``scipy-de``, ``pymoo-de``, ``pymoo-pso``.
+multistart) and ``hybrid`` (DE result polished by IPOPT), the peers
+``scipy-de``, ``pymoo-de``, ``pymoo-pso``, and ``reachability`` (the global
+reference: the time-optimal front on a grid, its route polished by IPOPT).
 """
 
 # importing the solver modules registers their classes

@@ -37,7 +37,7 @@ def _gap_rows(df: Any, spec: Any) -> tuple[Any, list[str]]:
                               "path": "ref_path", "seed": "ref_seed"})
     other = ok[ok["solver"] != REFERENCE]
     pairs = other.merge(ref, on=block, how="inner")
-    pairs["other_side"] = _other_side(pairs, spec)
+    pairs["other_side"] = _other_side(pairs, spec, block)
     return pairs, block
 
 
@@ -56,20 +56,20 @@ def _leg_problem(spec: Any, row: Any):
     return _scenario_problem(cell, name, spawn_seeds(cell.seed, 2)[0])[0]
 
 
-def _other_side(pairs: Any, spec: Any) -> list[bool | None]:
+def _other_side(pairs: Any, spec: Any, block: list[str]) -> list[bool | None]:
     """Per pair: does the solver pass a feature of the leg on the other side than the reference?"""
     from armpa_opt.motion.homotopy import features, sides_differ
 
     if "path" not in pairs or "ref_path" not in pairs:
         return [None] * len(pairs)
-    feats: dict[int, np.ndarray] = {}
+    feats: dict[tuple, np.ndarray] = {}
     out: list[bool | None] = []
     for _, r in pairs.iterrows():
         a, b = r["path"], r["ref_path"]
         if not isinstance(a, dict) or not isinstance(b, dict):
             out.append(None)
             continue
-        key = int(r["ref_seed"])
+        key = tuple(r[c] for c in block)  # one leg (a seed serves every scenario)
         if key not in feats:
             feats[key] = features(_leg_problem(spec, r))
         pa = np.column_stack([a["x"], a["y"]])
@@ -134,8 +134,9 @@ def sections(df: Any, spec: Any, fig_dir: Any) -> list[str]:
     fig = _front_figure(df, spec, fig_dir)
     if fig is not None:
         lines += ["### Arrival-time front of one leg", "",
-                  "Contours: the reference's arrival time (s from the leg's start) on its grid; "
-                  "lines: every solver's path on the same leg.", "",
+                  "The leg where the solvers' feasible paths differ most. Contours: the "
+                  "reference's arrival time (s from the leg's start) on its grid, drawn up to "
+                  "its arrival at the goal; lines: every solver's path on the same leg.", "",
                   f"![front]({fig_dir.name}/{fig.name})", ""]
     return lines
 
@@ -169,6 +170,20 @@ def _reference_table(df: Any, spec: Any) -> list[str]:
             markdown_table(header, rows, ["l"] * len(scen) + ["r"] * 8), ""]
 
 
+def _match(frame: Any, values: dict[str, Any]) -> np.ndarray:
+    """Rows of ``frame`` whose columns equal ``values``."""
+    mask = np.ones(len(frame), dtype=bool)
+    for c, v in values.items():
+        mask &= (frame[c] == v).to_numpy()
+    return mask
+
+
+def pd_row(block: list[str], key: Any) -> dict[str, Any]:
+    """A groupby key as ``{column: value}``."""
+    key = key if isinstance(key, tuple) else (key,)
+    return dict(zip(block, key, strict=True))
+
+
 def _front_figure(df: Any, spec: Any, fig_dir: Any):
     import matplotlib
 
@@ -181,7 +196,18 @@ def _front_figure(df: Any, spec: Any, fig_dir: Any):
     ref = df[(df["solver"] == REFERENCE) & df["front"].notna()]
     if ref.empty:
         return None
-    first = ref.sort_values(block).iloc[0]
+    # the leg where the solvers' feasible paths differ most (the first such, in order)
+    best_key, best_spread = None, -1.0
+    for key, g in df[df["path"].notna()].groupby(block, sort=True):
+        t = g.loc[g["feasible"] == True, "path_time"].astype(float)  # noqa: E712
+        spread = float(t.max() / t.min() - 1) if len(t) > 1 else 0.0
+        has_ref = bool(_match(ref, pd_row(block, key)).any())
+        if has_ref and spread > best_spread:
+            best_key, best_spread = key, spread
+    if best_key is None:
+        return None
+    want = pd_row(block, best_key)
+    first = ref[_match(ref, want)].iloc[0]
     same = np.ones(len(df), dtype=bool)
     for c in block:
         same &= (df[c] == first[c]).to_numpy()
