@@ -325,13 +325,17 @@ def _start_disc(leg: _Leg, t0: float, sway: float, cone: int = 0
     return np.ascontiguousarray(phi), arrival, t0 + tau
 
 
-def _bilinear(field: np.ndarray, leg: _Leg, xy: np.ndarray) -> float:
-    fx = (xy[0] - leg.x[0]) / leg.h
-    fy = (xy[1] - leg.y[0]) / leg.h
+def _bilinear(field: np.ndarray, x0: float, y0: float, h: float, xy: np.ndarray) -> float:
+    """Bilinear value at ``xy`` of a node field (first node ``(x0, y0)``, spacing ``h``).
+
+    Beyond the outermost nodes the edge values are held.
+    """
+    fx = (xy[0] - x0) / h
+    fy = (xy[1] - y0) / h
     ny, nx = field.shape
     i = min(max(int(math.floor(fx)), 0), nx - 2)
     j = min(max(int(math.floor(fy)), 0), ny - 2)
-    tx, ty = fx - i, fy - j
+    tx, ty = min(max(fx - i, 0.0), 1.0), min(max(fy - j, 0.0), 1.0)
     return float(field[j, i] * (1 - tx) * (1 - ty) + field[j, i + 1] * tx * (1 - ty)
                  + field[j + 1, i] * (1 - tx) * ty + field[j + 1, i + 1] * tx * ty)
 
@@ -417,7 +421,7 @@ def arrival_front(problem: LegProblem, resolution: float, *, cfl: float = 0.5,
     rows, cols = _goal_patch(leg, goal)
 
     def at_goal() -> float:
-        return min(_bilinear(ph, leg, goal) for ph in phis)
+        return min(_bilinear(ph, leg.x[0], leg.y[0], h, goal) for ph in phis)
 
     def first(arrs: list[np.ndarray]) -> np.ndarray:
         return arrs[0] if len(arrs) == 1 else np.minimum(arrs[0], arrs[1])
@@ -552,16 +556,10 @@ def backtrack(problem: LegProblem, front: Front, *, sway_slack: float = SWAY_SLA
     sway = sway if math.isfinite(sway) else 1e300
     depths = front.depths
     x0, y0 = front.x[0], front.y[0]
-    ny, nx = front.shape
+    finite = [np.where(np.isfinite(a), a, 1e30) for a in fields]  # unreached: last
 
     def interp(f: np.ndarray, p: np.ndarray) -> float:
-        fx = (p[0] - x0) / leg_h
-        fy = (p[1] - y0) / leg_h
-        i = min(max(int(math.floor(fx)), 0), nx - 2)
-        j = min(max(int(math.floor(fy)), 0), ny - 2)
-        tx, ty = min(max(fx - i, 0.0), 1.0), min(max(fy - j, 0.0), 1.0)
-        return float(f[j, i] * (1 - tx) * (1 - ty) + f[j, i + 1] * tx * (1 - ty)
-                     + f[j + 1, i] * (1 - tx) * ty + f[j + 1, i + 1] * tx * ty)
+        return _bilinear(f, x0, y0, leg_h, p)
 
     def currents(p: np.ndarray, t: float) -> np.ndarray:
         pts = np.column_stack([np.full(len(depths), p[0]), np.full(len(depths), p[1]),
@@ -587,7 +585,7 @@ def backtrack(problem: LegProblem, front: Front, *, sway_slack: float = SWAY_SLA
         c = currents(p, t)
         if k >= 0 and not bool((np.hypot(c[:, 0], c[:, 1]) <= limit_sway).any()):
             return k
-        return int(np.argmin([interp(np.where(np.isfinite(a), a, 1e30), p) for a in fields]))
+        return int(np.argmin([interp(a, p) for a in finite]))
 
     start, goal = problem.start[:2], problem.goal[:2]
     p, t = goal.astype(float).copy(), front.goal_time
