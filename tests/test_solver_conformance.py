@@ -35,7 +35,7 @@ LONG = {"iterations": 10**6, "de_iterations": 10**6, "max_iter": 10**6, "n_start
         "heuristic_iterations": 10**6}
 BAD = {"pop_size": 0, "iterations": 0, "max_iter": 0, "n_starts": 0, "num_workers": 0,
        "threads": 0, "samples": -1, "max_nodes": 0, "de_pop_size": 0, "backend": "nope",
-       "time_resolution": 0}
+       "time_resolution": 0, "max_cuts": 0, "heuristic_freq": 0}
 TIME_LIMIT, MARGIN = 0.5, 2.0  # seconds: a solver stops within MARGIN of its limit
 
 

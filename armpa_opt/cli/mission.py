@@ -48,14 +48,20 @@ def _orienteering_file(spec: str) -> Path:
         return p
     if p.is_dir():
         raise InputError(f"--orienteering {spec}: is a folder; give an instance file")
-    if "/" in spec or "\\" in spec or p.suffix not in ("", ".txt"):
+    if "/" in spec or "\\" in spec or p.suffix not in ("", ".txt", ".oplib"):
         raise InputError(f"--orienteering {spec}: file does not exist")
     from armpa_opt.mission.io import builtin_orienteering
+    from armpa_opt.mission.tsplib import oplib_path
 
     try:
         return builtin_orienteering(p.stem)
     except InputError as exc:
-        raise InputError(f"--orienteering {spec}: file does not exist and {exc}") from None
+        try:
+            return oplib_path(p.stem)
+        except InputError as exc2:
+            raise InputError(
+                f"--orienteering {spec}: file does not exist; {exc}; {exc2}"
+            ) from None
 
 
 def _network(
@@ -76,9 +82,15 @@ def _network(
     if budget is not None and not (math.isfinite(budget) and budget > 0):
         raise ConfigError("--budget", f"must be a finite number of seconds > 0, got {budget}")
     if network is not None:
+        from armpa_opt.mission.tsplib import SUFFIXES
+
+        if network.suffix.lower() in SUFFIXES:  # TSPLIB coordinates are not on a map
+            return load_network(network, budget=budget), None
         return load_network(network, budget=budget), default_mission_map()
     if orienteering is not None:
         path = _orienteering_file(orienteering)
+        if path.suffix.lower() in (".oplib", ".tsp"):
+            return load_network(path, budget=budget), None
         return load_orienteering(path, budget=budget, endpoints=endpoints), None
     _check_seed(network_seed, "--network-seed")
     map_ = default_mission_map()
@@ -102,13 +114,16 @@ def solve(
         MissionSolverName, typer.Option("--solver", "-s", help="Mission solver.")
     ] = "de",  # type: ignore[assignment]
     network: Annotated[
-        Path | None, typer.Option("--network", help="Network JSON (from 'mission generate').")
+        Path | None,
+        typer.Option("--network", help="Network JSON (from 'mission generate'), or an "
+                     "OPLib/TSPLIB orienteering file (.oplib, .tsp: a depot tour)."),
     ] = None,
     orienteering: Annotated[
         str | None,
         typer.Option("--orienteering",
                      help="Orienteering instance: a built-in name (tsiligirides_1, "
-                          "chao_diamond_64, ...) or a file (Tmax P / x y score)."),
+                          "chao_diamond_64, ..., or a bundled OPLib instance such as "
+                          "kroA150-gen3) or a file (Tmax P / x y score)."),
     ] = None,
     budget: BudgetOpt = None,
     nodes: NodesOpt = None,

@@ -50,3 +50,41 @@ def decode_walks(adj, keys, s, d):
                 cur = stack[i, dep - 1]
         depth[i] = dep
     return stack, depth, True
+
+
+@jit
+def decode_tours(adj, keys, s, d):
+    """Depot tours (``s == d``): the depot competes with its key (see ``decode``)."""
+    n, k = keys.shape
+    stack = np.zeros((n, k + 1), dtype=np.int64)
+    depth = np.ones(n, dtype=np.int64)
+    visited = np.zeros(k, dtype=np.bool_)
+    for i in range(n):
+        visited[:] = False
+        visited[d] = True
+        stack[i, 0] = d
+        cur = d
+        dep = 1
+        for _ in range(2 * k + 2):
+            best = -1
+            best_score = -np.inf
+            for j in range(k):
+                if adj[cur, j] and not visited[j] and (best < 0 or keys[i, j] > best_score):
+                    best = j
+                    best_score = keys[i, j]
+            if dep == 1 or (dep >= 3 and adj[cur, d]):
+                if best < 0 or keys[i, d] > best_score:
+                    if dep > 1:
+                        stack[i, dep] = d
+                        dep += 1
+                    break
+            if best >= 0:
+                stack[i, dep] = best
+                dep += 1
+                visited[best] = True
+                cur = best
+            else:  # dead end: backtrack one node (the depot itself never dead-ends)
+                dep -= 1
+                cur = stack[i, dep - 1]
+        depth[i] = dep
+    return stack, depth, True

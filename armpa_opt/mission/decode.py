@@ -8,6 +8,13 @@ backtracks depth-first (in key order), so the decoded route is always a
 structurally valid S-D route whenever D is reachable. Every simple S-D path is
 the decoding of some key vector (see :func:`encode`).
 
+A depot tour (S = D) decodes the same way, with the depot as a candidate of
+its own key: at the start it means the empty tour ``(S,)``; after one node it
+is not a candidate (the tour would use the same edge twice); from the second
+node on, an adjacent depot closes the tour when its key is the highest. Since
+the empty tour is always available, a tour decodes for every key vector, and
+every valid tour is the decoding of some key vector.
+
 :func:`decode_batch` runs the depth-first walk for a whole population at once:
 compiled with numba where available, otherwise with numpy (one step of every
 walk per iteration, at most 2k iterations); both give the same routes.
@@ -41,12 +48,16 @@ def decode(network: OperationNetwork, keys: Sequence[float] | np.ndarray) -> lis
     visited = np.zeros(network.n_nodes, dtype=bool)
     visited[network.start] = True
     stack = [network.start]
-    while stack[-1] != network.end:
+    tour, depot = network.is_tour, network.start
+    while len(stack) == 1 or stack[-1] != network.end:
         cur = stack[-1]
         best, best_key = -1, -np.inf
         for j in nbrs[cur]:
             if not visited[j] and (best < 0 or keys[j] > best_key):
                 best, best_key = int(j), keys[j]
+        if tour and (len(stack) == 1 or (len(stack) >= 3 and network.adjacency[cur, depot])):
+            if best < 0 or keys[depot] > best_key:  # close the tour (or stay: empty tour)
+                return stack if len(stack) == 1 else [*stack, depot]
         if best < 0:  # dead end: backtrack (depth-first)
             stack.pop()
             if not stack:
@@ -72,11 +83,12 @@ def decode_batch(network: OperationNetwork, keys: np.ndarray) -> tuple[np.ndarra
     from armpa_opt.world import _kernels
 
     if _kernels.enabled():
-        from armpa_opt.mission._decode_kernel import decode_walks
+        from armpa_opt.mission._decode_kernel import decode_tours, decode_walks
 
         adj = _kernels.frozen(network.adjacency, np.bool_)
-        routes, lengths, ok = decode_walks(adj, _kernels.frozen(keys), int(network.start),
-                                           int(network.end))
+        walk = decode_tours if network.is_tour else decode_walks
+        routes, lengths, ok = walk(adj, _kernels.frozen(keys), int(network.start),
+                                   int(network.end))
         if not ok:
             raise InputError("end is not reachable from start")
         return routes, lengths
@@ -86,6 +98,8 @@ def decode_batch(network: OperationNetwork, keys: np.ndarray) -> tuple[np.ndarra
 def _decode_batch_numpy(network: OperationNetwork, keys: np.ndarray
                         ) -> tuple[np.ndarray, np.ndarray]:
     """The numpy walk of :func:`decode_batch` (reference for the compiled one)."""
+    if network.is_tour:
+        return _decode_tours_numpy(network, keys)
     n, k = keys.shape
     adj = network.adjacency
     s, d = network.start, network.end
@@ -121,6 +135,49 @@ def _decode_batch_numpy(network: OperationNetwork, keys: np.ndarray
     return stack, depth
 
 
+def _decode_tours_numpy(network: OperationNetwork, keys: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """The numpy walk of :func:`decode_batch` for depot tours (see the module docstring)."""
+    n, k = keys.shape
+    adj = network.adjacency
+    d = network.start
+    visited = np.zeros((n, k), dtype=bool)
+    visited[:, d] = True
+    stack = np.zeros((n, k + 1), dtype=np.int64)
+    stack[:, 0] = d
+    depth = np.ones(n, dtype=np.int64)
+    cur = np.full(n, d, dtype=np.int64)
+    done = np.zeros(n, dtype=bool)
+    active = np.arange(n)
+    for _ in range(2 * k + 2):
+        if active.size == 0:
+            break
+        c = cur[active]
+        cand = adj[c] & ~visited[active]
+        score = np.where(cand, keys[active], -np.inf)
+        nxt = np.argmax(score, axis=1)
+        move = cand[np.arange(active.size), nxt]
+        dep = depth[active]
+        may_close = (dep == 1) | ((dep >= 3) & adj[c, d])
+        close = may_close & (~move | (keys[active, d] > score[np.arange(active.size), nxt]))
+        # close: the empty tour at depth 1, else step back to the depot
+        p = active[close & (dep > 1)]
+        stack[p, depth[p]] = d
+        depth[p] += 1
+        done[active[close]] = True
+        go = move & ~close
+        p, q = active[go], nxt[go]
+        stack[p, depth[p]] = q
+        depth[p] += 1
+        visited[p, q] = True
+        cur[p] = q
+        b = active[~move & ~close]  # dead end: backtrack one node (never at the depot)
+        depth[b] -= 1
+        cur[b] = stack[b, depth[b] - 1]
+        active = active[~done[active]]
+    return stack, depth
+
+
 def routes_from_batch(routes: np.ndarray, lengths: np.ndarray) -> list[tuple[int, ...]]:
     """Split the output of :func:`decode_batch` into tuples of node ids."""
     return [tuple(int(x) for x in r[:m]) for r, m in zip(routes, lengths, strict=True)]
@@ -131,7 +188,7 @@ def encode(
     route: Sequence[int],
     rng: np.random.Generator | None = None,
 ) -> np.ndarray:
-    """A key vector whose decoding is exactly ``route`` (a simple S-D path).
+    """A key vector whose decoding is exactly ``route`` (a simple S-D path or a tour).
 
     Route nodes get keys decreasing from ``KEY_HIGH`` along the route; every other
     node gets a key below all of them (random if ``rng`` is given). The next route
@@ -139,6 +196,8 @@ def encode(
     route. Used to warm-start re-planning from a previous route.
     """
     r = [int(x) for x in route]
+    if network.is_tour:  # the depot's key comes after the last visited node
+        r = r[1:-1] + r[:1] if len(r) > 1 else r
     k = network.n_nodes
     top = KEY_HIGH
     step = (KEY_HIGH - KEY_LOW) / (2 * max(len(r), 1))

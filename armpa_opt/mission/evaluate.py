@@ -2,7 +2,8 @@
 
 A route is a sequence of node ids. Its value W_R is the sum of the weights of
 its edges plus the scores of its nodes (book networks have zero node scores;
-orienteering instances have zero edge weights). Its time T_R is the sum of its
+orienteering instances have zero edge weights); a depot tour counts the
+depot's score once. Its time T_R is the sum of its
 edge times (5-4).
 
 The book's cost (5-5), with the time term normalised by T_nabla (SPEC 2.4)::
@@ -68,6 +69,8 @@ def check_structure(network: OperationNetwork, route: Sequence[int]) -> list[str
     """Violations of the four structural rules (all but time feasibility)."""
     problems: list[str] = []
     r = [int(n) for n in route]
+    if network.is_tour:
+        return _tour_structure(network, r)
     if len(r) < 2:
         return ["a route needs at least the start and the end"]
     if r[0] != network.start:
@@ -85,6 +88,27 @@ def check_structure(network: OperationNetwork, route: Sequence[int]) -> list[str
     pairs = [frozenset(p) for p in zip(r[:-1], r[1:], strict=True)]
     if len(set(pairs)) != len(pairs):
         problems.append("route traverses an edge twice")
+    return problems
+
+
+def _tour_structure(network: OperationNetwork, r: list[int]) -> list[str]:
+    """Violations of a depot tour: (S,) or S, v1, ..., vk, S with k >= 2 distinct nodes."""
+    d = network.start
+    if r == [d]:
+        return []
+    if len(r) < 2 or r[0] != d or r[-1] != d:
+        return [f"a tour starts and ends at the depot {d}: (S,) or (S, v1, ..., vk, S)"]
+    if any(not 0 <= n < network.n_nodes for n in r):
+        return ["route has node ids outside the network"]
+    problems: list[str] = []
+    if len(r) < 4:
+        problems.append("a tour visits at least two nodes besides the depot (no edge twice)")
+    adj = network.adjacency
+    missing = [(u, v) for u, v in zip(r[:-1], r[1:], strict=True) if not adj[u, v]]
+    if missing:
+        problems.append(f"route uses non-existent edges {missing[:3]}")
+    if len(set(r[:-1])) != len(r) - 1:
+        problems.append("route visits a node twice")
     return problems
 
 
@@ -148,6 +172,8 @@ def batch_metrics(
         t = w_edges = np.zeros(n)
         task_edges = np.zeros(n, dtype=np.int64)
     scores = network.scores[safe]
+    if network.is_tour:  # the depot closes the tour: its score counts once
+        node_mask = node_mask & ~((col[None, :] == lengths[:, None] - 1) & (lengths[:, None] > 1))
     w = w_edges + np.where(node_mask, scores, 0.0).sum(axis=1)
     task_nodes = (node_mask & (scores > 0)).sum(axis=1)
     budget = network.budget

@@ -8,8 +8,10 @@ JSON (written by :func:`save_network`)::
      "start": 0, "end": 7, "budget": 34200.0, "speed": 2.5,
      "scores": [0, ...], "neutral_weight": 1.0, "risk_floor": 0.01}
 
-``scores``, ``neutral_weight`` and ``risk_floor`` are optional. Lengths, times
-and weights are always recomputed from the coordinates and tasks.
+``scores``, ``neutral_weight`` and ``risk_floor`` are optional; so is an edge's
+``time`` (explicit travel times, given for every edge or none). Lengths, times
+and weights are otherwise recomputed from the coordinates and tasks. ``start``
+equal to ``end`` asks for depot tours.
 
 Orienteering text (Tsiligirides 1984, Chao et al. 1996; SPEC 2.5): a first line
 ``Tmax P`` and one ``x y score`` line per point. The instance becomes a complete
@@ -42,8 +44,11 @@ _BUILTIN = Path(__file__).parent / "data" / "orienteering"
 def network_to_dict(network: OperationNetwork) -> dict:
     """The JSON-ready description of a network."""
     edges = []
-    for (u, v), task in zip(network.edges.tolist(), network.tasks, strict=True):
+    times = network.edge_times
+    for i, ((u, v), task) in enumerate(zip(network.edges.tolist(), network.tasks, strict=True)):
         e: dict = {"u": u, "v": v}
+        if times is not None:
+            e["time"] = float(times[i])
         if task is not None:
             e["task"] = {"priority": task.priority, "risk": task.risk, "duration": task.duration}
         edges.append(e)
@@ -80,11 +85,12 @@ def network_from_dict(data: object, budget: float | None = None) -> OperationNet
     raw_edges = data["edges"]
     if not isinstance(raw_edges, list):
         raise InputError("edges: expected a list of {u, v[, task]} objects")
-    pairs, tasks = [], []
+    pairs, tasks, times = [], [], []
     for i, e in enumerate(raw_edges):
         if not isinstance(e, dict) or "u" not in e or "v" not in e:
             raise InputError(f"edges[{i}]: expected an object with 'u' and 'v'")
         pairs.append((e["u"], e["v"]))
+        times.append(e.get("time"))
         t = e.get("task")
         if t is None:
             tasks.append(None)
@@ -99,6 +105,14 @@ def network_from_dict(data: object, budget: float | None = None) -> OperationNet
     for key in ("speed", "neutral_weight", "risk_floor", "scores"):
         if key in data:
             kwargs[key] = data[key]
+    given = [t is not None for t in times]
+    if any(given):
+        if not all(given):
+            first = given.index(False)
+            raise InputError(f"edges[{first}].time: missing (give every edge a time or none)")
+        if not all(isinstance(t, int | float) and not isinstance(t, bool) for t in times):
+            raise InputError("edges[].time: every edge time must be a number")
+        kwargs["edge_times"] = times
     return OperationNetwork(
         data["nodes"],
         pairs,
@@ -116,13 +130,21 @@ def save_network(network: OperationNetwork, path: str | Path) -> None:
 
 
 def load_network(path: str | Path, budget: float | None = None) -> OperationNetwork:
-    """Read a network written by :func:`save_network` (budget optionally overridden).
+    """Read a network file (budget optionally overridden), by its name's ending.
+
+    ``.oplib`` and ``.tsp``: a TSPLIB orienteering instance
+    (:func:`armpa_opt.mission.tsplib.load_oplib`, a depot tour); anything else: the
+    JSON written by :func:`save_network`.
 
     Raises:
         InputError: If the file is missing, not valid JSON or not a valid network
             (the message names the file and the field).
     """
     p = Path(path)
+    from armpa_opt.mission.tsplib import SUFFIXES, load_oplib
+
+    if p.suffix.lower() in SUFFIXES:
+        return load_oplib(p, budget=budget)
     data = read_json(p)
     try:
         return network_from_dict(data, budget=budget)

@@ -3,7 +3,7 @@
 The book's priority decoding (Fig 5.2) visits nodes in key order, so many good
 routes are hard for DE, PSO or BBO to express. :func:`improve` polishes a
 decoded route with moves on the route itself; every move keeps a simple S-D
-path over existing edges within T_nabla:
+path (or a depot tour) over existing edges within T_nabla:
 
 * **re-route** a segment: the nodes strictly between route positions ``i`` and
   ``j`` (at most ``max_release`` of them) are replaced by a path of at most
@@ -110,6 +110,8 @@ class _Graph:
         self.s = np.asarray(network.scores)
         self.k = network.n_nodes
         self.budget = network.budget
+        self.tour = network.is_tour
+        self.depot = network.start
         self._sp = None
 
     @property
@@ -141,7 +143,14 @@ class _Graph:
 
     def weight(self, r: Sequence[int]) -> float:
         a = np.asarray(r)
-        return float(self.W[a[:-1], a[1:]].sum() + self.s[a].sum())
+        visits = a[:-1] if self.tour and len(a) > 1 else a  # the depot's score once
+        return float(self.W[a[:-1], a[1:]].sum() + self.s[visits].sum())
+
+    def valid(self, r: Sequence[int]) -> bool:
+        """Whether ``r`` visits no node twice (a tour: the depot at both ends, >= 2 others)."""
+        if self.tour:
+            return len(r) != 3 and len(set(r[:-1])) == len(r) - 1
+        return len(set(r)) == len(r)
 
     def time(self, r: Sequence[int]) -> float:
         a = np.asarray(r)
@@ -182,6 +191,11 @@ def improve(
     g = _graph(network)
     r = [int(n) for n in route]
     moves = scans = 0
+    if g.tour and len(r) == 1:  # the empty tour: the best triangle opens it
+        scans += 1
+        first = _best_triangle(g)
+        if first is not None:
+            r, moves = first, 1
     while moves < cfg.max_moves:
         slack = g.budget - g.time(r)
         scans += 1
@@ -191,6 +205,22 @@ def improve(
         r = best.route
         moves += 1
     return LocalSearchResult(tuple(r), g.weight(r), g.time(r), moves, scans)
+
+
+def _best_triangle(g: _Graph) -> list[int] | None:
+    """The heaviest (then fastest) tour ``depot, x, y, depot`` within the budget."""
+    d = g.depot
+    t = g.T[d][:, None] + g.T + g.T[:, d][None, :]
+    w = g.W[d][:, None] + g.W + g.W[:, d][None, :] + g.s[:, None] + g.s[None, :]
+    ok = np.isfinite(t) & (t <= g.budget * (1 + 1e-12))
+    ok[d, :] = ok[:, d] = False
+    np.fill_diagonal(ok, False)
+    if not ok.any():
+        return None
+    flat = np.flatnonzero(ok)
+    best = flat[np.lexsort((t.ravel()[flat], -w.ravel()[flat]))[0]]
+    x, y = divmod(int(best), g.k)
+    return [d, x, y, d]
 
 
 def _best_move(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _Move | None:
@@ -261,9 +291,14 @@ def _reroute(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _
         free[p, ra[i + 1 : j]] = True
     over = slack < 0
     best: _Move | None = None
+    # a tour keeps two nodes besides the depot: new length n - (j - i - 1) + inserted != 3
+    kept = n - (hi_j - lo_i - 1)
+    def tour_ok(inserted: int) -> np.ndarray:
+        return kept + inserted != 3 if g.tour else np.ones(len(pairs), dtype=bool)
+
     # drop: the direct edge a-b replaces the inner nodes
     new_t = g.T[a, b]
-    ok = np.isfinite(new_t) & (hi_j - lo_i >= 2)
+    ok = np.isfinite(new_t) & (hi_j - lo_i >= 2) & tour_ok(0)
     gain_t = old_t - np.where(ok, new_t, 0.0)
     gain_w = np.where(ok, g.W[a, b], 0.0) - old_w
     idx = _pick(gain_w, gain_t, _fits(ok, gain_t, slack, g), over)
@@ -273,7 +308,7 @@ def _reroute(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _
     # add / swap through one node x: a-x-b
     if cfg.max_insert >= 1:
         new_t = g.T[a] + g.T[:, b].T  # (P, k)
-        ok = free & np.isfinite(new_t)
+        ok = free & np.isfinite(new_t) & (tour_ok(1) & (a != b))[:, None]
         gain_t = old_t[:, None] - np.where(ok, new_t, 0.0)
         gain_w = np.where(ok, g.W[a] + g.W[:, b].T + g.s[None, :], 0.0) - old_w[:, None]
         ok = _fits(ok, gain_t, slack, g)
@@ -296,7 +331,7 @@ def _reroute(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _
             sc = g.s[cand]
             new_t = t_ax[:, :, None] + g.T[np.ix_(cand, cand)][None] + t_yb[:, None, :]
             ok = fa[:, :, None] & fa[:, None, :] & np.isfinite(new_t)
-            ok &= ~np.eye(c, dtype=bool)[None]
+            ok &= ~np.eye(c, dtype=bool)[None] & tour_ok(2)[:, None, None]
             new_w = (
                 (w_ax + sc)[:, :, None] + g.W[np.ix_(cand, cand)][None] + (w_yb + sc)[:, None, :]
             )
@@ -385,7 +420,7 @@ def _path_insert(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) 
         u, v = int(targets_u[t]), int(targets_v[t])
         middle = g.path(r[i], u)[1:] + ([v] if u != v else []) + g.path(v, r[j])[1:-1]
         route = r[: i + 1] + middle + r[j:]
-        if len(set(route)) != len(route):
+        if not g.valid(route):
             continue
         w, t_new = g.weight(route), g.time(route)
         if t_new <= g.budget * (1 + 1e-12):

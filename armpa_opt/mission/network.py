@@ -6,6 +6,13 @@ An :class:`OperationNetwork` is an undirected, connected graph whose nodes are
 a score (orienteering instances put their rewards on nodes). The value of a
 route is the sum of the weights of its edges plus the scores of its nodes.
 
+A network whose start and end are the same node (the depot) asks for a
+**tour** (SPEC 6.4): a closed route ``(S, v1, ..., vk, S)`` with k >= 2 (no
+edge twice, so no ``S-v-S``), or the empty tour ``(S,)``. The depot's score
+counts once. Benchmark instances that define their own distances (TSPLIB's
+rounded distance functions) give explicit ``edge_times``, which replace
+``d/|v|``; the coordinates are then only for drawing.
+
 Networks are immutable. :meth:`OperationNetwork.restrict` derives the network a
 re-planning step needs (new start, remaining budget, traversed edges and
 visited nodes removed) while keeping node ids stable.
@@ -74,7 +81,7 @@ class OperationNetwork:
         positions: Waypoints, shape ``(k, 3)`` (x east, y north, z depth down; metres).
         edges: Undirected edges as ``(u, v)`` node-id pairs (no loops, no duplicates).
         start: Start node S.
-        end: Destination node D (different from S).
+        end: Destination node D (equal to S for a depot tour).
         budget: Available time T_nabla in seconds.
         speed: Water-referenced vehicle speed |v| in m/s.
         tasks: One entry per edge (``None`` for edges without a task), aligned with
@@ -82,6 +89,8 @@ class OperationNetwork:
         scores: Optional per-node scores (>= 0), collected when a route visits the node.
         neutral_weight: Weight of an edge without a task (book: 1).
         risk_floor: Smallest risk fraction in the task weight.
+        edge_times: Optional travel time of each edge (aligned with ``edges``, >= 0),
+            replacing ``length / speed``; task durations are still added.
 
     Raises:
         InputError: If any field is malformed, or S and D are not connected.
@@ -100,6 +109,7 @@ class OperationNetwork:
         scores: object = None,
         neutral_weight: float = 1.0,
         risk_floor: float = RISK_FLOOR,
+        edge_times: object = None,
     ):
         pos = _as_positions(positions)
         k = len(pos)
@@ -111,14 +121,25 @@ class OperationNetwork:
             raise InputError(
                 f"tasks: expected one entry per edge ({len(edge_list)}), got {len(tasks)}"
             )
-        arr, task_list = _normalise_edges(edge_list, tasks, k)
+        arr, order = _normalise_edges(edge_list, tasks, k)
         self._positions = _readonly(pos)
         self._edges = _readonly(arr)
-        self._tasks: tuple[Task | None, ...] = tuple(task_list)
+        self._tasks: tuple[Task | None, ...] = tuple(tasks[i] for i in order)
+        self._edge_times = None
+        if edge_times is not None:
+            try:
+                et = np.asarray(edge_times, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                raise InputError("edge_times: expected one number per edge") from None
+            if et.shape != (len(edge_list),):
+                raise InputError(
+                    f"edge_times: expected {len(edge_list)} values (one per edge), got {et.size}"
+                )
+            if not np.all(np.isfinite(et)) or np.any(et < 0):
+                raise InputError("edge_times: every edge time must be a finite number >= 0")
+            self._edge_times = _readonly(et[np.asarray(order, dtype=np.int64)])
         self.start = _node_id(start, k, "start")
         self.end = _node_id(end, k, "end")
-        if self.start == self.end:
-            raise InputError(f"start and end must be different nodes, both are {self.start}")
         self.budget = _positive(budget, "budget")
         self.speed = _positive(speed, "speed")
         self.neutral_weight = _finite(neutral_weight, "neutral_weight")
@@ -134,7 +155,7 @@ class OperationNetwork:
         if not np.all(np.isfinite(sc)) or np.any(sc < 0):
             raise InputError("scores: every node score must be a finite number >= 0")
         self._scores = _readonly(sc)
-        if not nx.has_path(self.graph, self.start, self.end):
+        if not self.is_tour and not nx.has_path(self.graph, self.start, self.end):
             raise InputError(
                 f"start {self.start} and end {self.end} are not connected in the network"
             )
@@ -159,6 +180,16 @@ class OperationNetwork:
     def scores(self) -> np.ndarray:
         """Per-node scores, ``(k,)``, read-only (zeros for the book's networks)."""
         return self._scores
+
+    @property
+    def is_tour(self) -> bool:
+        """Whether routes are depot tours (S = D)."""
+        return self.start == self.end
+
+    @property
+    def edge_times(self) -> np.ndarray | None:
+        """Explicit travel times per edge (``None``: ``length / speed``)."""
+        return self._edge_times
 
     @property
     def n_nodes(self) -> int:
@@ -189,8 +220,9 @@ class OperationNetwork:
 
     @cached_property
     def times(self) -> np.ndarray:
-        """Edge times t = d/|v| + delta (5-3), ``(m,)``."""
-        return _readonly(self.lengths / self.speed + self.durations)
+        """Edge times t = d/|v| + delta (5-3), or the explicit times + delta, ``(m,)``."""
+        travel = self.lengths / self.speed if self._edge_times is None else self._edge_times
+        return _readonly(travel + self.durations)
 
     @cached_property
     def weights(self) -> np.ndarray:
@@ -270,7 +302,9 @@ class OperationNetwork:
         return _readonly(np.flatnonzero(deg))
 
     def shortest_time(self) -> float:
-        """Time of the fastest S-D route (Dijkstra on edge times)."""
+        """Time of the fastest S-D route (Dijkstra on edge times; 0 for a tour)."""
+        if self.is_tour:
+            return 0.0  # the empty tour
         return float(nx.dijkstra_path_length(self.graph, self.start, self.end, weight="time"))
 
     def _dense(self, values: np.ndarray, fill: float) -> np.ndarray:
@@ -293,6 +327,7 @@ class OperationNetwork:
             "scores": self._scores,
             "neutral_weight": self.neutral_weight,
             "risk_floor": self.risk_floor,
+            "edge_times": self._edge_times,
         }
         unknown = set(changes) - set(fields)
         if unknown:
@@ -344,15 +379,23 @@ class OperationNetwork:
         scores[list(drop_nodes)] = 0.0
         if new_start != self.start:
             scores[new_start] = 0.0  # collected on arrival at the new start
+            if self.is_tour:
+                scores[self.end] = 0.0  # the depot's score was collected on departure
         return self.replace(
             edges=self._edges[keep].tolist(),
             tasks=[self._tasks[i] for i in keep],
+            edge_times=None if self._edge_times is None else self._edge_times[keep],
             start=new_start,
             budget=self.budget if budget is None else budget,
             scores=scores,
         )
 
     def __repr__(self) -> str:
+        if self.is_tour:
+            return (
+                f"OperationNetwork(k={self.n_nodes}, m={self.n_edges}, tasks={self.n_tasks}, "
+                f"depot={self.start}, budget={self.budget:g} s)"
+            )
         return (
             f"OperationNetwork(k={self.n_nodes}, m={self.n_edges}, tasks={self.n_tasks}, "
             f"S={self.start}, D={self.end}, budget={self.budget:g} s)"
@@ -408,7 +451,8 @@ def _positive(value: object, name: str) -> float:
 
 def _normalise_edges(
     edges: list[tuple], tasks: list[Task | None], k: int
-) -> tuple[np.ndarray, list[Task | None]]:
+) -> tuple[np.ndarray, list[int]]:
+    """Edges as a sorted ``(m, 2)`` array with ``u < v``, and the input row of each."""
     seen: dict[tuple[int, int], int] = {}
     for i, (e, task) in enumerate(zip(edges, tasks, strict=True)):
         if len(e) != 2:
@@ -424,4 +468,4 @@ def _normalise_edges(
         seen[key] = i
     order = sorted(seen)
     arr = np.array(order, dtype=np.int64).reshape(-1, 2)
-    return arr, [tasks[seen[key]] for key in order]
+    return arr, [seen[key] for key in order]

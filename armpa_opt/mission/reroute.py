@@ -326,9 +326,10 @@ def reoptimise_windows(
             continue
         cand = r[:i] + list(found.path) + r[j + 1 :]
         c = np.asarray(cand)
-        if len(set(cand)) == len(cand) and float(T[c[:-1], c[1:]].sum()) <= network.budget * (
-            1 + 1e-12
-        ):
+        distinct = cand[1:] if network.is_tour else cand  # a tour's depot closes it
+        if len(set(distinct)) == len(distinct) and float(
+            T[c[:-1], c[1:]].sum()
+        ) <= network.budget * (1 + 1e-12):
             r = cand
             improved += 1
     return tuple(r), improved

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from armpa_opt.mission import OperationNetwork, Task, generate_network
@@ -39,3 +40,33 @@ def toy_network(budget: float = 100.0) -> OperationNetwork:
     edges = [(0, 1), (1, 4), (0, 2), (2, 3), (3, 4), (0, 4)]
     tasks = [Task(5.0, 50.0, 5.0), None, None, Task(9.0, 10.0, 1.0), None, None]
     return OperationNetwork(pos, edges, start=0, end=4, budget=budget, speed=1.0, tasks=tasks)
+
+
+def tour_network(net: OperationNetwork, frac: float = 0.3) -> OperationNetwork:
+    """``net`` as a depot tour from its start, the budget binding (``frac`` of all edge time)."""
+    return net.replace(end=net.start, budget=frac * float(net.times.sum()))
+
+
+def scored_tour(seed: int, k: int) -> OperationNetwork:
+    """A complete graph with node scores and TSPLIB EUC_2D times (nint), depot 0.
+
+    The budget is half the length of a nearest-neighbour tour of all nodes, as
+    OPLib sets its cost limits from the TSP optimum.
+    """
+    rng = np.random.default_rng(seed)
+    xy = rng.integers(0, 100, (k, 2)).astype(float)
+    iu, ju = np.triu_indices(k, 1)
+    times = np.floor(np.hypot(*(xy[iu] - xy[ju]).T) + 0.5)
+    D = np.zeros((k, k))
+    D[iu, ju] = D[ju, iu] = times
+    tour, left = [0], set(range(1, k))
+    while left:
+        nxt = min(left, key=lambda j: D[tour[-1], j])
+        tour.append(nxt)
+        left.remove(nxt)
+    length = sum(D[a, b] for a, b in zip(tour, tour[1:] + [0], strict=True))
+    return OperationNetwork(
+        xy, list(zip(iu.tolist(), ju.tolist(), strict=True)), start=0, end=0, budget=0.5 * length,
+        speed=1.0, scores=rng.integers(1, 100, k).astype(float), neutral_weight=0.0,
+        edge_times=times,
+    )

@@ -10,7 +10,7 @@ from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.mission import MissionProblem, check_structure
 from armpa_opt.mission.solvers import REGISTRY, get_solver
 
-from .conftest import small_network, toy_network
+from .conftest import scored_tour, small_network, tour_network, toy_network
 
 ALL = list(REGISTRY)
 EXACT = REGISTRY.names(lambda c: c.exact)
@@ -18,9 +18,15 @@ HEURISTIC = REGISTRY.names(lambda c: not c.exact)
 STOCHASTIC = REGISTRY.names(lambda c: c.stochastic)
 FAST = {"iterations": 30}  # fewer generations keep the conformance runs short
 
-INSTANCES = [toy_network(40.0)] + [
+PATHS = [toy_network(40.0)] + [
     small_network(s, k) for s, k in ((1, 8), (2, 10), (3, 11), (4, 12))
 ]
+# depot tours (SPEC 6.4): the same networks closed at their start, and a complete
+# scored graph with explicit (TSPLIB-rounded) edge times as OPLib instances have
+TOURS = [tour_network(small_network(s, k)) for s, k in ((1, 8), (3, 11), (4, 12))] + [
+    scored_tour(7, 8)
+]
+INSTANCES = PATHS + TOURS
 _OPT: dict = {}
 
 
@@ -70,7 +76,7 @@ def test_heuristics_return_valid_routes(name, i):
         assert res.bound >= best.objective - 1e-9
 
 
-@pytest.mark.parametrize("i", [0, 2, 4])
+@pytest.mark.parametrize("i", [0, 2, 4, len(PATHS) + 1])
 @pytest.mark.parametrize("name", REGISTRY.names(lambda c: "book" in c.objectives))
 def test_book_objective(name, i):
     best = optimum(i, "book")
@@ -89,6 +95,23 @@ def test_budget_too_small_is_infeasible_not_an_error(name):
     res = solver(name).solve(MissionProblem(tight), seed=0)
     assert res.status is Status.INFEASIBLE
     assert not res.status.has_solution
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_tour_without_room_for_a_triangle_is_the_empty_tour(name):
+    """No tour of two nodes fits: the depot alone, with its score, is the optimum."""
+    net = TOURS[-1]
+    d = net.start
+    shortest = min(
+        net.time_matrix[d, x] + net.time_matrix[x, y] + net.time_matrix[y, d]
+        for x in range(net.n_nodes) for y in range(net.n_nodes) if len({d, x, y}) == 3
+    )
+    tight = net.replace(budget=0.99 * shortest)
+    res = solver(name).solve(MissionProblem(tight), seed=0)
+    assert res.solution == (d,)
+    assert res.objective == pytest.approx(net.scores[d])
+    assert res.status is (Status.OPTIMAL if REGISTRY.get(name).exact else res.status)
+    assert res.status.has_solution
 
 
 @pytest.mark.parametrize("name", STOCHASTIC)

@@ -123,7 +123,6 @@ def test_restrict_errors():
     [
         ({"start": 7}, "not in the network"),
         ({"end": -1}, "not in the network"),
-        ({"end": 0}, "different"),
         ({"budget": math.nan}, "budget"),
         ({"budget": -5.0}, "budget"),
         ({"speed": 0.0}, "speed"),
@@ -153,3 +152,31 @@ def test_bad_coordinates_and_tasks():
         )
     with pytest.raises(InputError, match="duplicate"):
         OperationNetwork([[0, 0, 0], [1, 0, 0]], [(0, 1), (1, 0)], start=0, end=1)
+
+
+def test_depot_tour_network_and_explicit_times_round_trip(tmp_path):
+    from armpa_opt.mission import load_network, save_network
+    from armpa_opt.mission.evaluate import check_structure, route_metrics
+
+    pos = [[0, 0, 0], [3, 0, 0], [3, 4, 0], [0, 4, 0]]
+    edges = [(0, 1), (1, 2), (2, 3), (0, 3), (0, 2)]
+    net = OperationNetwork(pos, edges, start=0, end=0, budget=20.0, speed=1.0,
+                           scores=[5, 1, 2, 3], neutral_weight=0.0,
+                           edge_times=[7, 1, 1, 1, 2])
+    assert net.is_tour and net.shortest_time() == 0.0
+    assert net.time_matrix[0, 1] == 7 and net.lengths[0] == 3  # times are explicit
+    assert check_structure(net, [0]) == [] and check_structure(net, [0, 1, 2, 0]) == []
+    assert check_structure(net, [0, 1, 0])  # one edge twice is not a tour
+    assert check_structure(net, [0, 1, 2, 1, 0])
+    assert route_metrics(net, [0, 2, 3, 0])["weight"] == 5 + 2 + 3  # depot once
+    assert route_metrics(net, [0])["weight"] == 5
+    save_network(net, tmp_path / "t.json")
+    back = load_network(tmp_path / "t.json")
+    assert back.is_tour and np.array_equal(back.times, net.times)
+    with pytest.raises(InputError, match="edge_times"):
+        net.replace(edge_times=[1, 2])
+    with pytest.raises(InputError, match="edge_times"):
+        net.replace(edge_times=[1, 2, 3, 4, -1])
+    # leaving the depot turns the tour into a path back to it; the depot's score is spent
+    sub = net.restrict(start=1, budget=13.0, removed_edges=[(0, 1)])
+    assert not sub.is_tour and sub.end == 0 and sub.scores[0] == 0

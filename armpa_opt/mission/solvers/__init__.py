@@ -3,7 +3,8 @@
 Importing this package registers every solver: the book's metaheuristics
 (``de``, ``pso``, ``bbo``), their memetic variants with a route local search
 (``de-ls``, ``pso-ls``, ``bbo-ls``), pymoo's multi-objective ``nsga2`` / ``nsga3``, the
-exact ``milp-cpsat``, ``milp-mip`` and ``milp-cvxpy`` models, the
+exact ``milp-cpsat``, ``milp-mip`` and ``milp-cvxpy`` models, the ``milp-bc``
+branch-and-cut on SCIP, the
 ``knapsack-bound`` relaxation, ``brute-force`` enumeration, and
 ``cpsat-anytime`` (a heuristic route hinting a time-limited CP-SAT run).
 """
@@ -11,6 +12,7 @@ exact ``milp-cpsat``, ``milp-mip`` and ``milp-cvxpy`` models, the
 from armpa_opt.mission.solvers import (  # noqa: F401  (importing registers the solvers)
     anytime,
     bounds,
+    branchcut,
     brute,
     cpsat,
     cvxpy_model,

@@ -4,6 +4,10 @@ Each undirected edge {u, v} gives the arcs u->v and v->u, except arcs into S or
 out of D (a route leaves S once and ends at D). Nodes and edges that cannot lie
 on any S-D route within T_nabla (fastest S->i->D time over budget) are pruned;
 this is exact, since route times only grow with more edges.
+
+For a depot tour (S = D) every arc is kept in both directions, arcs into and
+out of the depot included; the models then ask for one closed circuit through
+the depot (or none: the empty tour).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ class ArcData:
         node_score: Score of each kept node, aligned with ``nodes``.
         budget: T_nabla.
         reachable: Whether the fastest S-D route fits the budget.
+        tour: Whether routes are depot tours (S = D; ``nodes`` then lists it once).
     """
 
     start: int
@@ -45,11 +50,12 @@ class ArcData:
     node_score: np.ndarray
     budget: float
     reachable: bool
+    tour: bool = False
 
     @property
     def interior(self) -> tuple[int, ...]:
         """Kept nodes other than S and D."""
-        return self.nodes[2:]
+        return self.nodes[1:] if self.tour else self.nodes[2:]
 
 
 def arc_data(network: OperationNetwork) -> ArcData:
@@ -69,14 +75,14 @@ def arc_data(network: OperationNetwork) -> ArcData:
             continue
         t = float(network.times[e])
         for a, b in ((u, v), (v, u)):
-            if a == d or b == s:
+            if not network.is_tour and (a == d or b == s):
                 continue
             if ds.get(a, np.inf) + t + dd.get(b, np.inf) > limit:
                 continue
             arcs.append((a, b))
             arc_edge.append(e)
     ae = np.array(arc_edge, dtype=np.int64)
-    nodes = (s, d, *sorted(keep - {s, d}))
+    nodes = (s, *sorted(keep - {s})) if network.is_tour else (s, d, *sorted(keep - {s, d}))
     return ArcData(
         start=s,
         end=d,
@@ -88,18 +94,28 @@ def arc_data(network: OperationNetwork) -> ArcData:
         node_score=np.asarray(network.scores)[list(nodes)],
         budget=budget,
         reachable=bool(reachable),
+        tour=network.is_tour,
     )
 
 
 def route_from_arcs(data: ArcData, chosen: list[tuple[int, int]]) -> list[int] | None:
-    """Follow the chosen arcs from S to D; ``None`` if they do not form such a path."""
+    """Follow the chosen arcs from S to D; ``None`` if they do not form such a path.
+
+    For a tour: the circuit from the depot back to it, or ``[S]`` when no arc is chosen.
+    """
     succ = dict(chosen)
+    if len(succ) != len(chosen):
+        return None  # two arcs leave one node
     route = [data.start]
-    while route[-1] != data.end:
+    if data.tour and not chosen:
+        return route
+    while len(route) == 1 or route[-1] != data.end:
         nxt = succ.get(route[-1])
-        if nxt is None or nxt in route:
+        if nxt is None or (nxt in route and not (data.tour and nxt == data.start)):
             return None
         route.append(nxt)
+    if len(route) != len(chosen) + 1:
+        return None  # arcs off the route (a subtour the model let through)
     return route
 
 

@@ -3,7 +3,9 @@
 Any route is a set of distinct edges of total time <= T_nabla. Give each edge
 the value ``w_e + (s_u + s_v)/2`` (its weight plus half the scores of its end
 nodes); the value of a route is then at most the sum over its edges plus half
-the scores of S and D (the only nodes with one route edge). A 0/1 knapsack over
+the scores of S and D (the only nodes with one route edge). On a depot tour
+every node has two tour edges: the edges carry half the scores of their
+non-depot ends and the depot's score is added once. A 0/1 knapsack over
 the edges with capacity T_nabla therefore bounds every route's W_R; it is
 solved exactly by HiGHS (``scipy.optimize.milp``). Only edges that fit on some
 S-D route within the budget are items.
@@ -57,9 +59,16 @@ def knapsack_bound(problem: MissionProblem, time_limit: float | None = None) -> 
         return -math.inf, "infeasible"
     edges = np.unique(data.arc_edge)
     u, v = net.edges[edges].T
-    value = net.weights[edges] + 0.5 * (net.scores[u] + net.scores[v])
+    if net.is_tour:
+        # every tour node but the depot has two tour edges; the depot's score is certain
+        half = net.scores.copy()
+        half[net.start] = 0.0
+        value = net.weights[edges] + 0.5 * (half[u] + half[v])
+        const = float(net.scores[net.start])
+    else:
+        value = net.weights[edges] + 0.5 * (net.scores[u] + net.scores[v])
+        const = 0.5 * (net.scores[net.start] + net.scores[net.end])
     cost = net.times[edges]
-    const = 0.5 * (net.scores[net.start] + net.scores[net.end])
     if edges.size == 0:
         return const, "no items"
     opts = {} if time_limit is None else {"time_limit": max(time_limit, 0.01)}

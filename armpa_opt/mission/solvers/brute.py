@@ -1,4 +1,4 @@
-"""Brute-force enumeration of every simple S-D route: exact for any objective.
+"""Brute-force enumeration of every simple S-D route (or depot tour): exact for any objective.
 
 Only for tiny networks (at most ``max_nodes`` nodes with edges, 12 by default):
 the number of simple paths grows exponentially. Both objectives are optimised
@@ -8,6 +8,7 @@ over the routes within T_nabla: W_R (ties: larger T_R) or C_R (5-5).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import networkx as nx
@@ -48,12 +49,28 @@ def all_routes(
     """
     net = problem.network
     routes: list[list[int]] = []
-    for i, p in enumerate(nx.all_simple_paths(net.graph, net.start, net.end)):
+    for i, p in enumerate(_simple_routes(net)):
         routes.append(list(p))
         if timer is not None and time_limit is not None and i % 512 == 511:
             if timer.elapsed() >= time_limit:
                 return routes, False
     return routes, True
+
+
+def _simple_routes(net) -> Iterator[list[int]]:
+    """Simple S-D paths, or for a tour the empty tour and every circuit through the depot.
+
+    A circuit is listed in both directions; ``d, v, d`` (one edge twice) is not a tour.
+    """
+    if not net.is_tour:
+        yield from nx.all_simple_paths(net.graph, net.start, net.end)
+        return
+    d = net.start
+    yield [d]
+    for v in net.neighbours[d]:
+        for p in nx.all_simple_paths(net.graph, d, int(v)):
+            if len(p) >= 3:
+                yield [*p, d]
 
 
 @REGISTRY.register("brute-force")

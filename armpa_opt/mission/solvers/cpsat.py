@@ -5,7 +5,9 @@ Model (one Boolean per kept arc, both directions of each edge):
 * ``AddCircuit`` over arcs, a self-loop literal per optional node (the node is
   skipped), and the fixed return arc D->S, so the circuit is one S-...-D route;
   a 2-cycle u->v->u is a subtour the circuit forbids, so each edge is used at
-  most once in one direction;
+  most once in one direction. For a depot tour there is no return arc: the
+  circuit runs through the depot, or the depot's own self-loop (with every
+  node skipped) is the empty tour, and 2-cycles are forbidden explicitly;
 * budget: sum of scaled edge times <= scaled T_nabla (5-4, 5-5 constraint);
 * objective: maximise scaled edge weights plus node scores (W_R).
 
@@ -169,19 +171,34 @@ def _run(
     model = cp_model.CpModel()
     x = [model.NewBoolVar(f"x_{a}_{b}") for a, b in data.arcs]
     circuit = [(a, b, lit) for (a, b), lit in zip(data.arcs, x, strict=True)]
-    # fixed return arc D -> S closes the route into a circuit
-    back = model.NewBoolVar("return")
-    model.Add(back == 1)
-    circuit.append((data.end, data.start, back))
     # optional nodes: a self-loop means the node is skipped
     skip = {i: model.NewBoolVar(f"skip_{i}") for i in data.interior}
     circuit.extend((i, i, lit) for i, lit in skip.items())
+    if data.tour:
+        # the circuit passes through the depot, or is empty (the depot's self-loop)
+        empty = model.NewBoolVar("empty")
+        circuit.append((data.start, data.start, empty))
+        for lit in skip.values():
+            model.AddImplication(empty, lit)
+        # no 2-cycle depot-v-depot: each edge is used in one direction at most
+        lit_of = dict(zip(data.arcs, x, strict=True))
+        for (a, b), lit in lit_of.items():
+            if a < b and (b, a) in lit_of:
+                model.AddBoolOr([lit.Not(), lit_of[(b, a)].Not()])
+    else:
+        # fixed return arc D -> S closes the route into a circuit
+        back = model.NewBoolVar("return")
+        model.Add(back == 1)
+        circuit.append((data.end, data.start, back))
     model.AddCircuit(circuit)
     # (5-4)/(5-5) budget: T_R <= T_nabla
     model.Add(sum(int(t) * v for t, v in zip(t_int, x, strict=True)) <= cap)
     # W_R: edge weights plus the scores of visited nodes
-    node_terms = [int(s_int[0]), int(s_int[1])]
-    node_terms += [int(s) * (1 - skip[i]) for i, s in zip(data.interior, s_int[2:], strict=True)]
+    fixed = 1 if data.tour else 2  # S (and D) are always on the route
+    node_terms = [int(v) for v in s_int[:fixed]]
+    node_terms += [
+        int(s) * (1 - skip[i]) for i, s in zip(data.interior, s_int[fixed:], strict=True)
+    ]
     model.Maximize(sum(int(w) * v for w, v in zip(w_int, x, strict=True)) + sum(node_terms))
     if hint:
         on = set(zip(hint[:-1], hint[1:], strict=True))
@@ -189,6 +206,8 @@ def _run(
             model.AddHint(lit, arc in on)
         for i, lit in skip.items():
             model.AddHint(lit, i not in hint)
+        if data.tour:
+            model.AddHint(empty, len(hint) == 1)
 
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = cfg.num_workers

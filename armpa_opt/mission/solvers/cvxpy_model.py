@@ -124,14 +124,18 @@ class CvxpySolver(MissionSolver):
         x = cp.Variable(m, boolean=True)
         y = cp.Variable(n, boolean=True)
         f = cp.Variable(m, nonneg=True)
-        interior = np.arange(2, n)
-        cons = [
-            y[0] == 1,
-            y[1] == 1,
-            out_mat[0] @ x == 1,  # leave S once
-            in_mat[1] @ x == 1,  # enter D once
-        ]
-        if n > 2:
+        first = 1 if data.tour else 2  # S (and D) lead data.nodes
+        interior = np.arange(first, n)
+        if data.tour:  # leave the depot at most once and come back as often
+            cons = [y[0] == 1, out_mat[0] @ x <= 1, out_mat[0] @ x == in_mat[0] @ x]
+        else:
+            cons = [
+                y[0] == 1,
+                y[1] == 1,
+                out_mat[0] @ x == 1,  # leave S once
+                in_mat[1] @ x == 1,  # enter D once
+            ]
+        if n > first:
             # degree: visited interior nodes are entered and left once
             cons += [in_mat[interior] @ x == y[interior], out_mat[interior] @ x == y[interior]]
         # single-commodity flow from S: every visited node other than S absorbs one unit

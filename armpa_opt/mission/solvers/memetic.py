@@ -122,6 +122,8 @@ class _Improver:
     def replan(self, best: tuple[int, ...]) -> tuple[int, ...] | None:
         """A heavier whole route than ``best`` by labelling, polished; ``None`` if not found."""
         net = self.problem.network
+        if net.is_tour:
+            return None  # the labelling joins two different ends
         w_best, _ = route_value(net, best)
         self.state.reroutes += 1
         found = best_path(
@@ -218,9 +220,7 @@ def _fits(net, route: tuple[int, ...]) -> bool:
 
 def _route_fitness(problem: MissionProblem, route: tuple[int, ...]) -> float:
     net = problem.network
-    r = np.asarray(route)
-    t = float(net.time_matrix[r[:-1], r[1:]].sum())
-    w = float(net.weight_matrix[r[:-1], r[1:]].sum() + net.scores[r].sum())
+    w, t = route_value(net, route)
     return float(orienteering_fitness(np.array([t]), np.array([w]), net.budget)[0])
 
 

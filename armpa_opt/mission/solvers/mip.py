@@ -108,11 +108,17 @@ def _variables(solver: Any, data: ArcData) -> _ArcModel:
 def _add_routing(solver: Any, data: ArcData, m: _ArcModel) -> None:
     """The route is one path from S to D through the visited nodes."""
     s, d = data.start, data.end
-    # route leaves S once and enters D once
-    solver.Add(m.y[s] == 1)
-    solver.Add(m.y[d] == 1)
-    solver.Add(sum(m.out_arcs[s]) == 1)
-    solver.Add(sum(m.in_arcs[d]) == 1)
+    if data.tour:
+        # the tour leaves the depot at most once and comes back as often
+        solver.Add(m.y[s] == 1)
+        solver.Add(sum(m.out_arcs[s]) <= 1)
+        solver.Add(sum(m.out_arcs[s]) == sum(m.in_arcs[s]))
+    else:
+        # route leaves S once and enters D once
+        solver.Add(m.y[s] == 1)
+        solver.Add(m.y[d] == 1)
+        solver.Add(sum(m.out_arcs[s]) == 1)
+        solver.Add(sum(m.in_arcs[d]) == 1)
     # flow conservation: a visited interior node is entered and left once
     for i in data.interior:
         solver.Add(sum(m.in_arcs[i]) == m.y[i])
@@ -126,19 +132,23 @@ def _add_routing(solver: Any, data: ArcData, m: _ArcModel) -> None:
 def _add_subtour_elimination(solver: Any, data: ArcData, m: _ArcModel, formulation: str) -> None:
     """MTZ potentials on arrival times (``"time"``) or visit positions (``"order"``)."""
     s = data.start
+    # potentials only grow along used arcs; a tour's return arc into the depot is free
+    arcs = [(a, b, var, float(t)) for ((a, b), var), t in
+            zip(m.lit.items(), data.arc_time, strict=True) if not (data.tour and b == s)]
     # MTZ subtour elimination on arrival times a_i (time-indexed MTZ): times grow
-    # along used arcs, which also bounds T_R = a_D by the budget (5-4)/(5-5)
+    # along used arcs, which also bounds T_R = a_D by the budget (5-4)/(5-5). With a
+    # zero-time arc a cycle would keep its times, so positions are added then too.
     if formulation == "time":
         arr = {i: solver.NumVar(0.0, data.budget, f"a_{i}") for i in data.nodes}
         solver.Add(arr[s] == 0)
-        for ((a, b), var), t in zip(m.lit.items(), data.arc_time, strict=True):
-            big = data.budget + float(t)
-            solver.Add(arr[b] >= arr[a] + float(t) - big * (1 - var))
-    else:
+        for a, b, var, t in arcs:
+            big = data.budget + t
+            solver.Add(arr[b] >= arr[a] + t - big * (1 - var))
+    if formulation == "order" or any(t <= 0 for *_, t in arcs):
         n = len(data.nodes)
         u = {i: solver.NumVar(0.0, n - 1, f"u_{i}") for i in data.nodes}
         solver.Add(u[s] == 0)
-        for (a, b), var in m.lit.items():
+        for a, b, var, _ in arcs:
             solver.Add(u[b] >= u[a] + 1 - n * (1 - var))
 
 

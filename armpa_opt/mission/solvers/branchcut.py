@@ -1,0 +1,526 @@
+"""Branch-and-cut for the orienteering problem on SCIP (PySCIPOpt); proves optimality.
+
+The undirected formulation of Fischetti, Salazar-González & Toth (1998), as
+revisited by Kobeaga, Merino & Lozano (2021), for depot tours and for S-D
+paths alike:
+
+* a binary ``x_e`` per edge and ``y_v`` per node; edges that no route within
+  T_nabla can use (``dist(S, u) + t_e + dist(v, D) > T_nabla`` both ways) and
+  nodes out of reach are dropped first (exact: route times only add up);
+* degree equations ``x(delta(v)) = 2 y_v``. A path is closed by a virtual
+  edge D-S fixed to 1, so both cases are one cycle through S; a tour's depot
+  has degree ``2 z`` with ``z = 0`` the empty tour (every ``y_v <= z``);
+* the budget row ``sum t_e x_e <= T_nabla``; with integer times (TSPLIB) it is
+  a knapsack row, and SCIP separates lifted cover cuts on it;
+* **generalised subtour elimination** ``x(delta(W)) >= 2 y_v`` for every node
+  set W without S and every v in W, separated exactly: at every LP point the
+  support graph's connected components are checked first (a component without
+  S gives a cut at once), then a max-flow/min-cut from S to each node v with
+  ``y_v > 0`` (SciPy's ``maximum_flow`` on capacities scaled to integers; a
+  cut is kept only if it is violated at the true LP values). Nodes on the S
+  side of a cut that was not violated are skipped for the rest of the round
+  (they are as well connected), which is where most max-flows are saved;
+* logical cuts ``x_e <= y_v`` separated when violated;
+* a primal heuristic plugin: the LP's y values order the nodes, the best
+  tour through the most-wanted ones is built and polished by the route local
+  search (:mod:`armpa_opt.mission.localsearch`) and handed to SCIP; routes of
+  the warm start (e.g. a memetic solver's) are given to SCIP before it starts.
+
+Status OPTIMAL only when SCIP proves it; the bound is SCIP's dual bound.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.result import SolveResult, Status
+from armpa_opt.core.solver import SolverConfig, Timer
+from armpa_opt.mission.problem import MissionProblem
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
+
+logger = logging.getLogger(__name__)
+
+_EPS = 1e-6
+_FLOW_SCALE = 1e6
+
+
+@dataclass(frozen=True, kw_only=True)
+class BranchCutConfig(SolverConfig):
+    """Settings of the branch-and-cut.
+
+    Attributes:
+        fractional_cuts: Separate subtour cuts at fractional LP points by max-flow
+            (off: only connected components, i.e. the integer points' subtours).
+        max_cuts: Subtour cuts added per separation round at most.
+        heuristic: Run the LP-guided tour heuristic plugin.
+        heuristic_freq: Node frequency of the heuristic (1: every node).
+        log: Print SCIP's log.
+    """
+
+    fractional_cuts: bool = True
+    max_cuts: int = 50
+    heuristic: bool = True
+    heuristic_freq: int = 5
+    log: bool = False
+
+    def __post_init__(self) -> None:
+        for name, lo in (("max_cuts", 1), ("heuristic_freq", 1)):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < lo:
+                raise ConfigError(name, f"must be an integer >= {lo}, got {v!r}")
+
+
+@dataclass
+class _Model:
+    """The sparsified graph and its SCIP variables."""
+
+    s: int
+    d: int
+    tour: bool
+    nodes: np.ndarray  # kept node ids
+    eu: np.ndarray  # edge endpoints (node ids), real edges
+    ev: np.ndarray
+    et: np.ndarray  # edge times
+    ew: np.ndarray  # edge weights
+    x: list[Any]
+    y: dict[int, Any]
+    z: Any | None = None
+    cuts: int = 0
+    rounds: int = 0
+    maxflows: int = 0
+    heuristic_found: int = 0
+
+
+def _distances(net, src: int) -> np.ndarray:
+    from scipy.sparse.csgraph import shortest_path
+
+    T = np.asarray(net.time_matrix)
+    # zero-time edges must stay edges: shift them to a tiny positive weight first
+    finite = np.where(np.isfinite(T), np.where(T > 0, T, 1e-300), 0.0)
+    return shortest_path(finite, method="D", directed=False, indices=src)
+
+
+def _sparsify(net) -> tuple[np.ndarray, np.ndarray]:
+    """Kept node ids and kept edge rows: what some route within the budget can use."""
+    limit = net.budget * (1 + 1e-9)
+    ds = _distances(net, net.start)
+    dd = ds if net.is_tour else _distances(net, net.end)
+    ok_node = ds + dd <= limit
+    ok_node[[net.start, net.end]] = True
+    u, v = net.edges.T
+    t = np.asarray(net.times)
+    reach = np.minimum(ds[u] + t + dd[v], ds[v] + t + dd[u]) <= limit
+    keep_e = reach & ok_node[u] & ok_node[v]
+    return np.flatnonzero(ok_node), np.flatnonzero(keep_e)
+
+
+@REGISTRY.register("milp-bc")
+class BranchCutSolver(MissionSolver):
+    """Branch-and-cut on SCIP: exact separation of subtour cuts by max-flow (proves optimality)."""
+
+    exact = True
+    stochastic = False
+    supports_warm_start = True
+    objectives = ("orienteering",)
+    requires = ("pyscipopt",)
+    Config = BranchCutConfig
+
+    def _solve(
+        self,
+        problem: MissionProblem,
+        *,
+        seed: int | None,
+        time_limit: float | None,
+        timer: Timer,
+    ) -> SolveResult:
+        from pyscipopt import Model, quicksum
+
+        cfg: BranchCutConfig = self.config  # type: ignore[assignment]
+        net = problem.network
+        if not net.is_tour and net.shortest_time() > net.budget * (1 + 1e-12):
+            return over_budget(self.name, problem)
+        nodes, erows = _sparsify(net)
+        scip = Model("orienteering")
+        scip.hideOutput(not cfg.log)
+        scip.setParam("randomization/randomseedshift", 0 if seed is None else int(seed) % 2**20)
+        scip.setParam("misc/catchctrlc", False)
+        # the cuts live in a handler without constraints, which cannot lock variables:
+        # no reduction may rely on locks
+        scip.setParam("misc/allowstrongdualreds", False)
+        scip.setParam("misc/allowweakdualreds", False)
+        if time_limit is not None:
+            scip.setParam("limits/time", max(time_limit - timer.elapsed(), 0.01))
+        s, d = net.start, net.end
+        eu, ev = net.edges[erows, 0], net.edges[erows, 1]
+        et = np.asarray(net.times)[erows]
+        ew = np.asarray(net.weights)[erows]
+        x = [scip.addVar(vtype="B", name=f"x_{a}_{b}", obj=float(w))
+             for a, b, w in zip(eu.tolist(), ev.tolist(), ew.tolist(), strict=True)]
+        scores = np.asarray(net.scores)
+        y = {}
+        for v in nodes.tolist():
+            fixed = v in (s, d)
+            y[v] = scip.addVar(vtype="B", name=f"y_{v}", obj=float(scores[v]),
+                               lb=1.0 if fixed else 0.0)
+        m = _Model(s, d, net.is_tour, nodes, eu, ev, et, ew, x, y)
+        inc: dict[int, list[int]] = {v: [] for v in y}
+        for i, (a, b) in enumerate(zip(eu.tolist(), ev.tolist(), strict=True)):
+            inc[a].append(i)
+            inc[b].append(i)
+        if net.is_tour:
+            m.z = scip.addVar(vtype="B", name="z")
+            for v in y:
+                if v != s:
+                    scip.addCons(y[v] <= m.z)
+            scip.addCons(quicksum(x[i] for i in inc[s]) == 2 * m.z)
+        else:
+            # closed by the virtual edge D-S (fixed to 1): S and D have one real edge each
+            scip.addCons(quicksum(x[i] for i in inc[s]) == 1)
+            scip.addCons(quicksum(x[i] for i in inc[d]) == 1)
+        for v in y:
+            if v not in (s, d):
+                scip.addCons(quicksum(x[i] for i in inc[v]) == 2 * y[v])
+        scip.addCons(quicksum(float(t) * x[i] for i, t in enumerate(et.tolist())) <= net.budget)
+        scip.setMaximize()
+        handler_cls, heuristic_cls = _plugins()
+        hdlr = handler_cls(m, cfg)
+        scip.includeConshdlr(hdlr, "subtour", "generalised subtour elimination",
+                             sepapriority=1000, enfopriority=-1, chckpriority=-1,
+                             sepafreq=1, needscons=False)
+        if cfg.heuristic:
+            from pyscipopt import SCIP_HEURTIMING
+
+            scip.includeHeur(heuristic_cls(m, net, problem), "lptour", "LP-guided tour",
+                             "Y", timingmask=SCIP_HEURTIMING.AFTERLPNODE,
+                             freq=cfg.heuristic_freq)
+        for route in problem.hints:
+            _add_route(scip, m, route)
+        scip.optimize()
+        return self._result(problem, scip, m, time_limit, timer)
+
+    def _result(self, problem, scip, m: _Model, time_limit, timer) -> SolveResult:
+        st = scip.getStatus()
+        bound = float(scip.getDualbound()) if scip.getNSols() or st == "optimal" else math.nan
+        route = _route_of(scip, m, scip.getBestSol()) if scip.getNSols() else None
+        limited = st in ("timelimit", "userinterrupt", "memlimit", "nodelimit")
+        if st == "optimal" and route is not None:
+            status = Status.OPTIMAL
+        elif st == "infeasible":
+            status, bound = Status.INFEASIBLE, math.nan
+        elif limited:
+            status = Status.TIME_LIMIT
+        elif route is not None:
+            status = Status.FEASIBLE
+        else:
+            status = Status.ERROR
+        extra = {"cuts": m.cuts, "separation_rounds": m.rounds, "maxflows": m.maxflows,
+                 "heuristic_routes": m.heuristic_found, "nodes_bb": int(scip.getNNodes()),
+                 "kept_edges": len(m.x)}
+        result = route_result(self.name, problem, route, status=status, bound=bound,
+                              iterations=int(scip.getNNodes()), message=f"SCIP: {st}",
+                              extra=extra)
+        if route is not None and not result.metrics["feasible"]:
+            return route_result(self.name, problem, route, status=Status.NUMERICAL_ERROR,
+                                bound=bound, message="route overruns the budget (tolerance)",
+                                extra=extra)
+        if status is Status.OPTIMAL and result.objective < bound - 1e-6 * max(1.0, abs(bound)):
+            # SCIP's gap tolerance: the bound stays as SCIP reports it, not proven equal
+            result = route_result(self.name, problem, route, status=Status.FEASIBLE,
+                                  bound=bound, message=f"SCIP: {st} within its gap tolerance",
+                                  extra=extra)
+        return result
+
+
+# ---------------------------------------------------------------------- helpers
+def _values(scip, m: _Model, sol) -> tuple[np.ndarray, dict[int, float]]:
+    xv = np.fromiter((scip.getSolVal(sol, v) for v in m.x), dtype=float, count=len(m.x))
+    yv = {v: scip.getSolVal(sol, var) for v, var in m.y.items()}
+    return xv, yv
+
+
+def _route_of(scip, m: _Model, sol) -> list[int] | None:
+    """The route of an integer solution (``None`` if its edges do not form one)."""
+    xv, _ = _values(scip, m, sol)
+    on = np.flatnonzero(xv > 0.5)
+    if m.tour and on.size == 0:
+        return [m.s]
+    nbr: dict[int, list[int]] = {}
+    for i in on.tolist():
+        a, b = int(m.eu[i]), int(m.ev[i])
+        nbr.setdefault(a, []).append(b)
+        nbr.setdefault(b, []).append(a)
+    if len(nbr.get(m.s, [])) != (2 if m.tour else 1):
+        return None
+    route = [m.s, min(nbr[m.s])]
+    end = m.s if m.tour else m.d
+    while route[-1] != end and len(route) <= on.size + 1:
+        step = [w for w in nbr.get(route[-1], []) if w != route[-2]]
+        if len(step) != 1:
+            return None
+        route.append(step[0])
+    return route if route[-1] == end and len(route) == on.size + 1 else None
+
+
+def _add_route(scip, m: _Model, route, solving: bool = False) -> bool:
+    """Give SCIP a known route as a solution (ignored if it does not fit the model).
+
+    While solving, a route that needs a variable SCIP has fixed globally (by
+    reduced costs against the incumbent, so the route cannot beat it) is skipped.
+    """
+    r = [int(v) for v in route]
+    if any(v not in m.y for v in r):
+        return False
+    pos = {(int(a), int(b)): i for i, (a, b) in enumerate(zip(m.eu, m.ev, strict=True))}
+    used = set()
+    for a, b in zip(r[:-1], r[1:], strict=True):
+        i = pos.get((min(a, b), max(a, b)))
+        if i is None:
+            return False
+        used.add(i)
+    values = [(var, 1.0 if i in used else 0.0) for i, var in enumerate(m.x)]
+    values += [(var, 1.0 if v in r or v in (m.s, m.d) else 0.0) for v, var in m.y.items()]
+    if m.z is not None:
+        values.append((m.z, 1.0 if len(r) > 1 else 0.0))
+    if solving:
+        for var, val in values:
+            t = scip.getTransformedVar(var)
+            if not t.getLbGlobal() - 1e-9 <= val <= t.getUbGlobal() + 1e-9:
+                return False
+    sol = scip.createSol()
+    for var, val in values:
+        scip.setSolVal(sol, var, val)
+    return bool(scip.addSol(sol, free=True))
+
+
+def _components(n_nodes: int, m: _Model, xv: np.ndarray, tol: float) -> np.ndarray:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    on = xv > tol
+    a, b = m.eu[on], m.ev[on]
+    g = coo_matrix((np.ones(a.size), (a, b)), shape=(n_nodes, n_nodes))
+    _, labels = connected_components(g, directed=False)
+    return labels
+
+
+class _SubtourCuts:
+    """Separation of x(delta(W)) >= 2 y_v (shared by the handler's callbacks)."""
+
+    def __init__(self, m: _Model, cfg: BranchCutConfig):
+        self.m, self.cfg = m, cfg
+        self.k = int(max(int(m.nodes.max()), m.s, m.d)) + 1
+
+    def violated(self, xv: np.ndarray, yv: dict[int, float], fractional: bool
+                 ) -> list[tuple[np.ndarray, int]]:
+        """Violated cuts as (mask of W over nodes, the node v whose y is on the right)."""
+        m = self.m
+        cuts: list[tuple[np.ndarray, int]] = []
+        labels = _components(self.k, m, xv, _EPS)
+        root = labels[m.s] if m.tour else labels[m.s]
+        d_label = labels[m.d]
+        for lab in np.unique(labels[m.nodes]):
+            if lab == root or (not m.tour and lab == d_label):
+                continue
+            members = m.nodes[labels[m.nodes] == lab]
+            best = max(members.tolist(), key=lambda v: yv[v])
+            if yv[best] > _EPS:
+                cuts.append((labels == lab, best))
+        if not m.tour and root != d_label:
+            # S and D apart: with the virtual edge the D side must still reach S
+            members = m.nodes[labels[m.nodes] == d_label]
+            cuts.append((labels == d_label, m.d))
+        if cuts or not fractional:
+            return cuts[: self.cfg.max_cuts]
+        return self._maxflow(xv, yv)
+
+    def _maxflow(self, xv: np.ndarray, yv: dict[int, float]) -> list[tuple[np.ndarray, int]]:
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import maximum_flow
+
+        m = self.m
+        on = xv > _EPS
+        a, b, c = m.eu[on], m.ev[on], xv[on]
+        if not m.tour:  # the virtual edge D-S
+            a, b, c = np.append(a, m.d), np.append(b, m.s), np.append(c, 1.0)
+        cap = np.floor(c * _FLOW_SCALE).astype(np.int64)
+        k = self.k
+        g = csr_matrix((np.concatenate([cap, cap]), (np.concatenate([a, b]),
+                                                      np.concatenate([b, a]))), shape=(k, k))
+        g.sum_duplicates()
+        # exact cut values use the true x values
+        true = csr_matrix((np.concatenate([c, c]), (np.concatenate([a, b]),
+                                                     np.concatenate([b, a]))), shape=(k, k))
+        true.sum_duplicates()
+        order = sorted((v for v in m.y if v != m.s and yv[v] > _EPS), key=lambda v: -yv[v])
+        done = np.zeros(k, dtype=bool)
+        cuts: list[tuple[np.ndarray, int]] = []
+        for v in order:
+            if done[v]:
+                continue
+            self.m.maxflows += 1
+            res = maximum_flow(g, m.s, v)
+            side = _sink_side(g, res.flow, m.s)
+            value = float(true[~side][:, side].sum()) if side.any() else 0.0
+            if value < 2 * yv[v] - 1e-4:
+                cuts.append((side, v))
+                done |= side
+                if len(cuts) >= self.cfg.max_cuts:
+                    break
+            else:
+                # every node u on v's side with y_u <= y_v is as well connected
+                done |= side & np.isin(np.arange(k), [u for u in m.y if yv[u] <= yv[v]])
+        return cuts
+
+
+def _sink_side(g, flow, source: int) -> np.ndarray:
+    """Nodes NOT reachable from the source in the residual graph (the sink's side)."""
+    from scipy.sparse.csgraph import breadth_first_order
+
+    resid = (g - flow).tocsr()
+    resid.data[resid.data < 0] = 0
+    resid.eliminate_zeros()
+    reach = breadth_first_order(resid, source, directed=True, return_predecessors=False)
+    side = np.ones(g.shape[0], dtype=bool)
+    side[reach] = False
+    return side
+
+
+@functools.cache
+def _plugins() -> tuple[type, type]:
+    """The SCIP plugin classes (built on first use: importing SCIP is not free)."""
+    from pyscipopt import Conshdlr as _Conshdlr
+    from pyscipopt import Heur as _Heur
+
+    class _SubtourHandler(_Conshdlr):
+        """Constraint handler enforcing and separating the subtour cuts."""
+
+        def __init__(self, m: _Model, cfg: BranchCutConfig):
+            self.m, self.cfg = m, cfg
+            self.sep = _SubtourCuts(m, cfg)
+
+        def _add(self, cuts, yv) -> tuple[bool, bool]:
+            """Add the cuts as LP rows; returns (added any, found infeasible)."""
+            scip, m = self.model, self.m
+            added = cutoff = False
+            for side, v in cuts:
+                inside = side[m.eu] != side[m.ev]
+                # the virtual edge D-S of a path crossing the cut: x(delta(W)) + 1 >= 2 y_v
+                lhs = -1.0 if not m.tour and side[m.d] != side[m.s] else 0.0
+                row = scip.createEmptyRowUnspec(name="gsec", lhs=lhs, rhs=None, local=False,
+                                                removable=True)
+                scip.cacheRowExtensions(row)
+                for i in np.flatnonzero(inside).tolist():
+                    scip.addVarToRow(row, m.x[i], 1.0)
+                scip.addVarToRow(row, m.y[v], -2.0)
+                scip.flushRowExtensions(row)
+                cutoff |= scip.addCut(row, forcecut=True)
+                scip.releaseRow(row)
+                added = True
+                m.cuts += 1
+            return added, cutoff
+
+        def _separate(self, sol, fractional: bool):
+            from pyscipopt import SCIP_RESULT
+
+            xv, yv = _values(self.model, self.m, sol)
+            self.m.rounds += 1
+            cuts = self.sep.violated(xv, yv, fractional)
+            if not cuts:
+                return None
+            added, cutoff = self._add(cuts, yv)
+            return SCIP_RESULT.CUTOFF if cutoff else SCIP_RESULT.SEPARATED
+
+        def conssepalp(self, constraints, nusefulconss):
+            from pyscipopt import SCIP_RESULT
+
+            res = self._separate(None, self.cfg.fractional_cuts)
+            return {"result": res or SCIP_RESULT.DIDNOTFIND}
+
+        def consenfolp(self, constraints, nusefulconss, solinfeasible):
+            from pyscipopt import SCIP_RESULT
+
+            res = self._separate(None, False)
+            return {"result": res or SCIP_RESULT.FEASIBLE}
+
+        def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
+            from pyscipopt import SCIP_RESULT
+
+            xv, yv = _values(self.model, self.m, None)
+            if self.sep.violated(xv, yv, False):
+                return {"result": SCIP_RESULT.INFEASIBLE}
+            return {"result": SCIP_RESULT.FEASIBLE}
+
+        def conscheck(self, constraints, solution, checkintegrality, checklprows, printreason,
+                      completely):
+            from pyscipopt import SCIP_RESULT
+
+            xv, yv = _values(self.model, self.m, solution)
+            if self.sep.violated(np.round(xv), {v: round(val) for v, val in yv.items()}, False):
+                return {"result": SCIP_RESULT.INFEASIBLE}
+            return {"result": SCIP_RESULT.FEASIBLE}
+
+        def conslock(self, constraint, locktype, nlockspos, nlocksneg):
+            # the handler has no constraints to lock for; dual reductions are off instead
+            pass
+
+
+    class _TourHeuristic(_Heur):
+        """Primal heuristic: a tour through the nodes the LP wants, polished by local search."""
+
+        def __init__(self, m: _Model, net, problem: MissionProblem):
+            self.m, self.net, self.problem = m, net, problem
+            self.tried: set[tuple[int, ...]] = set()
+
+        def heurexec(self, heurtiming, nodeinfeasible):
+            from pyscipopt import SCIP_RESULT
+
+            from armpa_opt.mission.localsearch import improve
+
+            scip, m = self.model, self.m
+            yv = {v: scip.getSolVal(None, var) for v, var in m.y.items()}
+            wanted = sorted((v for v in m.y if v not in (m.s, m.d) and yv[v] > 0.5),
+                            key=lambda v: -yv[v])
+            start = _cheapest_insertion(self.net, wanted)
+            key = tuple(start)
+            if key in self.tried:
+                return {"result": SCIP_RESULT.DIDNOTFIND}
+            self.tried.add(key)
+            route = list(improve(self.net, start).route)
+            from armpa_opt.mission.evaluate import check_route
+
+            if check_route(self.net, route):
+                return {"result": SCIP_RESULT.DIDNOTFIND}
+            if _add_route(scip, m, route, solving=True):
+                m.heuristic_found += 1
+                return {"result": SCIP_RESULT.FOUNDSOL}
+            return {"result": SCIP_RESULT.DIDNOTFIND}
+
+    return _SubtourHandler, _TourHeuristic
+
+
+def _cheapest_insertion(net, wanted: list[int]) -> list[int]:
+    """A route through ``wanted`` (best first) by cheapest insertion within the budget."""
+    T = np.asarray(net.time_matrix)
+    s, d = net.start, net.end
+    r = [s, d] if not net.is_tour else [s]
+    t_route = 0.0 if net.is_tour else float(T[s, d]) if np.isfinite(T[s, d]) else math.inf
+    for v in wanted:
+        if net.is_tour and len(r) == 1:
+            r, t_route = [s, v, s], 2 * T[s, v]  # opened below by a second node
+            continue
+        ra = np.asarray(r)
+        delta = T[ra[:-1], v] + T[v, ra[1:]] - T[ra[:-1], ra[1:]]
+        i = int(np.argmin(delta))
+        if np.isfinite(delta[i]) and t_route + delta[i] <= net.budget:
+            r = r[: i + 1] + [v] + r[i + 1:]
+            t_route += float(delta[i])
+    if net.is_tour and len(r) == 3:
+        return [s]
+    return r
