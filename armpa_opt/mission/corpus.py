@@ -89,6 +89,7 @@ class CorpusInstance:
         status: CP-SAT's status when the corpus was built (``"optimal"``).
         n_edges: Fingerprint: edges of the regenerated network.
         total_time: Fingerprint: sum of the edge times.
+        map: The map the network was drawn on (see :data:`MAPS`).
     """
 
     name: str
@@ -103,6 +104,7 @@ class CorpusInstance:
     status: str
     n_edges: int
     total_time: float
+    map: str = "open-water"
 
     def network(self) -> OperationNetwork:
         """Regenerate the network at this instance's budget.
@@ -111,7 +113,7 @@ class CorpusInstance:
             InputError: If the regenerated network differs from the fingerprint
                 (the generator has changed since the corpus was built).
         """
-        net = _base_network(self.n_nodes, self.seed).replace(
+        net = _base_network(self.n_nodes, self.seed, self.map).replace(
             start=self.start, end=self.end, budget=self.budget
         )
         if net.n_edges != self.n_edges or not math.isclose(
@@ -124,9 +126,17 @@ class CorpusInstance:
         return net
 
 
-def _base_network(n_nodes: int, seed: int) -> OperationNetwork:
+MAPS = ("open-water", "whitsunday")
+"""Maps a corpus can be drawn on: open water, or the book's Whitsunday coast."""
+
+
+def _base_network(n_nodes: int, seed: int, map_name: str = "open-water") -> OperationNetwork:
     from armpa_opt.world import GridMap
 
+    if map_name == "whitsunday":
+        from armpa_opt.mission.generate import default_mission_map
+
+        return generate_network(default_mission_map(), n_nodes=n_nodes, seed=seed)
     return generate_network(GridMap.all_water(), n_nodes=n_nodes, seed=seed)
 
 
@@ -156,6 +166,7 @@ def load_corpus(path: str | Path = DEFAULT_CORPUS) -> list[CorpusInstance]:
                         status=str(inst["status"]),
                         n_edges=int(net["n_edges"]),
                         total_time=float(net["total_time"]),
+                        map=str(net.get("map", "open-water")),
                     )
                 )
     except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
@@ -169,11 +180,20 @@ def _prove(net: OperationNetwork, time_limit: float):
     return get_solver("milp-cpsat").solve(net, time_limit=time_limit)
 
 
-def build_network_entry(n_nodes: int, seed: int, time_limit: float) -> dict[str, object] | None:
-    """Corpus entry of one candidate network, or ``None`` if it is rejected."""
-    net = _base_network(n_nodes, seed)
+def build_network_entry(n_nodes: int, seed: int, time_limit: float,
+                        map_name: str = "open-water", endpoints: str = "random"
+                        ) -> dict[str, object] | None:
+    """Corpus entry of one candidate network, or ``None`` if it is rejected.
+
+    ``endpoints``: ``"random"`` (a seeded pair) or ``"farthest"`` (the generator's own
+    S and D, the farthest-apart pair, as users' generated networks have them).
+    """
+    net = _base_network(n_nodes, seed, map_name)
     rng = np.random.default_rng(seed)
-    s, d = (int(x) for x in rng.choice(n_nodes, size=2, replace=False))
+    if endpoints == "farthest":
+        s, d = net.start, net.end
+    else:
+        s, d = (int(x) for x in rng.choice(n_nodes, size=2, replace=False))
     net = net.replace(start=s, end=d)
     full = _prove(net.replace(budget=UNLIMITED), time_limit)
     if full.status is not Status.OPTIMAL:
@@ -202,6 +222,7 @@ def build_network_entry(n_nodes: int, seed: int, time_limit: float) -> dict[str,
     return {
         "n_nodes": n_nodes,
         "seed": seed,
+        "map": map_name,
         "start": s,
         "end": d,
         "t_full": t_full,
@@ -216,6 +237,8 @@ def build_corpus(
     root: int = DEFAULT_ROOT,
     time_limit: float = 60.0,
     max_candidates: int = 200,
+    map_name: str = "open-water",
+    endpoints: str = "random",
 ) -> dict[str, object]:
     """Draw one accepted network per size and prove every budget with CP-SAT.
 
@@ -228,7 +251,7 @@ def build_corpus(
     networks = []
     for k in sizes:
         for seed in spawn_seeds(root + k, max_candidates):
-            entry = build_network_entry(k, seed, time_limit)
+            entry = build_network_entry(k, seed, time_limit, map_name, endpoints)
             if entry is not None:
                 networks.append(entry)
                 break
@@ -243,7 +266,8 @@ def build_corpus(
             "python -m armpa_opt.mission.corpus"
         ),
         "root": root,
-        "map": "open water (GridMap.all_water())",
+        "map": map_name,
+        "endpoints": endpoints,
         "unlimited_budget": UNLIMITED,
         "networks": networks,
     }
@@ -260,9 +284,13 @@ def main(argv: list[str] | None = None) -> None:
         "--sizes", default=",".join(map(str, SIZES)), help="comma-separated network sizes"
     )
     ap.add_argument("--time-limit", type=float, default=60.0, help="CP-SAT limit per solve")
+    ap.add_argument("--map", choices=MAPS, default="open-water", help="map of the networks")
+    ap.add_argument("--endpoints", choices=("random", "farthest"), default="random",
+                    help="S and D: a seeded random pair, or the farthest-apart pair")
     args = ap.parse_args(argv)
     sizes = tuple(int(s) for s in args.sizes.split(","))
-    corpus = build_corpus(sizes, args.root, args.time_limit)
+    corpus = build_corpus(sizes, args.root, args.time_limit, map_name=args.map,
+                          endpoints=args.endpoints)
     args.out.write_text(json.dumps(corpus, indent=1) + "\n")
     n = sum(len(e["instances"]) for e in corpus["networks"])
     print(f"wrote {n} instances on {len(corpus['networks'])} networks to {args.out}")

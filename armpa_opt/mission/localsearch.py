@@ -486,10 +486,55 @@ def _relocate(g: _Graph, r: list[int], slack: float) -> _Move | None:
     return _Move(float(gain_w[idx]), float(gain_t[idx]), route)
 
 
+def perturb(
+    network: OperationNetwork,
+    route: Sequence[int],
+    rng: np.random.Generator,
+    strength: float = 0.2,
+    tries: int = 10,
+) -> tuple[int, ...]:
+    """A kick for iterated local search: a double bridge, then a segment cut out.
+
+    The double bridge swaps two adjacent stretches of the route's inner nodes
+    (``A B C D -> A C B D``, the classic kick 2-opt cannot undo), when the three
+    new junctions are edges of the network; the route may then overrun the
+    budget, which the local search repairs first. Then a segment of 1 to
+    ``strength`` x (inner nodes) nodes is replaced by the fastest path between
+    its ends when that keeps the route simple (up to ``tries`` random segments).
+    A tour left with one node besides the depot becomes the empty tour. The
+    route comes back unchanged if neither step applies.
+    """
+    g = _graph(network)
+    r = [int(n) for n in route]
+    n = len(r) - 2  # inner nodes
+    if n < 1:
+        return tuple(r)
+    if n >= 8:
+        a, b, c = sorted(rng.choice(np.arange(2, n + 1), size=3, replace=False).tolist())
+        bridged = r[:a] + r[b:c] + r[a:b] + r[c:]
+        if np.isfinite(g.T[r[a - 1], r[b]]) and np.isfinite(g.T[r[c - 1], r[a]]) and np.isfinite(
+            g.T[r[b - 1], r[c]]
+        ):
+            r = bridged
+    top = max(1, int(round(strength * n)))
+    for _ in range(tries):
+        length = int(rng.integers(1, top + 1))
+        i = int(rng.integers(1, n - length + 2))  # r[i .. i+length-1] is cut
+        a, b = r[i - 1], r[i + length]
+        middle = g.path(a, b)[1:-1] if a != b else []
+        cand = r[:i] + middle + r[i + length:]
+        if g.tour and len(cand) <= 3:
+            return (r[0],)
+        joined = all(np.isfinite(g.T[u, v]) for u, v in zip(cand, cand[1:], strict=False))
+        if g.valid(cand) and joined:
+            return tuple(cand)
+    return tuple(r)
+
+
 def route_value(network: OperationNetwork, route: Sequence[int]) -> tuple[float, float]:
     """``(W_R, T_R)`` of a route, as the local search computes them."""
     g = _graph(network)
     return g.weight(route), g.time(route)
 
 
-__all__ = ["LocalSearchConfig", "LocalSearchResult", "improve", "route_value"]
+__all__ = ["LocalSearchConfig", "LocalSearchResult", "improve", "perturb", "route_value"]

@@ -486,11 +486,12 @@ def oplib_instances(generation: str | None = None) -> list[str]:
     for g in gens:
         for p in (_OPLIB / g).glob("*.oplib"):
             out.append(p.name.removesuffix("-50.oplib"))
-    return sorted(out, key=lambda s: (_size(s), s))
+    return sorted(out, key=lambda s: (oplib_size(s), s))
 
 
-def _size(name: str) -> int:
-    digits = "".join(ch for ch in name.split("-")[0] if ch.isdigit())
+def oplib_size(name: str) -> int:
+    """Nodes of a bundled instance, from its TSPLIB name (``kroA150-gen3`` -> 150)."""
+    digits = "".join(ch for ch in str(name).split("-")[0] if ch.isdigit())
     return int(digits) if digits else 0
 
 
@@ -520,6 +521,7 @@ def oplib_reference(name: str) -> TourFile:
 
 __all__ = [
     "TSPLIBInstance", "TourCheck", "TourFile", "check_tour", "distance_matrix",
-    "explicit_matrix", "load_oplib", "oplib_instances", "oplib_path", "oplib_reference",
+    "explicit_matrix", "load_oplib", "oplib_instances",
+    "oplib_size", "oplib_path", "oplib_reference",
     "parse_tour", "parse_tsplib", "read_tour", "read_tsplib",
 ]

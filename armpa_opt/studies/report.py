@@ -291,8 +291,48 @@ def ranking_table(df: Any, table: TableSpec, spec: StudySpec) -> str:
     return out
 
 
+def listing_table(df: Any, table: TableSpec) -> str:
+    """One row per ``by`` group, a column per (``columns`` level, metric): median [range]."""
+    df = select(_ok(df), table.where)
+    if df.empty:
+        return "_no completed cells_"
+    col_levels = [None] if table.columns is None else list(
+        dict.fromkeys(df[table.columns].tolist()))
+    header = list(table.by)
+    for level in col_levels:
+        for metric in table.metrics:
+            header.append(metric if level is None else f"{level}: {metric}")
+    keyed = []
+    for group, sub in df.groupby(table.by, sort=True, dropna=False):
+        group = group if isinstance(group, tuple) else (group,)
+        row: list[Any] = list(group)
+        for level in col_levels:
+            part = sub if level is None else sub[sub[table.columns] == level]
+            for metric in table.metrics:
+                row.append(_cell_value(part[metric]) if metric in part else "")
+        order = _numeric(sub[table.sort]) if table.sort is not None else np.array([])
+        keyed.append((float(np.nanmedian(order)) if order.size else 0.0, row))
+    rows = [r for _, r in sorted(keyed, key=lambda kr: kr[0])]
+    align = ["l"] * len(table.by) + ["r"] * (len(header) - len(table.by))
+    return markdown_table(header, rows, align)
+
+
+def _cell_value(series: Any) -> str:
+    """The median of a column's values (their range too when they differ); text kept as is."""
+    v = _numeric(series)
+    if v.size == 0:
+        texts = [str(x) for x in series.tolist() if x is not None]
+        return ", ".join(dict.fromkeys(texts)) if texts else "–"
+    med = float(np.median(v))
+    if v.size > 1 and v.min() != v.max():
+        return f"{_fmt(med)} [{_fmt(v.min())}–{_fmt(v.max())}]"
+    return _fmt(med)
+
+
 def render_table(df: Any, table: TableSpec, spec: StudySpec) -> str:
-    """One table of a spec as Markdown (a summary or a ranking)."""
+    """One table of a spec as Markdown (a summary, a ranking or a listing)."""
+    if table.kind == "listing":
+        return listing_table(df, table)
     return summary_table(df, table) if table.kind == "summary" else ranking_table(df, table,
                                                                                   spec)
 

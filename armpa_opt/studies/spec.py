@@ -71,12 +71,21 @@ class TableSpec(_Strict):
     Holm-adjusted Wilcoxon signed-rank per pair; see :class:`DesignSpec`), the
     book's order from the spec's ranking claims beside it, and a table of the
     paired differences with their bootstrap intervals.
+
+    ``listing``: one row per ``by`` group (e.g. per instance) with each metric's
+    median over the replicates (and the range when there are several), in a column
+    group per level of the factor ``columns`` (e.g. per solver); rows sorted by
+    the metric ``sort``.
     """
 
-    kind: Literal["summary", "ranking"]
+    kind: Literal["summary", "ranking", "listing"]
     title: str = ""
     metrics: list[str] = Field(min_length=1)
     by: list[str] = Field(default_factory=lambda: ["solver"], min_length=1)
+    columns: str | None = Field(
+        None, description="listing: a factor whose levels become column groups")
+    sort: str | None = Field(
+        None, description="listing: the metric the rows are sorted by (ascending)")
     where: Where = Field(default_factory=dict, description="keep only these factor levels")
     value: Literal["mean", "median"] = Field(
         "mean", description="ranking: the statistic shown beside each group")
@@ -409,10 +418,18 @@ def check_spec(spec: StudySpec) -> None:
                 raise ConfigError(f"tables[{i}].metrics[{j}]",
                                   f"{metric!r} is not among the study's metrics")
         for j, col in enumerate(table.by):
-            summary_by = table.kind == "summary" and col in spec.metrics
+            summary_by = table.kind in ("summary", "listing") and col in spec.metrics
             if col not in columns and not summary_by:
                 raise ConfigError(f"tables[{i}].by[{j}]", f"{col!r} is not a factor"
-                                  + (" or a metric" if table.kind == "summary" else ""))
+                                  + (" or a metric" if table.kind != "ranking" else ""))
+        if table.kind == "listing":
+            if table.columns is not None and table.columns not in columns:
+                raise ConfigError(f"tables[{i}].columns", f"{table.columns!r} is not a factor")
+            if table.sort is not None and table.sort not in spec.metrics:
+                raise ConfigError(f"tables[{i}].sort",
+                                  f"{table.sort!r} is not among the study's metrics")
+        elif table.columns is not None or table.sort is not None:
+            raise ConfigError(f"tables[{i}].columns", "columns and sort are for listing tables")
         if table.control is not None:
             levels = [str(v) for v in spec.factors.get(table.by[0], [])]
             if table.kind != "ranking" or table.control not in levels:

@@ -104,3 +104,51 @@ def test_bad_settings_name_the_field():
         LocalSearchConfig(max_insert=3)
     with pytest.raises(ConfigError, match="max_release"):
         LocalSearchConfig(max_release=-1)
+
+
+@st.composite
+def random_tours(draw):
+    """Depot tours: the seeded networks closed at their start, or complete scored graphs."""
+    from .conftest import scored_tour, tour_network
+
+    if draw(st.booleans()):
+        return tour_network(small_network(draw(st.integers(0, 10_000)), draw(st.integers(6, 30))),
+                            frac=draw(st.sampled_from([0.1, 0.3])))
+    return scored_tour(draw(st.integers(0, 10_000)), draw(st.integers(5, 40)))
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_tours_stay_valid_through_moves_and_kicks(data):
+    """Local search and the iterated-search kick keep a tour a tour (the depot's score once)."""
+    from armpa_opt.mission.localsearch import perturb
+
+    net = data.draw(random_tours())
+    seed = data.draw(st.integers(0, 10_000))
+    rng = np.random.default_rng(seed)
+    start = decode(net, rng.uniform(-100, 100, net.n_nodes))
+    before = route_metrics(net, start)
+    res = improve(net, start)
+    after = route_metrics(net, res.route)
+    assert check_structure(net, res.route) == []
+    assert res.weight == pytest.approx(after["weight"])
+    if before["feasible"]:
+        assert after["feasible"] and after["weight"] >= before["weight"] - 1e-9
+    kicked = perturb(net, res.route, rng)
+    assert check_structure(net, kicked) == []
+    again = improve(net, kicked)
+    assert check_structure(net, again.route) == []
+    if not route_metrics(net, kicked)["feasible"]:  # a double bridge may overrun
+        assert again.time <= route_metrics(net, kicked)["route_time"] + 1e-9
+
+
+def test_kick_leaves_paths_simple_on_sparse_networks():
+    from armpa_opt.mission.localsearch import perturb
+
+    net = NETS[2]
+    route = get_solver("milp-cpsat").solve(net).solution
+    rng = np.random.default_rng(0)
+    kicks = {perturb(net, route, rng) for _ in range(30)}
+    assert len(kicks) > 5  # the kicks differ
+    for r in kicks:
+        assert check_structure(net, r) == []

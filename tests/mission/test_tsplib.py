@@ -15,6 +15,7 @@ from armpa_opt.mission.tsplib import (
     oplib_instances,
     oplib_path,
     oplib_reference,
+    oplib_size,
     parse_tour,
     parse_tsplib,
     read_tsplib,
@@ -185,6 +186,7 @@ def test_bundled_oplib_has_every_gen1_3_instance_up_to_400_nodes():
     assert {"kroA150-gen3", "eil51-gen1", "rd400-gen2", "gr48-gen1"} <= set(names)
     sizes = [read_tsplib(oplib_path(n)).dimension for n in names]
     assert max(sizes) == 400 and sizes == sorted(sizes)
+    assert sizes == [oplib_size(n) for n in names]
     with pytest.raises(InputError, match="unknown OPLib instance"):
         oplib_path("kroA150-gen9")
 

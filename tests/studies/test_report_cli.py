@@ -116,3 +116,23 @@ def test_docs_build_splices_study_tables_into_hand_written_pages(write_spec, tmp
     page.write_text("<!-- study-table: probe_small 9 -->\n<!-- end study-table -->\n")
     with pytest.raises(InputError, match="probe_small has 2 tables, not 9"):
         splice_tables(page, root)
+
+
+def test_listing_table_has_a_row_per_group_and_columns_per_level(write_spec, tmp_path):
+    from armpa_opt.core.errors import ConfigError
+    from armpa_opt.studies.store import Store
+
+    extra = ('[[tables]]\nkind = "listing"\nmetrics = ["value"]\nby = ["x"]\n'
+             'columns = "solver"\nsort = "value"\n')
+    spec = load_spec(write_spec(extra=extra))
+    run_study(spec, tmp_path / "s.sqlite")
+    text = write_report(spec, tmp_path / "s.sqlite", tmp_path / "p.md").read_text()
+    assert "| x | a: value | b: value |" in text
+    with Store.for_reading(tmp_path / "s.sqlite") as store:
+        cells = [c for c in store.cells() if c.factors["solver"] == "a" and c.factors["x"] == 1.0]
+    values = sorted(c.metrics["value"] for c in cells)
+    row = next(line for line in text.splitlines() if line.startswith("| 1 |"))
+    assert f"[{values[0]:.4g}–{values[-1]:.4g}]" in row  # median [range] over the replicates
+    bad = extra.replace('sort = "value"', 'sort = "nope"')
+    with pytest.raises(ConfigError, match="sort"):
+        load_spec(write_spec(extra=bad, name="bad.toml"))

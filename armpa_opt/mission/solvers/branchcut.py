@@ -20,7 +20,8 @@ paths alike:
   cut is kept only if it is violated at the true LP values). Nodes on the S
   side of a cut that was not violated are skipped for the rest of the round
   (they are as well connected), which is where most max-flows are saved;
-* logical cuts ``x_e <= y_v`` separated when violated;
+* logical cuts ``x_e <= y_v`` separated when violated at fractional points;
+* branching on the node variables y first (higher branching priority);
 * a primal heuristic plugin: the LP's y values order the nodes, the best
   tour through the most-wanted ones is built and polished by the route local
   search (:mod:`armpa_opt.mission.localsearch`) and handed to SCIP; routes of
@@ -93,6 +94,7 @@ class _Model:
     y: dict[int, Any]
     z: Any | None = None
     cuts: int = 0
+    logical: int = 0
     rounds: int = 0
     maxflows: int = 0
     heuristic_found: int = 0
@@ -170,6 +172,8 @@ class BranchCutSolver(MissionSolver):
             y[v] = scip.addVar(vtype="B", name=f"y_{v}", obj=float(scores[v]),
                                lb=1.0 if fixed else 0.0)
         m = _Model(s, d, net.is_tour, nodes, eu, ev, et, ew, x, y)
+        for var in y.values():  # branch on the nodes first (Fischetti et al.)
+            scip.chgVarBranchPriority(var, 10)
         inc: dict[int, list[int]] = {v: [] for v in y}
         for i, (a, b) in enumerate(zip(eu.tolist(), ev.tolist(), strict=True)):
             inc[a].append(i)
@@ -220,7 +224,8 @@ class BranchCutSolver(MissionSolver):
             status = Status.FEASIBLE
         else:
             status = Status.ERROR
-        extra = {"cuts": m.cuts, "separation_rounds": m.rounds, "maxflows": m.maxflows,
+        extra = {"cuts": m.cuts, "logical_cuts": m.logical, "separation_rounds": m.rounds,
+                 "maxflows": m.maxflows,
                  "heuristic_routes": m.heuristic_found, "nodes_bb": int(scip.getNNodes()),
                  "kept_edges": len(m.x)}
         result = route_result(self.name, problem, route, status=status, bound=bound,
@@ -426,15 +431,42 @@ def _plugins() -> tuple[type, type]:
                 m.cuts += 1
             return added, cutoff
 
+        def _logical(self, xv, yv) -> tuple[bool, bool]:
+            """Add the violated logical cuts x_e <= y_v (v an end of e other than S, D)."""
+            scip, m = self.model, self.m
+            added = cutoff = False
+            found = 0
+            for end in (m.eu, m.ev):
+                yend = np.array([yv[int(v)] for v in end.tolist()])
+                free = ~np.isin(end, [m.s, m.d])
+                for i in np.flatnonzero(free & (xv > yend + 1e-4)).tolist():
+                    row = scip.createEmptyRowUnspec(name="logic", lhs=None, rhs=0.0,
+                                                    local=False, removable=True)
+                    scip.cacheRowExtensions(row)
+                    scip.addVarToRow(row, m.x[i], 1.0)
+                    scip.addVarToRow(row, m.y[int(end[i])], -1.0)
+                    scip.flushRowExtensions(row)
+                    cutoff |= scip.addCut(row, forcecut=False)
+                    scip.releaseRow(row)
+                    added = True
+                    found += 1
+                    if found >= 10 * self.cfg.max_cuts:
+                        break
+            m.logical += found
+            return added, cutoff
+
         def _separate(self, sol, fractional: bool):
             from pyscipopt import SCIP_RESULT
 
             xv, yv = _values(self.model, self.m, sol)
             self.m.rounds += 1
             cuts = self.sep.violated(xv, yv, fractional)
-            if not cuts:
+            added, cutoff = self._add(cuts, yv) if cuts else (False, False)
+            if fractional:
+                more, cut2 = self._logical(xv, yv)
+                added, cutoff = added or more, cutoff or cut2
+            if not added:
                 return None
-            added, cutoff = self._add(cuts, yv)
             return SCIP_RESULT.CUTOFF if cutoff else SCIP_RESULT.SEPARATED
 
         def conssepalp(self, constraints, nusefulconss):

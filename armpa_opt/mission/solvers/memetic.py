@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import time
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -37,7 +38,7 @@ import numpy as np
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.mission.decode import decode_batch, encode, routes_from_batch
 from armpa_opt.mission.evaluate import orienteering_fitness
-from armpa_opt.mission.localsearch import LocalSearchConfig, improve, route_value
+from armpa_opt.mission.localsearch import LocalSearchConfig, improve, perturb, route_value
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.reroute import RerouteConfig, best_path, reoptimise_windows
 from armpa_opt.mission.solvers.base import REGISTRY
@@ -48,6 +49,9 @@ from armpa_opt.mission.solvers.metaheuristics import (
     PSOSolver,
 )
 from armpa_opt.optim import Engine, OptimResult, minimize
+
+DENSE_DEGREE = 20
+"""Mean node degree above which the local search keeps to its one-node moves."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -62,6 +66,11 @@ class MemeticConfig(MetaheuristicConfig):
         ls_every: Generations between two rounds of local search.
         ls_individuals: Best distinct routes improved in each round (0: no rounds).
         ls_final: Best distinct routes of the final population polished at the end.
+        ils_iterations: Kicks of the closing iterated local search from the best
+            route (0: none).
+        ils_strength: Largest share of the route's nodes one kick cuts out.
+        ils_accept: Relative loss of W_R a kick may bring and still be walked from.
+        ils_restart: Kicks after which the walk returns to the best route.
     """
 
     local_search: LocalSearchConfig = field(default_factory=LocalSearchConfig)
@@ -70,13 +79,22 @@ class MemeticConfig(MetaheuristicConfig):
     ls_every: int = 10
     ls_individuals: int = 0
     ls_final: int = 3
+    ils_iterations: int = 300
+    ils_strength: float = 0.2
+    ils_accept: float = 0.002
+    ils_restart: int = 60
 
     def __post_init__(self) -> None:
-        limits = (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0), ("ls_final", 0))
+        limits = (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0), ("ls_final", 0),
+                  ("ils_iterations", 0), ("ils_restart", 1))
         for name, lo in limits:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < lo:
                 raise ConfigError(name, f"must be an integer >= {lo}, got {v!r}")
+        for name, lo, hi in (("ils_strength", 0.0, 1.0), ("ils_accept", 0.0, 0.5)):
+            v = getattr(self, name)
+            if not isinstance(v, int | float) or isinstance(v, bool) or not lo <= v <= hi:
+                raise ConfigError(name, f"must be a number in [{lo}, {hi}], got {v!r}")
 
 
 @dataclass
@@ -90,6 +108,8 @@ class _LearningState:
     reroutes: int = 0
     rerouted: int = 0
     windows: int = 0
+    kicks: int = 0
+    ils_improved: int = 0
 
 
 class _Improver:
@@ -99,11 +119,20 @@ class _Improver:
         self.problem, self.cfg = problem, cfg
         self.state = _LearningState()
         self._seen: dict[tuple[int, ...], tuple[int, ...]] = {}
+        net = problem.network
+        self.moves = cfg.local_search
+        if net.n_edges > DENSE_DEGREE * net.n_nodes / 2:
+            # dense graphs (complete OPLib instances): re-routes through one node only;
+            # two-node re-routes cost O(k^2) per segment and add little where every
+            # pair of nodes is joined
+            self.moves = dataclasses.replace(
+                cfg.local_search, max_insert=min(cfg.local_search.max_insert, 1),
+                path_insert=False)
 
     def polish(self, route: tuple[int, ...]) -> tuple[int, ...]:
         """Local optimum of ``route`` (cached)."""
         if route not in self._seen:
-            res = improve(self.problem.network, route, self.cfg.local_search)
+            res = improve(self.problem.network, route, self.moves)
             self.state.moves += res.moves
             self.state.scans += res.scans
             self.state.improved += res.moves > 0
@@ -133,6 +162,38 @@ class _Improver:
             return None
         self.state.rerouted += 1
         return self.polish(found.path)
+
+    def iterate(self, start: tuple[int, ...], rng: np.random.Generator,
+                deadline: float | None) -> tuple[int, ...]:
+        """Iterated local search from ``start``: kick (:func:`perturb`), polish, accept.
+
+        A polished kick is accepted when it is heavier, as heavy and faster, or at
+        most ``ils_accept`` (relative) lighter; every ``ils_restart`` kicks the walk
+        returns to the best route. The seed's generator draws the kicks, so
+        different seeds walk into different basins. Stops at ``deadline``.
+        """
+        cfg, net = self.cfg, self.problem.network
+        best = cur = self.polish(start)
+        wb, tb = route_value(net, best)
+        wc, tc = wb, tb
+        for it in range(cfg.ils_iterations):
+            if deadline is not None and time.perf_counter() > deadline:
+                break
+            cand = self.polish(perturb(net, cur, rng, cfg.ils_strength))
+            w, t = route_value(net, cand)
+            self.state.kicks += 1
+            if not t <= net.budget * (1 + 1e-12):
+                continue
+            if w > wc + 1e-9 or (w >= wc - 1e-9 and t < tc - 1e-9) or w >= wc * (
+                1 - cfg.ils_accept
+            ):
+                cur, wc, tc = cand, w, t
+            if w > wb + 1e-9 or (abs(w - wb) <= 1e-9 and t < tb - 1e-9):
+                best, wb, tb = cand, w, t
+                self.state.ils_improved += 1
+            if (it + 1) % cfg.ils_restart == 0:
+                cur, wc, tc = best, wb, tb
+        return best
 
     def windows(self, best: tuple[int, ...]) -> tuple[int, ...]:
         """``best`` re-optimised window by window by labelling, polished."""
@@ -177,6 +238,8 @@ class _Memetic:
                 found = imp.replan(best)
                 write_back(engine, [found] if found is not None else [])
 
+        started = time.perf_counter()
+        deadline = None if time_limit is None else started + time_limit
         res = minimize(
             cfg.engine,
             problem.fitness,
@@ -194,6 +257,8 @@ class _Memetic:
                 found = imp.replan(min(candidates, key=fitness))
                 candidates += [found] if found is not None else []
             candidates.append(imp.windows(min(candidates, key=fitness)))
+        if cfg.ils_iterations:
+            candidates.append(imp.iterate(min(candidates, key=fitness), rng, deadline))
         route = min(candidates, key=fitness)
         extra = dataclasses.asdict(imp.state)
         return res, list(route), {f"ls_{k}": v for k, v in extra.items()}

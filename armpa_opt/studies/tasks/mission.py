@@ -315,3 +315,84 @@ class MissionCorpus(Task):
         row.update(group=inst.group, n_nodes=inst.n_nodes, optimum=inst.optimum,
                    gap_to_optimum=(inst.optimum - weight) / inst.optimum)
         return metric_row(row)
+
+
+@TASKS.register("oplib")
+class OPLib(Task):
+    """A bundled OPLib instance (a depot tour, :mod:`armpa_opt.mission.tsplib`), one solver.
+
+    ``instance = ["all"]`` expands to every bundled instance (Gen1-3, n <= 400),
+    smallest first; the option ``max_nodes`` keeps those with at most that many
+    nodes. ``ea4op`` is the score of EA4OP's published tour recomputed on the
+    instance (OPLib corrected some Gen3 scores after the tours were written);
+    ``ratio_to_ea4op`` is the solver's score over it.
+    """
+
+    name = "oplib"
+    factors = {
+        "instance": "OPLib instance name (e.g. kroA150-gen3), or 'all'",
+        "solver": "mission solver (NAME@LABEL: a variant with its own [settings])",
+        "time_limit": "wall-clock limit per solve, s",
+        "max_nodes": "with instance 'all': only instances of at most this many nodes",
+    }
+    required = ("instance", "solver")
+    metrics = {
+        **SOLVE_METRICS,
+        "score": "collected score (the depot's included)",
+        "n_nodes": "nodes of the instance",
+        "generation": "OPLib generation (gen1, gen2, gen3)",
+        "ea4op": "score of EA4OP's published tour, recomputed",
+        "ratio_to_ea4op": "score / EA4OP's score",
+        "proven": "the solver proved its score optimal",
+        "bound_gap": "(bound - score) / bound of an exact solver (0 when proven)",
+    }
+
+    @classmethod
+    def check(cls, spec: Any) -> None:
+        from armpa_opt.mission.tsplib import oplib_instances
+
+        _check_common(spec, cls)
+        known = set(oplib_instances())
+        for i, name in enumerate(levels(spec, "instance")):
+            if name != "all" and name not in known:
+                raise ConfigError(f"factors.instance[{i}]", f"unknown OPLib instance {name!r}; "
+                                  f"'all' or a bundled name such as kroA150-gen3")
+        for i, n in enumerate(levels(spec, "max_nodes")):
+            if isinstance(n, bool) or not isinstance(n, int) or n < 3:
+                raise ConfigError(f"factors.max_nodes[{i}]", f"must be an integer >= 3, got {n!r}")
+
+    @classmethod
+    def expander(cls, spec: Any):
+        from armpa_opt.mission.tsplib import oplib_instances, oplib_size
+
+        def expand(factors: dict[str, Any]) -> list[dict[str, Any]]:
+            if factors.get("instance") != "all":
+                return [factors]
+            top = factors.get("max_nodes")
+            names = [n for n in oplib_instances() if top is None or oplib_size(n) <= top]
+            return [{**factors, "instance": n} for n in names]
+
+        return expand
+
+    @classmethod
+    def run(cls, cell: CellInput) -> dict[str, Any]:
+        from armpa_opt.mission.tsplib import check_tour, load_oplib, oplib_path, oplib_reference
+
+        form = _formulation_of(cell)
+        name = cell.param("instance")
+        network = load_oplib(oplib_path(name))
+        problem = _mission_problem(network, "orienteering")
+        solver = cell.param("solver")
+        seed = int(np.random.SeedSequence(cell.seed).generate_state(1, dtype=np.uint32)[0])
+        row = _solve(cell, solver, problem, seed, form.solvers.get(solver_name(solver), {}),
+                     f"oplib:{name}", cell.param("time_limit"))
+        ref = check_tour(network, oplib_reference(name).route).score
+        score = row["objective_value"] if row["route"] is not None else 0.0
+        bound = row.get("bound")
+        finite = bound is not None and math.isfinite(bound) and bound > 0
+        row.update(score=score, n_nodes=network.n_nodes, generation=name.rsplit("-", 1)[-1],
+                   ea4op=ref, ratio_to_ea4op=score / ref,
+                   proven=row["status"] == "optimal",
+                   bound_gap=(bound - score) / bound if finite else math.nan)
+        return metric_row(row)
+
