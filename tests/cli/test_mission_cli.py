@@ -132,3 +132,34 @@ def test_bad_network_files(tmp_path, content, match):
     f = tmp_path / "bad.json"
     f.write_text(content)
     check_clean_error(run("solve", "--solver", "de", "--network", str(f)), match)
+
+
+def test_oplib_file_with_branch_and_cut_and_memetic(tmp_path):
+    """An OPLib file as a user has it: milp-bc proves it, de-ls returns a tour within the limit."""
+    from armpa_opt.mission.tsplib import check_tour, load_oplib, oplib_path, oplib_reference
+
+    src = oplib_path("att48-gen2")
+    path = tmp_path / "att48.oplib"
+    path.write_text(src.read_text())
+    net = load_oplib(path)
+    ea4op = check_tour(net, oplib_reference("att48-gen2").route).score
+    p = run("solve", "--network", str(path), "--solver", "milp-bc", "--json",
+            "--time-limit", "120")
+    assert p.returncode == 0, p.stderr
+    bc = json.loads(p.stdout)
+    assert bc["status"] == "optimal" and bc["bound"] == pytest.approx(bc["weight"])
+    assert bc["weight"] >= ea4op and bc["cpu_time"] > 0  # never below a known tour
+    assert bc["route"][0] == bc["route"][-1] == net.start
+    assert check_tour(net, bc["route"]).score == bc["weight"]
+    p = run("solve", "--network", str(path), "--solver", "de-ls", "--json", "--seed", "3")
+    assert p.returncode == 0, p.stderr
+    de = json.loads(p.stdout)
+    chk = check_tour(net, de["route"])
+    assert chk.feasible and chk.cost <= net.budget and chk.score == de["weight"]
+    assert de["weight"] <= bc["weight"]
+    # a bundled instance by name, and a broken file named by its field
+    p = run("solve", "--orienteering", "att48-gen2", "--solver", "knapsack-bound", "--json")
+    assert p.returncode == 0 and json.loads(p.stdout)["bound"] >= bc["weight"] - 1e-9
+    bad = tmp_path / "bad.oplib"
+    bad.write_text(src.read_text().replace("EDGE_WEIGHT_TYPE : ATT", "EDGE_WEIGHT_TYPE : XRAY"))
+    check_clean_error(run("solve", "--network", str(bad), "--solver", "de"), "EDGE_WEIGHT_TYPE")
