@@ -60,6 +60,30 @@ MARGIN = 1.25
 """The fastest S-D route must fit ``min(FRACTIONS) * T_full / MARGIN``."""
 
 DEFAULT_CORPUS = Path(__file__).parent / "data" / "binding_corpus.json"
+
+CORPORA = {
+    "binding": DEFAULT_CORPUS,
+    "fresh": Path(__file__).parent / "data" / "corpus_fresh.json",
+    "holdout": Path(__file__).parent / "data" / "corpus_holdout.json",
+    "whitsunday": Path(__file__).parent / "data" / "corpus_whitsunday.json",
+}
+"""Bundled corpora by name, 4 budgets on each network as in the binding corpus:
+``binding`` (open water, 15-50 nodes: the corpus the memetic solvers were tuned
+on), ``fresh`` (open water, root 777, 14-50 nodes: built to develop the closing
+iterated local search, so looked at while it was written), ``holdout`` (open
+water, root 9090, 14-50 nodes: run only after the solvers were fixed) and
+``whitsunday`` (the book's map, root 4242, 14-50 nodes: run once, never tuned on)."""
+
+
+def corpus_path(name: str) -> Path:
+    """File of a bundled corpus by name (see :data:`CORPORA`).
+
+    Raises:
+        InputError: For an unknown name.
+    """
+    if name not in CORPORA:
+        raise InputError(f"corpus: unknown corpus {name!r}; bundled: {', '.join(CORPORA)}")
+    return CORPORA[name]
 """The corpus file shipped with the package."""
 
 

@@ -264,6 +264,7 @@ class MissionCorpus(Task):
 
     name = "mission_corpus"
     factors = {
+        "corpus": "bundled corpus: binding (default), fresh or holdout",
         "instance": "corpus instance name (k<nodes>-b<group>), or 'all'",
         "solver": "mission solver (NAME@LABEL: a variant with its own [settings])",
         "time_limit": "wall-clock limit per solve, s",
@@ -279,10 +280,15 @@ class MissionCorpus(Task):
 
     @classmethod
     def check(cls, spec: Any) -> None:
-        from armpa_opt.mission.corpus import load_corpus
+        from armpa_opt.mission.corpus import CORPORA, corpus_path, load_corpus
 
         _check_common(spec, cls)
-        known = [c.name for c in load_corpus()]
+        corpora = levels(spec, "corpus") or ["binding"]
+        for i, name in enumerate(corpora):
+            if name not in CORPORA:
+                raise ConfigError(f"factors.corpus[{i}]", f"unknown corpus {name!r}; "
+                                  f"bundled: {', '.join(CORPORA)}")
+        known = sorted({c.name for name in corpora for c in load_corpus(corpus_path(name))})
         for i, name in enumerate(levels(spec, "instance")):
             if name != "all" and name not in known:
                 raise ConfigError(f"factors.instance[{i}]", f"unknown corpus instance {name!r}; "
@@ -290,21 +296,23 @@ class MissionCorpus(Task):
 
     @classmethod
     def expander(cls, spec: Any):
-        from armpa_opt.mission.corpus import load_corpus
+        from armpa_opt.mission.corpus import corpus_path, load_corpus
 
         def expand(factors: dict[str, Any]) -> list[dict[str, Any]]:
             if factors.get("instance") != "all":
                 return [factors]
-            return [{**factors, "instance": c.name} for c in load_corpus()]
+            path = corpus_path(factors.get("corpus", "binding"))
+            return [{**factors, "instance": c.name} for c in load_corpus(path)]
 
         return expand
 
     @classmethod
     def run(cls, cell: CellInput) -> dict[str, Any]:
-        from armpa_opt.mission.corpus import load_corpus
+        from armpa_opt.mission.corpus import corpus_path, load_corpus
 
         form = _formulation_of(cell)
-        inst = {c.name: c for c in load_corpus()}[cell.param("instance")]
+        corpus = load_corpus(corpus_path(cell.param("corpus") or "binding"))
+        inst = {c.name: c for c in corpus}[cell.param("instance")]
         problem = _mission_problem(inst.network(), "orienteering")
         solver = cell.param("solver")
         seed = int(np.random.SeedSequence(cell.seed).generate_state(1, dtype=np.uint32)[0])
