@@ -80,8 +80,11 @@ nav:
       - studies/ch6_scenario2.md
       - studies/ch7_montecarlo.md
       - studies/exact_gap.md
+      - studies/memetic_generalisation.md
       - studies/motion_multimodal.md
       - studies/motion_vs_nlp.md
+      - studies/oplib.md
+      - studies/oplib_memetic.md
       - studies/orienteering_benchmarks.md
       - studies/perf.md
       - studies/synchron_ablation.md

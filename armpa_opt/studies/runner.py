@@ -90,19 +90,26 @@ def plan_cells(
     """
     cells = expand_cells(spec, TASKS.get(spec.task).expander(spec))
     if only:
-        keep = _check_only(spec, only)
+        keep = _check_only(spec, only, cells)
         cells = [c for c in cells
                  if all(str(c.factors[name]) in levels for name, levels in keep.items())]
     return cells[:limit] if limit is not None else cells
 
 
-def _check_only(spec: StudySpec, only: Mapping[str, Sequence[Any]]) -> dict[str, set[str]]:
+def _check_only(spec: StudySpec, only: Mapping[str, Sequence[Any]], cells: Sequence[Cell]
+                ) -> dict[str, set[str]]:
+    """The levels to keep per factor.
+
+    A level is known when the spec lists it or an expansion made it
+    (``instance = ["all"]`` stands for every instance).
+    """
     keep: dict[str, set[str]] = {}
     for name, levels in only.items():
         if name not in spec.factors:
             raise ConfigError("--only", f"study {spec.name} has no factor {name!r}; its "
                               f"factors: {', '.join(spec.factors)}")
-        known = [str(v) for v in spec.factors[name]]
+        known = list(dict.fromkeys([str(v) for v in spec.factors[name]]
+                                   + [str(c.factors[name]) for c in cells]))
         wanted = {str(v) for v in levels}
         unknown = sorted(wanted - set(known))
         if unknown:

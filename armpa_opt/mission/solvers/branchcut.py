@@ -548,7 +548,9 @@ def _cheapest_insertion(net, wanted: list[int]) -> list[int]:
             r, t_route = [s, v, s], 2 * T[s, v]  # opened below by a second node
             continue
         ra = np.asarray(r)
-        delta = T[ra[:-1], v] + T[v, ra[1:]] - T[ra[:-1], ra[1:]]
+        with np.errstate(invalid="ignore"):  # inf - inf where an edge is missing: NaN
+            delta = T[ra[:-1], v] + T[v, ra[1:]] - T[ra[:-1], ra[1:]]
+        delta = np.where(np.isnan(delta), np.inf, delta)
         i = int(np.argmin(delta))
         if np.isfinite(delta[i]) and t_route + delta[i] <= net.budget:
             r = r[: i + 1] + [v] + r[i + 1:]
