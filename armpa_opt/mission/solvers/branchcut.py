@@ -24,8 +24,10 @@ paths alike:
 * branching on the node variables y first (higher branching priority);
 * a primal heuristic plugin: the LP's y values order the nodes, the best
   tour through the most-wanted ones is built and polished by the route local
-  search (:mod:`armpa_opt.mission.localsearch`) and handed to SCIP; routes of
-  the warm start (e.g. a memetic solver's) are given to SCIP before it starts.
+  search (:mod:`armpa_opt.mission.localsearch`) and handed to SCIP; before
+  SCIP starts it gets the warm start's routes, or else the route of a memetic
+  solver (``de-ls`` by default, within 10 % of the time limit) as its first
+  incumbent.
 
 Status OPTIMAL only when SCIP proves it; the bound is SCIP's dual bound.
 """
@@ -62,6 +64,9 @@ class BranchCutConfig(SolverConfig):
         max_cuts: Subtour cuts added per separation round at most.
         heuristic: Run the LP-guided tour heuristic plugin.
         heuristic_freq: Node frequency of the heuristic (1: every node).
+        memetic: Memetic solver whose route is SCIP's first incumbent when no warm
+            start is given (``None``: none).
+        memetic_share: Largest share of the time limit the memetic solver may use.
         log: Print SCIP's log.
     """
 
@@ -69,6 +74,8 @@ class BranchCutConfig(SolverConfig):
     max_cuts: int = 50
     heuristic: bool = True
     heuristic_freq: int = 5
+    memetic: str | None = "de-ls"
+    memetic_share: float = 0.1
     log: bool = False
 
     def __post_init__(self) -> None:
@@ -76,6 +83,11 @@ class BranchCutConfig(SolverConfig):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < lo:
                 raise ConfigError(name, f"must be an integer >= {lo}, got {v!r}")
+        if self.memetic is not None and self.memetic not in ("de-ls", "pso-ls", "bbo-ls"):
+            raise ConfigError("memetic", f"must be de-ls, pso-ls, bbo-ls or none, got "
+                              f"{self.memetic!r}")
+        if not isinstance(self.memetic_share, int | float) or not 0 < self.memetic_share < 1:
+            raise ConfigError("memetic_share", f"must be in (0, 1), got {self.memetic_share!r}")
 
 
 @dataclass
@@ -98,6 +110,7 @@ class _Model:
     rounds: int = 0
     maxflows: int = 0
     heuristic_found: int = 0
+    memetic_weight: float = math.nan
 
 
 def _distances(net, src: int) -> np.ndarray:
@@ -204,8 +217,19 @@ class BranchCutSolver(MissionSolver):
             scip.includeHeur(heuristic_cls(m, net, problem), "lptour", "LP-guided tour",
                              "Y", timingmask=SCIP_HEURTIMING.AFTERLPNODE,
                              freq=cfg.heuristic_freq)
-        for route in problem.hints:
+        routes = list(problem.hints)
+        if cfg.memetic is not None and not routes:
+            from armpa_opt.mission.solvers.base import REGISTRY as _solvers
+
+            share = None if time_limit is None else cfg.memetic_share * time_limit
+            first = _solvers.get(cfg.memetic)().solve(problem, seed=seed, time_limit=share)
+            if first.solution is not None and first.metrics["feasible"]:
+                routes.append(first.solution)
+                m.memetic_weight = float(first.objective)
+        for route in routes:
             _add_route(scip, m, route)
+        if time_limit is not None:
+            scip.setParam("limits/time", max(time_limit - timer.elapsed(), 0.01))
         scip.optimize()
         return self._result(problem, scip, m, time_limit, timer)
 
@@ -226,7 +250,8 @@ class BranchCutSolver(MissionSolver):
             status = Status.ERROR
         extra = {"cuts": m.cuts, "logical_cuts": m.logical, "separation_rounds": m.rounds,
                  "maxflows": m.maxflows,
-                 "heuristic_routes": m.heuristic_found, "nodes_bb": int(scip.getNNodes()),
+                 "heuristic_routes": m.heuristic_found, "memetic_weight": m.memetic_weight,
+                 "nodes_bb": int(scip.getNNodes()),
                  "kept_edges": len(m.x)}
         result = route_result(self.name, problem, route, status=status, bound=bound,
                               iterations=int(scip.getNNodes()), message=f"SCIP: {st}",
