@@ -323,6 +323,12 @@ def _add_route(scip, m: _Model, route, solving: bool = False) -> bool:
             t = scip.getTransformedVar(var)
             if not t.getLbGlobal() - 1e-9 <= val <= t.getUbGlobal() + 1e-9:
                 return False
+        # in the original space: presolve may have (multi-)aggregated variables, whose
+        # values cannot be set in the transformed one
+        sol = scip.createOrigSol()
+        for var, val in values:
+            scip.setSolVal(sol, var, val)
+        return bool(scip.trySol(sol, printreason=False, free=True))
     sol = scip.createSol()
     for var, val in values:
         scip.setSolVal(sol, var, val)
