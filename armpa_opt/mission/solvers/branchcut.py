@@ -359,7 +359,7 @@ class _SubtourCuts:
         m = self.m
         cuts: list[tuple[np.ndarray, int]] = []
         labels = _components(self.k, m, xv, _EPS)
-        root = labels[m.s] if m.tour else labels[m.s]
+        root = labels[m.s]
         d_label = labels[m.d]
         for lab in np.unique(labels[m.nodes]):
             if lab == root or (not m.tour and lab == d_label):
@@ -370,7 +370,6 @@ class _SubtourCuts:
                 cuts.append((labels == lab, best))
         if not m.tour and root != d_label:
             # S and D apart: with the virtual edge the D side must still reach S
-            members = m.nodes[labels[m.nodes] == d_label]
             cuts.append((labels == d_label, m.d))
         if cuts or not fractional:
             return cuts[: self.cfg.max_cuts]
@@ -441,7 +440,7 @@ def _plugins() -> tuple[type, type]:
             self.m, self.cfg = m, cfg
             self.sep = _SubtourCuts(m, cfg)
 
-        def _add(self, cuts, yv) -> tuple[bool, bool]:
+        def _add(self, cuts) -> tuple[bool, bool]:
             """Add the cuts as LP rows; returns (added any, found infeasible)."""
             scip, m = self.model, self.m
             added = cutoff = False
@@ -492,7 +491,7 @@ def _plugins() -> tuple[type, type]:
             xv, yv = _values(self.model, self.m, sol)
             self.m.rounds += 1
             cuts = self.sep.violated(xv, yv, fractional)
-            added, cutoff = self._add(cuts, yv) if cuts else (False, False)
+            added, cutoff = self._add(cuts) if cuts else (False, False)
             if fractional:
                 more, cut2 = self._logical(xv, yv)
                 added, cutoff = added or more, cutoff or cut2
