@@ -19,7 +19,12 @@ Moves are ranked weight first, then time: a move is improving if it raises W_R,
 or keeps W_R and shortens T_R (which frees time for later additions). Each step
 applies the best improving move over all neighbourhoods (best improvement);
 the search stops at a local optimum or after ``max_moves`` moves. Every
-neighbourhood is evaluated with numpy over all positions at once.
+neighbourhood is evaluated with numpy over all positions at once; with numba,
+the re-route, 2-opt and relocate moves are priced by a compiled scan instead
+(:mod:`armpa_opt.mission._ls_kernel`), which picks the same move (tested).
+
+:func:`random_insertion` gives random feasible routes (starts for the
+iterated local search) and :func:`perturb` its kicks.
 """
 
 from __future__ import annotations
@@ -113,6 +118,17 @@ class _Graph:
         self.tour = network.is_tour
         self.depot = network.start
         self._sp = None
+        self._frozen: tuple[np.ndarray, ...] | None = None
+
+    @property
+    def frozen(self) -> tuple[np.ndarray, ...]:
+        """``(T, T', W, W', s)`` as the compiled scan takes them (C-contiguous float64)."""
+        if self._frozen is None:
+            from armpa_opt.world._kernels import frozen
+
+            self._frozen = tuple(frozen(np.ascontiguousarray(a))
+                                 for a in (self.T, self.T.T, self.W, self.W.T, self.s))
+        return self._frozen
 
     @property
     def shortest(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -226,12 +242,16 @@ def _best_triangle(g: _Graph) -> list[int] | None:
 def _best_move(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _Move | None:
     over = slack < 0
     best: _Move | None = None
-    for candidate in (
-        _reroute(g, r, slack, cfg),
-        _path_insert(g, r, slack, cfg) if cfg.path_insert and not over else None,
-        _two_opt(g, r, slack) if cfg.two_opt else None,
-        _relocate(g, r, slack) if cfg.relocate else None,
-    ):
+    from armpa_opt.world import _kernels
+
+    if _kernels.enabled():
+        reroute, two_opt, relocate = _compiled_moves(g, r, slack, cfg)
+    else:
+        reroute = _reroute(g, r, slack, cfg)
+        two_opt = _two_opt(g, r, slack) if cfg.two_opt else None
+        relocate = _relocate(g, r, slack) if cfg.relocate else None
+    path = _path_insert(g, r, slack, cfg) if cfg.path_insert and not over else None
+    for candidate in (reroute, path, two_opt, relocate):
         if candidate is None:
             continue
         if over:  # first get within the budget: time saved decides
@@ -240,6 +260,41 @@ def _best_move(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) ->
         elif _improving(candidate) and candidate.better_than(best):
             best = candidate
     return best
+
+
+def _compiled_moves(
+    g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig
+) -> list[_Move | None]:
+    """The best re-route, 2-opt and relocate moves, priced by the compiled scan.
+
+    The same moves as :func:`_reroute`, :func:`_two_opt` and :func:`_relocate`
+    (the reference), from :func:`armpa_opt.mission._ls_kernel.best_moves`.
+    """
+    from armpa_opt.mission import _ls_kernel as K
+
+    ints, gains = K.best_moves(
+        *g.frozen, np.asarray(r, dtype=np.int64), float(slack), float(g.budget), g.tour,
+        cfg.max_insert, cfg.max_release, cfg.two_opt, cfg.relocate,
+    )
+    out: list[_Move | None] = []
+    for (kind, i, j, x, y), (gw, gt) in zip(ints.tolist(), gains.tolist(), strict=True):
+        if kind == K.NONE:
+            out.append(None)
+            continue
+        if kind == K.DROP:
+            route = r[: i + 1] + r[j:]
+        elif kind == K.ONE:
+            route = r[: i + 1] + [x] + r[j:]
+        elif kind == K.TWO:
+            route = r[: i + 1] + [x, y] + r[j:]
+        elif kind == K.TWO_OPT:
+            route = r[:i] + r[i : j + 1][::-1] + r[j + 1 :]
+        else:  # relocate r[i] to between r[j] and r[j + 1]
+            rest = r[:i] + r[i + 1 :]
+            at = j + 1 if j < i else j
+            route = rest[:at] + [r[i]] + rest[at:]
+        out.append(_Move(gw, gt, route))
+    return out
 
 
 def _improving(m: _Move) -> bool:
@@ -531,10 +586,61 @@ def perturb(
     return tuple(r)
 
 
+def random_insertion(network: OperationNetwork, rng: np.random.Generator) -> tuple[int, ...]:
+    """A random route within the budget: nodes in random order, each at its cheapest place.
+
+    Starts from the fastest S-D path (a depot tour: from the empty tour, which
+    the first two nodes that fit close into a triangle); every other node, in an
+    order drawn from ``rng``, goes between the two consecutive route nodes where
+    it adds the least time, when both edges exist and the route stays within
+    T_nabla. A start for the local search in a basin of its own.
+    """
+    g = _graph(network)
+    if g.tour:
+        r: list[int] = [g.depot]
+    else:
+        r = g.path(network.start, network.end)
+        if not g.valid(r) or g.time(r) > g.budget * (1 + 1e-12):
+            return tuple(r)
+    on = np.zeros(g.k, dtype=bool)
+    on[r] = True
+    spent = g.time(r)
+    first: int | None = None
+    for x in rng.permutation(g.k).tolist():
+        if on[x]:
+            continue
+        if g.tour and len(r) == 1:  # open the tour with a triangle depot-first-x-depot
+            if first is None:
+                first = x
+                continue
+            t = g.T[g.depot, first] + g.T[first, x] + g.T[x, g.depot]
+            if np.isfinite(t) and t <= g.budget * (1 + 1e-12):
+                r = [g.depot, first, x, g.depot]
+                on[[first, x]] = True
+                spent = float(t)
+            continue
+        a = np.asarray(r)
+        extra = g.T[a[:-1], x] + g.T[x, a[1:]] - g.T[a[:-1], a[1:]]
+        extra = np.where(np.isfinite(extra), extra, np.inf)
+        p = int(np.argmin(extra))
+        if np.isfinite(extra[p]) and spent + extra[p] <= g.budget * (1 + 1e-12):
+            r.insert(p + 1, x)
+            on[x] = True
+            spent += float(extra[p])
+    return tuple(r)
+
+
 def route_value(network: OperationNetwork, route: Sequence[int]) -> tuple[float, float]:
     """``(W_R, T_R)`` of a route, as the local search computes them."""
     g = _graph(network)
     return g.weight(route), g.time(route)
 
 
-__all__ = ["LocalSearchConfig", "LocalSearchResult", "improve", "perturb", "route_value"]
+__all__ = [
+    "LocalSearchConfig",
+    "LocalSearchResult",
+    "improve",
+    "perturb",
+    "random_insertion",
+    "route_value",
+]

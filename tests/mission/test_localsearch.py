@@ -152,3 +152,34 @@ def test_kick_leaves_paths_simple_on_sparse_networks():
     assert len(kicks) > 5  # the kicks differ
     for r in kicks:
         assert check_structure(net, r) == []
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_random_insertion_gives_valid_routes_within_the_budget(data):
+    """Random-insertion starts: simple paths / valid tours within T_nabla, drawn from the seed."""
+    from armpa_opt.mission.localsearch import random_insertion
+
+    if data.draw(st.booleans()):
+        net = data.draw(random_tours())
+    else:
+        net = small_network(data.draw(st.integers(0, 10_000)), data.draw(st.integers(6, 30)))
+    seed = data.draw(st.integers(0, 10_000))
+    routes = [random_insertion(net, np.random.default_rng(seed + i)) for i in range(6)]
+    assert random_insertion(net, np.random.default_rng(seed)) == routes[0]  # seeded
+    for r in routes:
+        m = route_metrics(net, r)
+        assert check_structure(net, r) == []
+        if net.is_tour or m["route_time"] <= net.budget:  # a path may not fit at all
+            assert m["feasible"], r
+
+
+def test_random_insertion_starts_differ_on_a_complete_graph():
+    from armpa_opt.mission.localsearch import random_insertion
+
+    from .conftest import scored_tour
+
+    net = scored_tour(7, 40)
+    routes = {random_insertion(net, np.random.default_rng(s)) for s in range(10)}
+    assert len(routes) == 10
+    assert all(len(r) >= 4 and route_metrics(net, r)["feasible"] for r in routes)

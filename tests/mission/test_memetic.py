@@ -67,9 +67,30 @@ def test_memetic_is_orienteering_only():
         get_solver("bbo-ls").solve(MissionProblem(small_network(1, 10), "book"))
 
 
-def test_bad_memetic_settings():
-    with pytest.raises(ConfigError, match="ls_every"):
-        get_solver("de-ls", ls_every=0)
+@pytest.mark.parametrize("field,value", [
+    ("ls_every", 0), ("ils_starts", -1), ("ils_start_iterations", 2.5), ("ils_accept", 0.9),
+    ("ils_strength", -0.1), ("ils_restart", 0),
+])
+def test_bad_memetic_settings(field, value):
+    with pytest.raises(ConfigError, match=field):
+        get_solver("de-ls", **{field: value})
+
+
+def test_random_starts_reach_another_basin():
+    """One walk from the best route stays in its basin; random starts find others.
+
+    OPLib att48-gen3: the iterated local search from the population's best alone
+    ends at 947 (a far, sparse tour) for these seeds; with the random-insertion
+    starts it reaches EA4OP's 1 049 (proven optimal by ``milp-bc``).
+    """
+    from armpa_opt.mission.tsplib import load_oplib, oplib_path
+
+    net = load_oplib(oplib_path("att48-gen3"))
+    alone = [get_solver("de-ls", ils_starts=0).solve(net, seed=s).objective for s in (1, 2)]
+    starts = [get_solver("de-ls").solve(net, seed=s) for s in (1, 2)]
+    assert max(alone) < 1049 - 1e-9
+    assert [r.objective for r in starts] == [1049.0, 1049.0]
+    assert all(r.extra["ls_starts"] == 3 + 8 for r in starts)
 
 
 def test_anytime_proves_a_corpus_instance():

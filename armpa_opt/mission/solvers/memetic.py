@@ -15,7 +15,16 @@ engine with the same settings and add, by default:
 * at the end, the ``ls_final`` best distinct routes of the final population
   polished by the local search, and the best of them re-optimised window by
   window by labelling (:func:`~armpa_opt.mission.reroute.reoptimise_windows`)
-  and polished again. The best route found is reported.
+  and polished again;
+* then iterated local search (:meth:`_Improver.iterate`): first short walks
+  (``ils_start_iterations`` kicks each) from the ``ls_final`` best routes so
+  far and from ``ils_starts`` random-insertion routes
+  (:func:`~armpa_opt.mission.localsearch.random_insertion`, drawn from the
+  seed), then a long walk (``ils_iterations`` kicks) from the best route of
+  all. One walk from the best route stays in that route's basin (on OPLib's
+  att48-gen3 every seed ended at 947 where 1 049 exists); the random starts
+  put other basins within reach, and different seeds reach different ones.
+  The best route found is reported.
 
 Optionally (``ls_individuals > 0``) every ``ls_every`` generations the
 ``ls_individuals`` best distinct routes are improved by the local search and
@@ -38,7 +47,13 @@ import numpy as np
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.mission.decode import decode_batch, encode, routes_from_batch
 from armpa_opt.mission.evaluate import orienteering_fitness
-from armpa_opt.mission.localsearch import LocalSearchConfig, improve, perturb, route_value
+from armpa_opt.mission.localsearch import (
+    LocalSearchConfig,
+    improve,
+    perturb,
+    random_insertion,
+    route_value,
+)
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.reroute import RerouteConfig, best_path, reoptimise_windows
 from armpa_opt.mission.solvers.base import REGISTRY
@@ -71,6 +86,10 @@ class MemeticConfig(MetaheuristicConfig):
         ils_strength: Largest share of the route's nodes one kick cuts out.
         ils_accept: Relative loss of W_R a kick may bring and still be walked from.
         ils_restart: Kicks after which the walk returns to the best route.
+        ils_starts: Random-insertion routes from which short walks start besides
+            the population's best routes (0: none; the long walk starts from the
+            best route of all short walks).
+        ils_start_iterations: Kicks of each short walk.
     """
 
     local_search: LocalSearchConfig = field(default_factory=LocalSearchConfig)
@@ -83,10 +102,13 @@ class MemeticConfig(MetaheuristicConfig):
     ils_strength: float = 0.2
     ils_accept: float = 0.002
     ils_restart: int = 60
+    ils_starts: int = 8
+    ils_start_iterations: int = 50
 
     def __post_init__(self) -> None:
         limits = (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0), ("ls_final", 0),
-                  ("ils_iterations", 0), ("ils_restart", 1))
+                  ("ils_iterations", 0), ("ils_restart", 1), ("ils_starts", 0),
+                  ("ils_start_iterations", 0))
         for name, lo in limits:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < lo:
@@ -110,6 +132,7 @@ class _LearningState:
     windows: int = 0
     kicks: int = 0
     ils_improved: int = 0
+    starts: int = 0
 
 
 class _Improver:
@@ -164,19 +187,20 @@ class _Improver:
         return self.polish(found.path)
 
     def iterate(self, start: tuple[int, ...], rng: np.random.Generator,
-                deadline: float | None) -> tuple[int, ...]:
+                deadline: float | None, kicks: int | None = None) -> tuple[int, ...]:
         """Iterated local search from ``start``: kick (:func:`perturb`), polish, accept.
 
         A polished kick is accepted when it is heavier, as heavy and faster, or at
         most ``ils_accept`` (relative) lighter; every ``ils_restart`` kicks the walk
         returns to the best route. The seed's generator draws the kicks, so
-        different seeds walk into different basins. Stops at ``deadline``.
+        different seeds walk into different basins. Stops after ``kicks``
+        (default ``ils_iterations``) kicks or at ``deadline``.
         """
         cfg, net = self.cfg, self.problem.network
         best = cur = self.polish(start)
         wb, tb = route_value(net, best)
         wc, tc = wb, tb
-        for it in range(cfg.ils_iterations):
+        for it in range(cfg.ils_iterations if kicks is None else kicks):
             if deadline is not None and time.perf_counter() > deadline:
                 break
             cand = self.polish(perturb(net, cur, rng, cfg.ils_strength))
@@ -257,6 +281,14 @@ class _Memetic:
                 found = imp.replan(min(candidates, key=fitness))
                 candidates += [found] if found is not None else []
             candidates.append(imp.windows(min(candidates, key=fitness)))
+        if cfg.ils_starts and cfg.ils_start_iterations:
+            # short walks from the best routes so far and from random-insertion
+            # routes: different basins, where one walk from the best stays in its own
+            starts = _distinct(sorted(candidates, key=fitness))[: max(cfg.ls_final, 1)]
+            starts += [random_insertion(problem.network, rng) for _ in range(cfg.ils_starts)]
+            for r in starts:
+                candidates.append(imp.iterate(r, rng, deadline, cfg.ils_start_iterations))
+                imp.state.starts += 1
         if cfg.ils_iterations:
             candidates.append(imp.iterate(min(candidates, key=fitness), rng, deadline))
         route = min(candidates, key=fitness)
@@ -276,6 +308,14 @@ def _best_routes(
             out.append(r)
             if len(out) == n:
                 break
+    return out
+
+
+def _distinct(routes: list[tuple[int, ...]]) -> list[tuple[int, ...]]:
+    out: list[tuple[int, ...]] = []
+    for r in routes:
+        if r not in out:
+            out.append(r)
     return out
 
 
