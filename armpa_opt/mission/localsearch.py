@@ -593,7 +593,10 @@ def random_insertion(network: OperationNetwork, rng: np.random.Generator) -> tup
     the first two nodes that fit close into a triangle); every other node, in an
     order drawn from ``rng``, goes between the two consecutive route nodes where
     it adds the least time, when both edges exist and the route stays within
-    T_nabla. A start for the local search in a basin of its own.
+    T_nabla. On sparse networks a node with no such place is reached by fastest
+    paths from and back to the route (the three cheapest places tried), when
+    they pass through no route node. A start for the local search in a basin
+    of its own.
     """
     g = _graph(network)
     if g.tour:
@@ -623,10 +626,25 @@ def random_insertion(network: OperationNetwork, rng: np.random.Generator) -> tup
         extra = g.T[a[:-1], x] + g.T[x, a[1:]] - g.T[a[:-1], a[1:]]
         extra = np.where(np.isfinite(extra), extra, np.inf)
         p = int(np.argmin(extra))
-        if np.isfinite(extra[p]) and spent + extra[p] <= g.budget * (1 + 1e-12):
-            r.insert(p + 1, x)
-            on[x] = True
-            spent += float(extra[p])
+        if np.isfinite(extra[p]):
+            if spent + extra[p] <= g.budget * (1 + 1e-12):
+                r.insert(p + 1, x)
+                on[x] = True
+                spent += float(extra[p])
+            continue
+        # x is no neighbour of two consecutive route nodes (a sparse network): reach
+        # it by fastest paths a ~> x ~> b, where those pass through no route node
+        D = g.shortest[0]
+        extra = D[a[:-1], x] + D[x, a[1:]] - g.T[a[:-1], a[1:]]
+        for p in np.argsort(extra, kind="stable")[:3].tolist():
+            if not spent + extra[p] <= g.budget * (1 + 1e-12):
+                break
+            middle = g.path(r[p], x)[1:] + g.path(x, r[p + 1])[1:-1]
+            if not on[middle].any() and len(set(middle)) == len(middle):
+                r[p + 1 : p + 1] = middle
+                on[middle] = True
+                spent = g.time(r)
+                break
     return tuple(r)
 
 

@@ -38,6 +38,9 @@ def execute_cell(cell: CellInput) -> dict[str, Any]:
         row = TASKS.get(cell.task).run(cell)
         status, message = "ok", ""
     except Exception as exc:  # a failing cell is a result, not the end of the study
+        interrupt = _interruption(exc)
+        if interrupt is not None:  # the run was stopped: the cell is lost, not failed
+            raise interrupt from exc
         status = "error"
         message = f"{type(exc).__name__}: {exc}"
         row = {"traceback": traceback.format_exc(limit=-4)}
@@ -50,3 +53,22 @@ def execute_cell(cell: CellInput) -> dict[str, Any]:
         "wall_time": time.perf_counter() - wall0,
         "provenance": provenance(),
     }
+
+
+def _interruption(exc: BaseException) -> KeyboardInterrupt | None:
+    """The interrupt hidden in ``exc``, if the cell failed only because the run was stopped.
+
+    A stop (Ctrl-C, or SIGTERM turned into ``KeyboardInterrupt`` by the runner)
+    that arrives while compiled code runs comes back from the call as a
+    ``SystemError`` ("returned a result with an exception set") whose context is
+    the ``KeyboardInterrupt``; storing it as the cell's error would record a
+    stopped run as a failing cell.
+    """
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return e
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return None

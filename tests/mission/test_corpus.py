@@ -7,9 +7,11 @@ import pytest
 from armpa_opt.core.result import Status
 from armpa_opt.mission.corpus import (
     CH7_BUDGET,
+    CORPORA,
     FRACTIONS,
     GROUPS,
     build_network_entry,
+    corpus_path,
     load_corpus,
 )
 from armpa_opt.mission.solvers import get_solver
@@ -68,3 +70,25 @@ def test_builder_reproduces_a_stored_network():
     )
     stored = {c.group: c.optimum for c in CORPUS if c.seed == first.seed}
     assert {i["group"]: pytest.approx(i["optimum"]) for i in entry["instances"]} == stored
+
+
+BUNDLED = [(name, inst) for name in CORPORA for inst in load_corpus(corpus_path(name))]
+
+
+@pytest.mark.parametrize("name,inst", BUNDLED, ids=[f"{n}:{i.name}" for n, i in BUNDLED])
+def test_every_bundled_corpus_regenerates(name, inst):
+    net = inst.network()  # raises if the generator no longer reproduces the fingerprint
+    assert net.shortest_time() <= net.budget
+    assert inst.status == "optimal" and inst.optimum > 0
+
+
+SMALL_BUNDLED = [(n, i) for n, i in BUNDLED if n != "binding" and i.n_nodes <= 22]
+
+
+@pytest.mark.parametrize("name,inst", SMALL_BUNDLED,
+                         ids=[f"{n}:{i.name}" for n, i in SMALL_BUNDLED])
+def test_small_bundled_optima_are_reproven_by_branch_and_cut(name, inst):
+    """An independent exact model (SCIP branch-and-cut) confirms CP-SAT's stored optima."""
+    res = get_solver("milp-bc").solve(inst.network(), time_limit=60.0)
+    assert res.status is Status.OPTIMAL
+    assert res.objective == pytest.approx(inst.optimum, rel=1e-6)

@@ -157,3 +157,37 @@ def test_pool_workers_end_with_a_killed_runner(write_spec, tmp_path):
     alive = [w for w in workers if Path(f"/proc/{w}").exists()
              and "Z" not in Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0]]
     assert not alive, f"workers {alive} outlived their runner"
+
+
+def test_a_stop_inside_compiled_code_is_an_interruption_not_a_failed_cell(monkeypatch):
+    """SIGTERM (as KeyboardInterrupt) arriving in a numba kernel surfaces as a SystemError.
+
+    The cell must not be stored as an error: ``execute_cell`` re-raises the interrupt.
+    """
+    import pytest
+
+    from armpa_opt.studies.execute import execute_cell
+    from armpa_opt.studies.tasks import TASKS
+    from armpa_opt.studies.tasks.base import CellInput
+
+    probe = TASKS.get("probe")
+
+    def stopped(cell):
+        try:
+            raise KeyboardInterrupt("signal 15")
+        except KeyboardInterrupt:
+            try:  # what the dispatcher of a compiled function raises on top of it
+                raise SystemError("CPUDispatcher(<function k>) returned a result with an "
+                                  "exception set")
+            except SystemError as inner:
+                raise SystemError("returned a result with an exception set") from inner
+
+    cell = CellInput(task="probe", key="k", seed=1, factors={"x": 1.0})
+    assert execute_cell(cell)["status"] == "ok"
+    monkeypatch.setattr(probe, "run", classmethod(lambda cls, c: stopped(c)))
+    with pytest.raises(KeyboardInterrupt, match="signal 15"):
+        execute_cell(cell)
+    monkeypatch.setattr(probe, "run", classmethod(lambda cls, c: (_ for _ in ()).throw(
+        SystemError("a genuine failure"))))
+    out = execute_cell(cell)
+    assert out["status"] == "error" and "genuine failure" in out["message"]
