@@ -209,3 +209,27 @@ def test_every_reference_tour_recomputes(name):
         assert (ref.score, chk.score) == STALE_GEN3[name]
     else:
         assert chk.score == ref.score
+
+
+@pytest.mark.parametrize("name,solver", [("att48-gen3", "de-ls"), ("gr96-gen2", "pso-ls"),
+                                         ("eil51-gen1", "milp-bc")])
+def test_solver_tours_hold_against_the_file_itself(name, solver):
+    """A solver's reported score and length, recomputed from the parsed file alone.
+
+    The distances come from the TSPLIB distance function on the file's coordinates
+    (not from the network the solver saw), the scores from its score section; the
+    tour must be a circuit through the depot within COST_LIMIT.
+    """
+    from armpa_opt.mission.solvers import get_solver
+    from armpa_opt.mission.tsplib import read_tsplib
+
+    inst = read_tsplib(oplib_path(name))
+    net = inst.network()
+    settings = {"time_limit": 120.0} if solver == "milp-bc" else {}
+    res = get_solver(solver).solve(net, seed=3, **settings)
+    r = list(res.solution)
+    assert r[0] == r[-1] == inst.depot and len(set(r[:-1])) == len(r) - 1 >= 3
+    length = sum(inst.distances[a, b] for a, b in zip(r, r[1:], strict=False))
+    assert length <= inst.cost_limit
+    assert res.metrics["route_time"] == length
+    assert res.metrics["weight"] == res.objective == inst.scores[r[:-1]].sum()
