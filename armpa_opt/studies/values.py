@@ -10,7 +10,9 @@ cells::
   values);
 * ``COLUMN``: a metric, a factor or a row field of the cells, or a per-cell
   expression of them and numbers with ``* / + -``, applied left to right
-  (``budget-route_time/budget``, ``cpu_time/evaluations*1e6``);
+  (``budget-route_time/budget``, ``cpu_time/evaluations*1e6``), optionally
+  compared with ``<`` or ``>`` (1 where it holds, 0 where not:
+  ``share ratio_to_ea4op<0.98``);
 * ``FACTOR=LEVEL``: keep the cells at these levels (numbers compared as numbers; quote
   a level with spaces: ``loop='a=1; b=2'``);
 * ``FORMAT``: a Python format spec (``.0f``, ``.1%``, ``,.0f``; thousands are
@@ -51,6 +53,24 @@ def _column(df: Any, name: str, where: str) -> np.ndarray:
                      else math.nan for v in df[name]])
 
 
+def _arithmetic(df: Any, column: str, where: str) -> np.ndarray:
+    """Per-cell values of ``COLUMN`` with ``* / + -`` applied left to right."""
+    parts = re.split(r"([*/+]|-(?![0-9]))", column)
+    values = _column(df, parts[0], where)
+    for op, name in zip(parts[1::2], parts[2::2], strict=True):
+        other = _column(df, name, where)
+        with np.errstate(divide="ignore", invalid="ignore"):  # x/0: dropped as non-finite
+            if op == "*":
+                values = values * other
+            elif op == "/":
+                values = values / other
+            elif op == "+":
+                values = values + other
+            else:
+                values = values - other
+    return values
+
+
 def evaluate(df: Any, expr: str, where: str = "value") -> float:
     """The number an expression names over ``df`` (the study's frame).
 
@@ -80,19 +100,15 @@ def evaluate(df: Any, expr: str, where: str = "value") -> float:
         df = at_levels(df, name, levels.split(","))
     if df.empty:
         raise InputError(f"{where}: no completed cell matches {expr!r}")
-    parts = re.split(r"([*/+]|-(?![0-9]))", column)
-    values = _column(df, parts[0], where)
-    for op, name in zip(parts[1::2], parts[2::2], strict=True):
-        other = _column(df, name, where)
-        with np.errstate(divide="ignore", invalid="ignore"):  # x/0: dropped as non-finite
-            if op == "*":
-                values = values * other
-            elif op == "/":
-                values = values / other
-            elif op == "+":
-                values = values + other
-            else:
-                values = values - other
+    sides = re.split(r"([<>])", column)
+    if len(sides) > 3:
+        raise InputError(f"{where}: {expr!r}: at most one comparison (< or >) per column")
+    values = _arithmetic(df, sides[0], where)
+    if len(sides) == 3:  # a comparison: 1 where it holds, 0 where not, nan where undefined
+        other = _arithmetic(df, sides[2], where)
+        with np.errstate(invalid="ignore"):
+            held = values < other if sides[1] == "<" else values > other
+        values = np.where(np.isfinite(values) & np.isfinite(other), held.astype(float), np.nan)
     if stat == "count":
         return float(len(values))
     if stat == "nunique":

@@ -37,6 +37,10 @@ def test_statistics_filters_and_arithmetic(probe):
     assert evaluate(df, "nunique seed") == 3
     assert evaluate(df, "q1 noise") == pytest.approx(np.percentile(df["noise"], 25))
     assert evaluate(df, "mean value x=1") == evaluate(df, "mean value x=1.0")  # numbers as numbers
+    # comparisons: 1 where they hold, over the arithmetic of both sides
+    assert evaluate(df, "share value<0.3") == pytest.approx((df["value"] < 0.3).mean())
+    assert evaluate(df, "sum value-x>noise solver=b") == (
+        (a := df[df.solver == "b"])["value"] - a["x"] > a["noise"]).sum()
 
 
 def test_formats_and_inline_fill(probe):
@@ -56,6 +60,7 @@ def test_formats_and_inline_fill(probe):
     ("mean value solver", "FACTOR=LEVEL"),
     ("mean value solver=zzz", "no completed cell"),
     ("mean value|q", "bad format"),
+    ("share value<1>0", "one comparison"),
 ])
 def test_bad_expressions_name_the_problem(probe, expr, match):
     _, _, df = probe
