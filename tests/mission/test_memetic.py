@@ -176,3 +176,22 @@ def test_anytime_keeps_the_heuristic_route_when_cpsat_finds_none(monkeypatch):
     assert res.status is Status.TIME_LIMIT
     assert res.objective == pytest.approx(res.extra["heuristic_objective"])
     assert res.metrics["feasible"]
+
+
+@pytest.mark.parametrize("name", ["de-ls", "bbo-ls"])
+def test_time_limit_ends_the_closing_stages(name):
+    """Past the limit the stages after the engine are skipped; the best route is still polished.
+
+    kroA100-gen3 (complete, 100 nodes): the engine alone needs longer than 0.3 s, so the
+    random starts and the long walk do not run, and the route returned fits the budget.
+    """
+    from armpa_opt.mission.tsplib import load_oplib, oplib_path
+
+    net = load_oplib(oplib_path("kroA100-gen3"))
+    full = get_solver(name).solve(net, seed=2)
+    short = get_solver(name).solve(net, seed=2, time_limit=0.3)
+    assert full.extra["ls_starts"] == 3 + 8 and full.extra["ls_kicks"] > 0
+    assert short.extra["ls_starts"] < full.extra["ls_starts"]
+    assert short.extra["ls_kicks"] < full.extra["ls_kicks"]
+    assert short.metrics["feasible"] and short.objective > 0
+    assert short.stats.wall_time < 0.3 + 5.0

@@ -26,8 +26,8 @@ def _count(path) -> int:
         return 0
 
 
-def _slow_spec(write_spec):
-    text = write_spec().read_text().replace("[factors]", "[options]\nsleep = 0.15\n[factors]")
+def _slow_spec(write_spec, sleep: float = 0.15):
+    text = write_spec().read_text().replace("[factors]", f"[options]\nsleep = {sleep}\n[factors]")
     return write_spec(text.replace("{", "{{").replace("}", "}}"), name="slow.toml")
 
 
@@ -87,7 +87,9 @@ def test_killed_pool_worker_is_replaced_and_its_cells_rerun(write_spec, tmp_path
 
 
 def test_two_runners_on_one_store(write_spec, tmp_path):
-    spec_file = _slow_spec(write_spec)
+    # 18 cells of 0.6 s: the first runner is still writing when the second starts, even
+    # when a loaded machine takes seconds to start the second process
+    spec_file = _slow_spec(write_spec, sleep=0.6)
     store = tmp_path / "shared.sqlite"
     proc = _runner_with_cells(spec_file, store, 1)
     second = run_installed("study", "run", str(spec_file), "--store", str(store), "--resume")

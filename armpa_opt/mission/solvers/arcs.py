@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 
 from armpa_opt.mission.network import OperationNetwork
@@ -58,17 +57,31 @@ class ArcData:
         return self.nodes[1:] if self.tour else self.nodes[2:]
 
 
+def budget_distances(network: OperationNetwork) -> tuple[np.ndarray, np.ndarray]:
+    """Fastest times from S to every node and from every node to D (``inf``: unreachable).
+
+    The pruning every exact model shares: a node ``i`` can be on a route within
+    T_nabla only if ``ds[i] + dd[i] <= T_nabla``, an arc ``a -> b`` of time ``t``
+    only if ``ds[a] + t + dd[b] <= T_nabla``.
+    """
+    from scipy.sparse.csgraph import shortest_path
+
+    T = np.asarray(network.time_matrix)
+    # a dense graph's 0 means "no edge": zero-time edges become a tiny positive time
+    finite = np.where(np.isfinite(T), np.where(T > 0, T, 1e-300), 0.0)
+    ds = shortest_path(finite, method="D", directed=False, indices=network.start)
+    dd = ds if network.end == network.start else shortest_path(
+        finite, method="D", directed=False, indices=network.end)
+    return ds, dd
+
+
 def arc_data(network: OperationNetwork) -> ArcData:
-    """Build the pruned arc view of ``network``."""
-    g = network.graph
+    """Build the pruned arc view of ``network`` (see :func:`budget_distances`)."""
     s, d, budget = network.start, network.end, network.budget
-    ds = nx.single_source_dijkstra_path_length(g, s, weight="time")
-    dd = nx.single_source_dijkstra_path_length(g, d, weight="time")
+    ds, dd = budget_distances(network)
     limit = budget * (1 + _TOL)
-    reachable = ds.get(d, np.inf) <= limit
-    keep = {
-        i for i in range(network.n_nodes) if i in ds and i in dd and ds[i] + dd[i] <= limit
-    } | {s, d}
+    reachable = ds[d] <= limit
+    keep = {int(i) for i in np.flatnonzero(ds + dd <= limit)} | {s, d}
     arcs, arc_edge = [], []
     for e, (u, v) in enumerate(network.edges.tolist()):
         if u not in keep or v not in keep:
@@ -77,7 +90,7 @@ def arc_data(network: OperationNetwork) -> ArcData:
         for a, b in ((u, v), (v, u)):
             if not network.is_tour and (a == d or b == s):
                 continue
-            if ds.get(a, np.inf) + t + dd.get(b, np.inf) > limit:
+            if ds[a] + t + dd[b] > limit:
                 continue
             arcs.append((a, b))
             arc_edge.append(e)

@@ -46,6 +46,7 @@ from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
+from armpa_opt.mission.solvers.arcs import budget_distances
 from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
 
 logger = logging.getLogger(__name__)
@@ -113,20 +114,10 @@ class _Model:
     memetic_weight: float = math.nan
 
 
-def _distances(net, src: int) -> np.ndarray:
-    from scipy.sparse.csgraph import shortest_path
-
-    T = np.asarray(net.time_matrix)
-    # zero-time edges must stay edges: shift them to a tiny positive weight first
-    finite = np.where(np.isfinite(T), np.where(T > 0, T, 1e-300), 0.0)
-    return shortest_path(finite, method="D", directed=False, indices=src)
-
-
 def _sparsify(net) -> tuple[np.ndarray, np.ndarray]:
     """Kept node ids and kept edge rows: what some route within the budget can use."""
     limit = net.budget * (1 + 1e-9)
-    ds = _distances(net, net.start)
-    dd = ds if net.is_tour else _distances(net, net.end)
+    ds, dd = budget_distances(net)
     ok_node = ds + dd <= limit
     ok_node[[net.start, net.end]] = True
     u, v = net.edges.T
@@ -235,7 +226,12 @@ class BranchCutSolver(MissionSolver):
 
     def _result(self, problem, scip, m: _Model, time_limit, timer) -> SolveResult:
         st = scip.getStatus()
-        bound = float(scip.getDualbound()) if scip.getNSols() or st == "optimal" else math.nan
+        # SCIP's dual bound is its infinity until the root LP is solved: then the trivial
+        # bound (every kept node's score and every kept edge's positive weight) is reported
+        net = problem.network
+        trivial = float(np.asarray(net.scores)[m.nodes].sum() + np.clip(m.ew, 0, None).sum())
+        dual = float(scip.getDualbound())
+        bound = min(dual, trivial) if abs(dual) < scip.infinity() else trivial
         route = _route_of(scip, m, scip.getBestSol()) if scip.getNSols() else None
         limited = st in ("timelimit", "userinterrupt", "memlimit", "nodelimit")
         if st == "optimal" and route is not None:

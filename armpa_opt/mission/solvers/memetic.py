@@ -274,22 +274,29 @@ class _Memetic:
             time_limit=time_limit,
             callback=learn,
         )
+        def late() -> bool:  # past the time limit: the remaining stages are skipped
+            return deadline is not None and time.perf_counter() > deadline
+
         pool = _best_routes(problem, res.population, res.fitness, max(cfg.ls_final, 1))
-        candidates = pool + imp.polish_all(pool[: cfg.ls_final])
-        if cfg.reroute is not None:
+        # the best route is polished even when late: the search repairs a route over budget
+        candidates = pool + imp.polish_all(pool[: 1 if late() else cfg.ls_final])
+        if cfg.reroute is not None and not late():
             if not imp.state.reroutes:  # the re-plan did not run during the search
                 found = imp.replan(min(candidates, key=fitness))
                 candidates += [found] if found is not None else []
-            candidates.append(imp.windows(min(candidates, key=fitness)))
+            if not late():
+                candidates.append(imp.windows(min(candidates, key=fitness)))
         if cfg.ils_starts and cfg.ils_start_iterations:
             # short walks from the best routes so far and from random-insertion
             # routes: different basins, where one walk from the best stays in its own
             starts = _distinct(sorted(candidates, key=fitness))[: max(cfg.ls_final, 1)]
             starts += [random_insertion(problem.network, rng) for _ in range(cfg.ils_starts)]
             for r in starts:
+                if late():
+                    break
                 candidates.append(imp.iterate(r, rng, deadline, cfg.ils_start_iterations))
                 imp.state.starts += 1
-        if cfg.ils_iterations:
+        if cfg.ils_iterations and not late():
             candidates.append(imp.iterate(min(candidates, key=fitness), rng, deadline))
         route = min(candidates, key=fitness)
         extra = dataclasses.asdict(imp.state)
