@@ -274,6 +274,7 @@ class _Memetic:
             time_limit=time_limit,
             callback=learn,
         )
+
         def late() -> bool:  # past the time limit: the remaining stages are skipped
             return deadline is not None and time.perf_counter() > deadline
 
@@ -286,7 +287,7 @@ class _Memetic:
                 candidates += [found] if found is not None else []
             if not late():
                 candidates.append(imp.windows(min(candidates, key=fitness)))
-        if cfg.ils_starts and cfg.ils_start_iterations:
+        if cfg.ils_starts and cfg.ils_start_iterations and not late():
             # short walks from the best routes so far and from random-insertion
             # routes: different basins, where one walk from the best stays in its own
             starts = _distinct(sorted(candidates, key=fitness))[: max(cfg.ls_final, 1)]
