@@ -30,6 +30,17 @@ class CLIState:
 STATE = CLIState()
 
 
+def command_group(help: str, **kwargs: Any) -> typer.Typer:
+    """A ``typer.Typer`` group as every ``armpa`` group is made.
+
+    Help texts are plain text (``rich_markup_mode=None``): a ``[vehicle]`` in
+    them is a TOML table's name, not markup for rich to swallow. A group
+    without a command shows its help.
+    """
+    kwargs.setdefault("no_args_is_help", True)
+    return typer.Typer(help=help, rich_markup_mode=None, **kwargs)
+
+
 def format_validation_error(exc: ValidationError) -> str:
     """One line per wrong field: ``field.path: message``."""
     parts = []

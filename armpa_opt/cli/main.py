@@ -14,13 +14,12 @@ from typing import Annotated
 import typer
 
 from armpa_opt.cli import mission, motion, study, world
-from armpa_opt.cli.common import STATE, configure_logging, run_guarded
+from armpa_opt.cli.common import STATE, command_group, configure_logging, run_guarded
 from armpa_opt.cli.run import run
 
-app = typer.Typer(
+app = command_group(
+    "ARMPA mission-motion planning for autonomous underwater vehicles.",
     name="armpa",
-    help="ARMPA mission-motion planning for autonomous underwater vehicles.",
-    no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
 )

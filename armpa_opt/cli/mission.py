@@ -10,6 +10,7 @@ import typer
 
 from armpa_opt.cli.common import (
     choice_enum,
+    command_group,
     make_solver,
     print_json,
     solver_settings,
@@ -18,9 +19,7 @@ from armpa_opt.cli.common import (
 from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.mission.solvers import REGISTRY
 
-app = typer.Typer(
-    help="Mission planning on operation networks (book ch. 5).", no_args_is_help=True
-)
+app = command_group("Mission planning on operation networks (book ch. 5).")
 
 MissionSolverName = choice_enum("MissionSolverName", list(REGISTRY))
 Objective = choice_enum("Objective", ["orienteering", "book"])

@@ -12,6 +12,7 @@ import typer
 
 from armpa_opt.cli.common import (
     choice_enum,
+    command_group,
     make_solver,
     print_json,
     solver_settings,
@@ -22,7 +23,7 @@ from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.motion.scenarios import SCENARIOS
 from armpa_opt.motion.solvers import REGISTRY
 
-app = typer.Typer(help="Motion planning of one leg (book ch. 6).", no_args_is_help=True)
+app = command_group("Motion planning of one leg (book ch. 6).")
 
 MotionSolverName = choice_enum("MotionSolverName", list(REGISTRY))
 ScenarioName = choice_enum("ScenarioName", list(SCENARIOS))

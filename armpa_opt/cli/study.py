@@ -8,13 +8,10 @@ from typing import Annotated
 
 import typer
 
-from armpa_opt.cli.common import choice_enum, is_terminal, print_json, value_of
+from armpa_opt.cli.common import choice_enum, command_group, is_terminal, print_json, value_of
 from armpa_opt.core.errors import ConfigError
 
-app = typer.Typer(
-    help="Comparison studies: run a spec into a SQLite store, report, export.",
-    no_args_is_help=True,
-)
+app = command_group("Comparison studies: run a spec into a SQLite store, report, export.")
 
 Executor = choice_enum("Executor", ["local", "dask"])
 ExportFormat = choice_enum("ExportFormat", ["csv", "parquet"])
@@ -246,8 +243,7 @@ def report(
     typer.echo(f"wrote {written}")
 
 
-docs_app = typer.Typer(help="The documentation pages generated from study stores.",
-                       no_args_is_help=True)
+docs_app = command_group("The documentation pages generated from study stores.")
 
 
 @docs_app.command("build")

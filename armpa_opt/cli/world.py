@@ -7,11 +7,11 @@ from typing import Annotated
 
 import typer
 
-from armpa_opt.cli.common import check_out_path, print_json
+from armpa_opt.cli.common import check_out_path, command_group, print_json
 from armpa_opt.cli.currents import CURRENT_HELP
 from armpa_opt.core.errors import ConfigError, InputError
 
-app = typer.Typer(help="Maps, currents, obstacles and the vehicle.", no_args_is_help=True)
+app = command_group("Maps, currents, obstacles and the vehicle.")
 
 ConfigOpt = Annotated[
     str | None,
@@ -184,7 +184,7 @@ def from_image(
 
 # ---------------------------------------------------------------- world current
 
-current_app = typer.Typer(help="The world's ocean current as a dataset.", no_args_is_help=True)
+current_app = command_group("The world's ocean current as a dataset.")
 app.add_typer(current_app, name="current")
 
 EXPORT_FORMATS = ("netcdf",)

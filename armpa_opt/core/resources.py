@@ -12,9 +12,22 @@ from pathlib import Path
 
 from armpa_opt.core.errors import InputError
 
+_CHECKOUT = {"formulations": "formulations", "study_specs": "studies"}
+"""Shipped folder -> its top-level folder in a checkout (pyproject's package-dir)."""
 
-def _folder(*parts: str) -> Path:
-    return Path(str(resources.files("armpa_opt").joinpath(*parts)))
+
+def _folder(name: str) -> Path:
+    """The shipped folder ``name``: inside an installed package, else in the checkout.
+
+    A wheel carries ``formulations/`` and ``studies/`` as ``armpa_opt/formulations``
+    and ``armpa_opt/study_specs`` (pyproject's ``package-dir`` mapping); a checkout
+    (an editable install, or ``PYTHONPATH`` at the repository) has them at the top
+    level beside the package.
+    """
+    installed = Path(str(resources.files("armpa_opt"))) / name
+    if installed.is_dir():
+        return installed
+    return Path(str(resources.files("armpa_opt"))).parent / _CHECKOUT[name]
 
 
 def list_formulations() -> list[str]:
