@@ -7,6 +7,7 @@ are read from them, so changing a file changes the default.
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 
 import numpy as np
@@ -148,24 +149,36 @@ def test_zermelo_leg_is_solved_to_its_closed_form():
 # ---------------------------------------------------------------- the files are the defaults
 
 
-@pytest.fixture
-def edited_formulations(tmp_path, monkeypatch):
-    """A copy of the shipped formulations, read in their place; edit with ``edit(name, a, b)``."""
+@contextlib.contextmanager
+def _edited_copy(folder):
+    """A copy of the shipped formulations in ``folder``, read in their place while open.
+
+    Yields ``edit(name, old, new)``; on exit the shipped files are read again.
+    """
     for name in list_formulations():
-        shutil.copy(formulation_path(name), tmp_path / f"{name}.toml")
+        shutil.copy(formulation_path(name), folder / f"{name}.toml")
 
     def edit(name, old, new):
-        p = tmp_path / f"{name}.toml"
+        p = folder / f"{name}.toml"
         text = p.read_text(encoding="utf-8")
         assert old in text
         p.write_text(text.replace(old, new, 1), encoding="utf-8")
         core_config.shipped.cache_clear()
 
-    monkeypatch.setattr(core_config, "formulation_path", lambda name: tmp_path / f"{name}.toml")
-    core_config.shipped.cache_clear()
-    yield edit
-    monkeypatch.undo()
-    core_config.shipped.cache_clear()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(core_config, "formulation_path", lambda name: folder / f"{name}.toml")
+        core_config.shipped.cache_clear()
+        try:
+            yield edit
+        finally:
+            core_config.shipped.cache_clear()
+
+
+@pytest.fixture
+def edited_formulations(tmp_path):
+    """A copy of the shipped formulations, read in their place; edit with ``edit(name, a, b)``."""
+    with _edited_copy(tmp_path) as edit:
+        yield edit
 
 
 def test_changing_a_formulation_file_changes_the_python_default(edited_formulations, tmp_path):
@@ -186,9 +199,13 @@ def test_changing_a_formulation_file_changes_the_python_default(edited_formulati
     assert build_scenario("ch6-s1", 0).expected_time == 1500.0
 
 
-def test_shipped_defaults_are_restored(edited_formulations):
-    # the fixture reads the copy; after it the shipped files are read again
-    assert SynchronConfig().late_tolerance == 0.0
+def test_shipped_defaults_are_restored(tmp_path):
+    shipped = SynchronConfig().late_tolerance
+    with _edited_copy(tmp_path) as edit:
+        edit("armpa_ch7", f"late_tolerance = {shipped!r}", "late_tolerance = 42.0")
+        assert SynchronConfig().late_tolerance == 42.0
+    # after the copy is closed the shipped files are read again
+    assert SynchronConfig().late_tolerance == shipped != 42.0
 
 
 # ---------------------------------------------------------------- new keys and their checks
@@ -275,3 +292,15 @@ def test_zermelo_leg_off_the_origin_keeps_its_closed_form(tmp_path):
     # the shear is zero on the leg's own line, as in the benchmark
     u = leg.problem().current.velocity(np.array([[800.0, 2000.0, 50.0]]), 0.0)
     assert abs(float(u[0, 0])) < 1e-12
+
+
+@pytest.mark.parametrize("value", ["0", "1", '"yes"', '"false"'])
+def test_a_flag_takes_only_true_or_false(tmp_path, value):
+    # pydantic alone would read 0, 1 and "yes" as booleans: a number in a flag is more
+    # often a value written under the wrong key, so it is refused with the field named
+    path = tmp_path / "armpa.toml"
+    path.write_text(f"[loop]\nadapt_speed = {value}\n")
+    with pytest.raises(ConfigError, match=r"loop\.adapt_speed.*true or false"):
+        read_config(path)
+    path.write_text("[loop]\nadapt_speed = false\n")
+    assert read_config(path).loop.adapt_speed is False

@@ -23,7 +23,14 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
-from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.io import read_toml
@@ -47,6 +54,16 @@ class StrictModel(BaseModel):
     """Base of every config model: frozen, unknown keys refused, no NaN or infinity."""
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _flags_are_booleans(cls, value: Any, info: ValidationInfo) -> Any:
+        # pydantic reads 0/1 and "yes"/"off" as booleans; a TOML file has true and false,
+        # and a number in a flag is more often a value written under the wrong key
+        field = cls.model_fields.get(info.field_name or "")
+        if field is not None and field.annotation is bool and not isinstance(value, bool):
+            raise ValueError(f"expected true or false, got {value!r}")
+        return value
 
 
 # ---------------------------------------------------------------- shipped defaults

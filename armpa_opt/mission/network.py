@@ -155,6 +155,12 @@ class OperationNetwork:
         if not np.all(np.isfinite(sc)) or np.any(sc < 0):
             raise InputError("scores: every node score must be a finite number >= 0")
         self._scores = _readonly(sc)
+        if not np.all(np.isfinite(self.times)):
+            i = int(np.flatnonzero(~np.isfinite(self.times))[0])
+            u, v = (int(x) for x in self._edges[i])
+            raise InputError(
+                f"edges: edge ({u}, {v}) has no finite travel time (length {self.lengths[i]:.6g} m "
+                f"at speed {self.speed:.6g} m/s): coordinates or speed out of range")
         if not self.is_tour and not nx.has_path(self.graph, self.start, self.end):
             raise InputError(
                 f"start {self.start} and end {self.end} are not connected in the network"

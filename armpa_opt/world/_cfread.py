@@ -23,7 +23,7 @@ from armpa_opt.world.coastline import EARTH_RADIUS, GeoWindow
 if TYPE_CHECKING:  # xarray is imported where a dataset is read or written
     import xarray as xr
 
-from armpa_opt.world.gridded import (
+from armpa_opt.world._gridfield import (
     EXTRAPOLATE,
     GriddedCurrent,
     _cells,
@@ -83,7 +83,7 @@ def open_current(source: object, **options: Any) -> GriddedCurrent:
 
     Args:
         source: An ``xarray.Dataset`` or the path of a NetCDF file (opened lazily).
-        **options: Keywords of :meth:`GriddedCurrent.from_dataset` (``variables``,
+        **options: Keywords of :func:`read_dataset` (``variables``,
             ``frame``, ``start_time``, ``extrapolate``, ``bounds``, ``time_window``,
             ``depths``, ``time_varying``).
 
@@ -94,13 +94,13 @@ def open_current(source: object, **options: Any) -> GriddedCurrent:
     import xarray as xr
 
     if isinstance(source, xr.Dataset):
-        return GriddedCurrent.from_dataset(source, **options)
+        return read_dataset(source, **options)
     if not isinstance(source, str | Path):
         raise ConfigError("source", f"expected an xarray Dataset or a NetCDF path, got "
                           f"{type(source).__name__}")
     path = Path(source)
     with _open(path) as ds:
-        return GriddedCurrent.from_dataset(ds, **options)
+        return read_dataset(ds, **options)
 
 
 def parse_current_spec(spec: str) -> tuple[str, dict[str, str]]:
@@ -147,12 +147,37 @@ def _open(path: Path) -> xr.Dataset:
 
 
 def read_dataset(
-    ds: xr.Dataset, *, variables: Mapping[str, str | None] | None, frame: GeoWindow | None,
-    start_time: object, extrapolate: str, bounds: tuple[float, float, float, float] | None,
-    time_window: tuple[float, float] | None, depths: tuple[float, float] | None,
-    time_varying: bool | None,
+    ds: xr.Dataset, *, variables: Mapping[str, str | None] | None = None,
+    frame: GeoWindow | None = None, start_time: object = None, extrapolate: str = "error",
+    bounds: tuple[float, float, float, float] | None = None,
+    time_window: tuple[float, float] | None = None,
+    depths: tuple[float, float] | None = None, time_varying: bool | None = None,
 ) -> GriddedCurrent:
-    """:meth:`GriddedCurrent.from_dataset`."""
+    """A gridded current from a CF dataset, only the part needed loaded.
+
+    Args:
+        ds: The dataset (lazy or in memory).
+        variables: Names that are not found automatically: ``u``, ``v``, ``w`` (None:
+            no vertical velocity) and the coordinates ``time``, ``depth``, ``lon``,
+            ``lat``, ``x``, ``y``.
+        frame: The map's geographic anchor; None: the dataset's ``frame_*``
+            attributes (see :func:`to_dataset`), else a window on the data's
+            south-west corner.
+        start_time: Date-time of mission time 0 (string, ``datetime64``, datetime,
+            cftime); default: the dataset's ``mission_start_time`` attribute, else
+            its first time step.
+        extrapolate: ``"error"`` or ``"hold"`` (see :class:`GriddedCurrent`).
+        bounds: ``(xmin, xmax, ymin, ymax)`` local metres to load (plus one cell).
+        time_window: ``(t0, t1)`` mission seconds to load (plus one step).
+        depths: ``(zmin, zmax)`` metres to load (plus one level); the land mask is
+            taken over the loaded levels only.
+        time_varying: False: the steady current at mission time 0 (interpolated in
+            time); True: refuse a single time step; None: as the data is.
+
+    Raises:
+        InputError: Naming the variable or coordinate that cannot be used.
+        ConfigError: If an option is invalid.
+    """
     names = _check_variables(variables or {})
     if extrapolate not in EXTRAPOLATE:
         raise ConfigError("extrapolate", f"must be one of {', '.join(EXTRAPOLATE)}, got "

@@ -22,7 +22,7 @@ from armpa_opt.world._cfread import (
     _eqc,
     _start_date,
 )
-from armpa_opt.world.gridded import (
+from armpa_opt.world._gridfield import (
     _check_axis,
     _check_bounds,
 )

@@ -3,7 +3,7 @@
 Quadrilinear interpolation in ``(t, z, y, x)`` of the ``(nt, nz, ny, nx)`` tables
 of a :class:`~armpa_opt.world.gridded.GriddedCurrent`, holding the edge values
 beyond each axis, compiled with numba through :func:`armpa_opt.world._kernels.jit`.
-The numpy code of :mod:`armpa_opt.world.gridded` stays the reference: the
+The numpy code of :mod:`armpa_opt.world._gridfield` stays the reference: the
 same cell is chosen (the last node at or below the clipped coordinate, the
 last cell at the upper end), the same fractions and the same nested
 ``(1 − f)·a + f·b`` blends, x first, then y, z and t; results agree to rounding.

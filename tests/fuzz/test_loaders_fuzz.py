@@ -56,6 +56,57 @@ def outcome(tally, name: str, load: Callable[[], Any], path: Path | None = None)
     return value
 
 
+_MISSING = object()
+
+
+def _field(obj: Any, key: Any) -> Any:
+    """``obj``'s field ``key`` (attribute, mapping key or sequence index), or ``_MISSING``."""
+    if isinstance(key, int) and isinstance(obj, list | tuple) and -len(obj) <= key < len(obj):
+        return obj[key]
+    if isinstance(key, str):
+        if isinstance(obj, dict):
+            return obj.get(key, _MISSING)
+        if key.isidentifier() and not key.startswith("_"):
+            return getattr(obj, key, _MISSING)
+    return _MISSING
+
+
+def reflected(doc: Any, loaded: Any, path: str = "") -> int:
+    """Check that every value of ``doc`` that ``loaded`` has a field for came through as written.
+
+    A loader that accepts a document must not change what it was given: a
+    number is read as that number (an integer where an integer was written
+    may become the nearest float), a string as that string, and no
+    NaN or infinity is accepted where the document had a finite number or
+    none. Returns how many values were compared (fields the model names
+    differently are not compared).
+    """
+    if doc is None:
+        return 0  # None has no TOML form: the key is left out of the file
+    if isinstance(doc, dict):
+        return sum(reflected(v, f, f"{path}.{k}") for k, v in doc.items()
+                   if (f := _field(loaded, k)) is not _MISSING)
+    if isinstance(doc, list):
+        if not isinstance(loaded, list | tuple | np.ndarray) or len(loaded) != len(doc):
+            return 0  # read into another shape (a matrix, a set): compared by the caller
+        return sum(reflected(v, loaded[i], f"{path}[{i}]") for i, v in enumerate(doc))
+    if isinstance(doc, bool) or isinstance(loaded, bool | np.bool_):
+        assert bool(loaded) == doc and isinstance(doc, bool), f"{path}: {doc!r} read as {loaded!r}"
+        return 1
+    if isinstance(doc, int | float):
+        assert isinstance(loaded, int | float | np.number), f"{path}: {doc!r} read as {loaded!r}"
+        if math.isnan(doc):
+            assert math.isnan(loaded), f"{path}: NaN read as {loaded!r}"
+        else:  # an integer read into a float field rounds as TOML's floats do (beyond 2**53)
+            want = float(doc) if isinstance(loaded, float | np.floating) else doc
+            assert loaded == want, f"{path}: {doc!r} read as {loaded!r}"
+        return 1
+    if isinstance(doc, str) and isinstance(loaded, str):
+        assert loaded == doc, f"{path}: {doc!r} read as {loaded!r}"
+        return 1
+    return 0
+
+
 def toml_value(v: Any) -> str | None:
     """``v`` as a TOML inline value (``None`` has no TOML form)."""
     if v is None:
@@ -217,9 +268,21 @@ def _load_network(tally, folder: Path, text: str | bytes):
     return outcome(tally, "mission.io.load_network", lambda: load_network(p), p)
 
 
+def network_as_written(doc: dict, net: Any) -> None:
+    """A loaded network holds the document's nodes, ends and budget, and sound edge times."""
+    assert net.n_nodes == len(doc["nodes"])
+    assert (net.start, net.end) == (doc["start"], doc["end"])
+    assert net.budget == doc["budget"] and math.isfinite(net.budget) and net.budget > 0
+    assert np.all(np.isfinite(net.times)) and np.all(net.times >= 0)
+    assert net.n_edges == len(doc["edges"])
+    assert net.n_tasks == sum(1 for e in doc["edges"] if e.get("task") is not None)
+    assert np.all(np.isfinite(net.weights)) and np.all(np.isfinite(net.scores))
+
+
 def test_network_base_document_loads(folder, tally):
     net = _load_network(tally, folder, json.dumps(NETWORK))
     assert net is not None and net.n_nodes == 4 and net.n_tasks == 1
+    network_as_written(NETWORK, net)
 
 
 @fuzz(N)
@@ -237,7 +300,9 @@ def test_network_any_json_value(folder, tally, value):
 @fuzz(N * 2)
 @given(doc=mutated(NETWORK))
 def test_network_mutated_document(folder, tally, doc):
-    _load_network(tally, folder, json.dumps(doc))
+    net = _load_network(tally, folder, json.dumps(doc))
+    if net is not None:
+        network_as_written(doc, net)
 
 
 @fuzz(N)
@@ -337,6 +402,7 @@ def test_world_base_document_loads(folder, tally):
     p = write(folder, "world.toml", to_toml(WORLD))
     world = outcome(tally, "world.load_world", lambda: load_world(p), p)
     assert world is not None and world.grid.shape == (40, 40)
+    assert reflected(WORLD, _read_world(tally, folder, to_toml(WORLD))) >= 10
 
 
 @fuzz(N)
@@ -348,7 +414,9 @@ def test_world_raw(folder, tally, data):
 @fuzz(N * 2)
 @given(doc=mutated(WORLD))
 def test_world_config_mutated(folder, tally, doc):
-    _read_world(tally, folder, to_toml(doc))
+    cfg = _read_world(tally, folder, to_toml(doc))
+    if cfg is not None:
+        reflected(doc, cfg)
 
 
 @fuzz(N // 2)
@@ -378,6 +446,7 @@ def _load_formulation(tally, folder: Path, text: str | bytes):
 def test_mission_base_document_loads(folder, tally):
     f = _load_formulation(tally, folder, to_toml(MISSION))
     assert f is not None and f.objective == "book"
+    assert reflected(MISSION, f) >= 5
 
 
 @fuzz(N)
@@ -389,7 +458,9 @@ def test_mission_formulation_raw(folder, tally, data):
 @fuzz(N * 2)
 @given(doc=mutated(MISSION))
 def test_mission_formulation_mutated(folder, tally, doc):
-    _load_formulation(tally, folder, to_toml(doc))
+    f = _load_formulation(tally, folder, to_toml(doc))
+    if f is not None:
+        reflected(doc, f)
 
 
 # ---------------------------------------------------------------- ARMPA (Synchron) TOML
@@ -405,7 +476,8 @@ def _read_armpa(tally, folder: Path, text: str | bytes):
 
 
 def test_armpa_base_document_loads(folder, tally):
-    assert _read_armpa(tally, folder, to_toml(ARMPA)) is not None
+    cfg = _read_armpa(tally, folder, to_toml(ARMPA))
+    assert cfg is not None and reflected(ARMPA, cfg) >= 20
 
 
 @fuzz(N)
@@ -417,7 +489,9 @@ def test_armpa_config_raw(folder, tally, data):
 @fuzz(N * 2)
 @given(doc=mutated(ARMPA))
 def test_armpa_config_mutated(folder, tally, doc):
-    _read_armpa(tally, folder, to_toml(doc))
+    cfg = _read_armpa(tally, folder, to_toml(doc))
+    if cfg is not None:
+        reflected(doc, cfg)
 
 
 # ---------------------------------------------------------------- motion scenario TOML
@@ -433,7 +507,8 @@ def _load_scenario(tally, folder: Path, text: str | bytes):
 
 
 def test_scenario_base_document_loads(folder, tally):
-    assert _load_scenario(tally, folder, to_toml(SCENARIO)) is not None
+    cfg = _load_scenario(tally, folder, to_toml(SCENARIO))
+    assert cfg is not None and reflected(SCENARIO["scenario"], cfg) >= 5
 
 
 @fuzz(N)
@@ -445,7 +520,9 @@ def test_scenario_raw(folder, tally, data):
 @fuzz(N)
 @given(doc=mutated(SCENARIO))
 def test_scenario_mutated(folder, tally, doc):
-    _load_scenario(tally, folder, to_toml(doc))
+    cfg = _load_scenario(tally, folder, to_toml(doc))
+    if cfg is not None:
+        reflected(doc.get("scenario"), cfg)
 
 
 # ---------------------------------------------------------------- study spec TOML
@@ -462,7 +539,8 @@ def _load_study(tally, folder: Path, text: str | bytes):
 
 
 def test_study_base_document_loads(folder, tally):
-    assert _load_study(tally, folder, to_toml(STUDY)) is not None
+    spec = _load_study(tally, folder, to_toml(STUDY))
+    assert spec is not None and reflected(STUDY, spec) >= 10
 
 
 @fuzz(N // 2)
@@ -474,7 +552,9 @@ def test_study_raw(folder, tally, data):
 @fuzz(N)
 @given(doc=mutated(STUDY))
 def test_study_mutated(folder, tally, doc):
-    _load_study(tally, folder, to_toml(doc))
+    spec = _load_study(tally, folder, to_toml(doc))
+    if spec is not None:
+        reflected(doc, spec)
 
 
 # ---------------------------------------------------------------- map files (.npz) and images

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from armpa_opt.core.errors import ConfigError
@@ -48,8 +48,7 @@ def test_paths_are_simple_within_budget_and_avoid_forbidden_nodes(net, data):
     forbidden = data.draw(st.lists(st.sampled_from(nodes), max_size=3, unique=True))
     cfg = RerouteConfig(buckets=data.draw(st.integers(1, 16)), per_bucket=2)
     res = best_path(net, net.start, net.end, net.budget, forbidden=forbidden, config=cfg)
-    if res.path is None:
-        return
+    assume(res.path is not None)
     assert check_structure(net, res.path) == []
     m = route_metrics(net, res.path)
     assert m["feasible"] and m["weight"] == pytest.approx(res.weight)
@@ -62,8 +61,7 @@ def test_windows_keep_routes_valid_and_never_worse(net, seed):
     keys = np.random.default_rng(seed).uniform(-100, 100, net.n_nodes)
     start = tuple(decode(net, keys))
     before = route_metrics(net, start)
-    if not before["feasible"]:
-        return
+    assume(before["feasible"])
     route, n = reoptimise_windows(net, start, config=RerouteConfig(buckets=8, per_bucket=2))
     after = route_metrics(net, route)
     assert check_route(net, route) == []
