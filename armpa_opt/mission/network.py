@@ -159,8 +159,9 @@ class OperationNetwork:
             i = int(np.flatnonzero(~np.isfinite(self.times))[0])
             u, v = (int(x) for x in self._edges[i])
             raise InputError(
-                f"edges: edge ({u}, {v}) has no finite travel time (length {self.lengths[i]:.6g} m "
-                f"at speed {self.speed:.6g} m/s): coordinates or speed out of range")
+                f"edges: edge ({u}, {v}) has no finite travel time (length "
+                f"{self.lengths[i]:.6g} m at speed {self.speed:.6g} m/s): coordinates or "
+                "speed out of range")
         if not self.is_tour and not nx.has_path(self.graph, self.start, self.end):
             raise InputError(
                 f"start {self.start} and end {self.end} are not connected in the network"

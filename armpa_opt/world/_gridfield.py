@@ -7,7 +7,6 @@ The CF reader (:mod:`._cfread`) and writer (:mod:`._cfwrite`) build and export i
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
@@ -22,7 +21,7 @@ from armpa_opt.world.current import CurrentField, TimeVariation
 from armpa_opt.world.grid import GridMap
 
 if TYPE_CHECKING:  # xarray is imported where a dataset is read or written
-    import xarray as xr
+    pass
 
 EXTRAPOLATE = ("error", "hold")
 """What :meth:`GriddedCurrent.velocity` does outside the data: refuse, or hold the edges."""
