@@ -102,7 +102,7 @@ def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[di
     The reference runs with every compiled kernel off (the whole-array numpy code,
     what ``ARMPA_OPT_NO_NUMBA=1`` gives), i.e. the cost as it was before compilation.
     """
-    from armpa_opt.motion.cost import cost, reference_cost
+    from armpa_opt.motion.cost import reference_cost
 
     def numpy_cost(p, X):
         with _numba(False):
@@ -113,13 +113,13 @@ def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[di
         p = _leg(seed)
         rng = np.random.default_rng(seed)
         X = p.lower + rng.random((pop, p.n_var)) * (p.upper - p.lower)
-        cost(p, X)  # compile / load
-        fa, fb = _side_by_side(lambda p=p, X=X: cost(p, X), reps,
+        p.cost(X)  # compile / load
+        fa, fb = _side_by_side(lambda p=p, X=X: p.cost(X), reps,
                                lambda p=p, X=X: numpy_cost(p, X), max(reps // 10, 1), pop)
         fast.append(fa)
         ref.append(fb)
         ratio.append(fb / fa)
-        ca, cb = cost(p, X), numpy_cost(p, X)
+        ca, cb = p.cost(X), numpy_cost(p, X)
         fin = np.isfinite(cb)
         err.append(float(np.max(np.abs(ca[fin] - cb[fin]) / np.abs(cb[fin]))))
     return [
@@ -159,20 +159,20 @@ def bench_gridded_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list
     (A B A B …); the gridded field is read at each segment's mid-time (a fixed point
     per segment), the vortex field once per segment in its snapshot.
     """
-    from armpa_opt.motion.cost import cost, reference_cost
+    from armpa_opt.motion.cost import reference_cost
 
     grid_us, vortex_us, ratio, err = [], [], [], []
     for seed in seeds:
         p, pg = gridded_leg(seed)
         rng = np.random.default_rng(seed)
         X = p.lower + rng.random((pop, p.n_var)) * (p.upper - p.lower)
-        cost(p, X), cost(pg, X)  # compile / load
-        fa, fb = _side_by_side(lambda X=X, pg=pg: cost(pg, X), reps,
-                               lambda X=X, p=p: cost(p, X), reps, pop)
+        p.cost(X), pg.cost(X)  # compile / load
+        fa, fb = _side_by_side(lambda X=X, pg=pg: pg.cost(X), reps,
+                               lambda X=X, p=p: p.cost(X), reps, pop)
         grid_us.append(fa)
         vortex_us.append(fb)
         ratio.append(fa / fb)
-        ca, cb = cost(pg, X), reference_cost(pg, X)
+        ca, cb = pg.cost(X), reference_cost(pg, X)
         fin = np.isfinite(cb)
         err.append(float(np.max(np.abs(ca[fin] - cb[fin]) / np.abs(cb[fin]))))
     return [

@@ -12,7 +12,9 @@ stays the reference; the results agree to rounding (the tests hold them to
 
 A leg's constant tables (vortex parameters, padded obstacle tracks and their
 slopes, the map window's clearance field) are built once per
-:class:`LegProblem` and kept while the problem lives.
+:class:`~armpa_opt.motion.problem.LegProblem` and kept while the problem lives.
+The compiled march of a vortex field, shared with the kinematics' march, is
+:mod:`armpa_opt.motion._marchkernel`.
 
 Where the time goes and how it is kept small (each step gives the values of
 the straightforward loop, so the results do not depend on it):
@@ -37,13 +39,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from armpa_opt.motion._marchkernel import _ground_speed, _split_vortex
 from armpa_opt.motion.kinematics import MIN_GROUND_FRACTION
+from armpa_opt.motion.penalty import VIOLATION_KINDS
 from armpa_opt.world import _gridkernel
 from armpa_opt.world import _kernels as K
 from armpa_opt.world.current import ForecastCurrent, NoCurrent, TimeVariation, VortexCurrent
 
 if TYPE_CHECKING:
-    from armpa_opt.motion.problem import LegProblem
+    from armpa_opt.motion.penalty import CostedLeg
 
 _STEADY, _VORTEX, _STILL, _FORECAST, _GRIDDED = 0, 1, 2, 3, 4
 _NO_CPRE = K.frozen(np.zeros((1, 1, 3)))
@@ -103,7 +107,7 @@ def _gridded(cur):
     return None
 
 
-def supported(problem: LegProblem) -> bool:
+def supported(problem: CostedLeg) -> bool:
     """Whether the compiled cost handles this problem's current field."""
     cur = problem.current
     if not K.enabled():
@@ -116,7 +120,7 @@ def supported(problem: LegProblem) -> bool:
     return _gridded(cur) is not None
 
 
-def _tables(problem: LegProblem) -> tuple:
+def _tables(problem: CostedLeg) -> tuple:
     tab = _TABLES.get(problem)
     if tab is None:
         cur = problem.current
@@ -139,8 +143,6 @@ def _tables(problem: LegProblem) -> tuple:
         grid = K.grid_tables(problem.grid) if problem.grid is not None else _NO_GRID
         v = problem.vehicle
         w = problem.weights.as_dict()
-        from armpa_opt.motion.cost import VIOLATION_KINDS
-
         # |dz| <= h·tan_pitch proves |atan2(dz, h)| below pitch_max (room left for rounding)
         tan_pitch = (math.tan(v.pitch_max) * (1.0 - 1e-9) if v.pitch_max < 0.5 * math.pi
                      else math.inf)
@@ -156,7 +158,7 @@ def _tables(problem: LegProblem) -> tuple:
     return tab
 
 
-def path_costs(problem: LegProblem, X: np.ndarray) -> np.ndarray:
+def path_costs(problem: CostedLeg, X: np.ndarray) -> np.ndarray:
     """Cost (6-14) of decision vectors ``(pop, 3n)`` with the compiled kernel."""
     X = K.frozen(X)
     (mode, vortex, forecast, grid_cur, obs, has_grid, grid, limits, weights, basis_t, start,
@@ -413,20 +415,6 @@ def _add_corrections(seg, nseg, bias, sites, residuals, ell2, prior, acc, cu, cv
 
 
 @K.jit
-def _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor):
-    """(6-11, 6-12) surge, ground speed and feasibility of the crab or book model."""
-    along = cu * tx + cv * ty + cw * tz
-    cross2 = max(cu * cu + cv * cv + cw * cw - along * along, 0.0)
-    if crab:
-        disc = speed * speed - cross2
-        surge = math.sqrt(max(disc, 0.0))
-        vg = along + surge
-        return surge, vg, disc > 0.0 and vg > floor
-    vg = speed + along
-    return speed, vg, vg > floor
-
-
-@K.jit
 def _gridded_mid(seg, k, t_k, dt_guess, speed, crab, floor, xs, ys, zs, ts, U, V, W, t_fixed,
                  au, av, aw):
     """Current at segment ``k``'s midpoint at its mid-time, as ``GriddedCurrent`` samples it.
@@ -473,103 +461,6 @@ def _gridded_mid(seg, k, t_k, dt_guess, speed, crab, floor, xs, ys, zs, ts, U, V
         if frozen or change <= MID_TIME_TOL * new:
             break
     return u, v, w
-
-
-@K.jit
-def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, depths, cx, cy,
-                  g2pi, inv_ell2, wfac, period, n_snap):
-    """``(dt, ok)`` of segment ``k`` entered at ``t_in`` in snapshot ``ks``, cut where it changes.
-
-    :func:`armpa_opt.motion.kinematics._split_time` step by step: each piece between
-    snapshot changes is flown at the ground speed at its own midpoint in its own
-    snapshot (the piece's length from the speed at the remaining midpoint, then
-    corrected with the speed at the piece's midpoint).
-    """
-    ax, ay, az = px[k], py[k], pz[k]
-    bx, by, bz = px[k + 1] - ax, py[k + 1] - ay, pz[k + 1] - az
-    inv = 1.0 / max(ds, 1e-300)
-    sigma = 0.0
-    t = t_in
-    kk = ks
-    ok = True
-    for _ in range(n_snap + 1):
-        rem = ds - sigma
-        f = (sigma + 0.5 * rem) * inv
-        u, v, w = K.vortex_point(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy,
-                                 g2pi, inv_ell2, wfac)
-        _, vg, ok_a = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
-        step = max(vg, floor) if ok_a else floor
-        dt = rem / step
-        t_switch = (kk + 1.0) * period if kk < n_snap - 1 else np.inf
-        if t + dt <= t_switch or kk >= n_snap - 1:
-            t += dt
-            ok = ok and ok_a
-            break
-        span = max(t_switch - t, 0.0)
-        s1 = min(span * step, rem)
-        f = (sigma + 0.5 * s1) * inv
-        u, v, w = K.vortex_point(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy,
-                                 g2pi, inv_ell2, wfac)
-        _, vg1, ok1 = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
-        step1 = max(vg1, floor) if ok1 else floor
-        s1 = span * step1
-        ok = ok and ok1
-        t = t_switch
-        if s1 >= rem:
-            break
-        sigma += s1
-        kk += 1
-    return t - t_in, ok
-
-
-@K.jit
-def march_vortex(pts, t0, speed, crab, floor, depths, cx, cy, g2pi, inv_ell2, wfac, period):
-    """Times ``(pop, m)``, midpoint currents ``(pop, m−1, 3)`` and feasibility of the march.
-
-    :func:`armpa_opt.motion.kinematics.march`'s piecewise rule for a vortex field,
-    path by path: each segment at its midpoint in the snapshot in force when it is
-    entered, cut where a snapshot change falls inside it (:func:`_split_vortex`).
-    """
-    pop, m = pts.shape[0], pts.shape[1]
-    n_snap = cx.shape[0]
-    times = np.empty((pop, m))
-    cur = np.empty((pop, m - 1, 3))
-    feasible = np.empty((pop, m - 1), dtype=np.bool_)
-    px = np.empty(m)
-    py = np.empty(m)
-    pz = np.empty(m)
-    for q in range(pop):
-        for k in range(m):
-            px[k] = pts[q, k, 0]
-            py[k] = pts[q, k, 1]
-            pz[k] = pts[q, k, 2]
-        t = t0
-        cum = 0.0
-        times[q, 0] = t0
-        for k in range(m - 1):
-            dx, dy, dz = px[k + 1] - px[k], py[k + 1] - py[k], pz[k + 1] - pz[k]
-            ds = math.sqrt(dx * dx + dy * dy + dz * dz)
-            inv = max(ds, 1e-12)
-            tx, ty, tz = dx / inv, dy / inv, dz / inv
-            ks = int(min(max(math.floor(t / period), 0.0), n_snap - 1.0))
-            u, v, w = K.vortex_point(0.5 * (px[k + 1] + px[k]), 0.5 * (py[k + 1] + py[k]),
-                                     0.5 * (pz[k + 1] + pz[k]), ks, depths, cx, cy, g2pi,
-                                     inv_ell2, wfac)
-            _, vg, ok = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
-            seg_dt = ds / (max(vg, floor) if ok else floor)
-            if ks < n_snap - 1 and t + seg_dt > (ks + 1.0) * period:
-                seg_dt, ok_cut = _split_vortex(px, py, pz, k, tx, ty, tz, ds, t, ks, speed,
-                                               crab, floor, depths, cx, cy, g2pi, inv_ell2,
-                                               wfac, period, n_snap)
-                ok = ok and ok_cut
-            cum += seg_dt
-            t = t0 + cum
-            times[q, k + 1] = t
-            cur[q, k, 0] = u
-            cur[q, k, 1] = v
-            cur[q, k, 2] = w
-            feasible[q, k] = ok
-    return times, cur, feasible
 
 
 @_inline

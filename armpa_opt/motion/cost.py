@@ -23,52 +23,16 @@ the indicator itself (:mod:`armpa_opt.motion.metrics`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from armpa_opt.core.errors import ConfigError
 from armpa_opt.motion.kinematics import Kinematics, march
+from armpa_opt.motion.penalty import VIOLATION_KINDS
 
-if TYPE_CHECKING:  # the problem holds the weights of this module; only annotations here
-    from armpa_opt.motion.problem import LegProblem
-
-VIOLATION_KINDS = (
-    "depth", "surge", "sway", "yaw_rate", "coast", "obstacle", "ground_speed", "pitch",
-)
-"""Kinds of constraint violation reported for every path."""
-
-
-@dataclass(frozen=True, kw_only=True)
-class CostWeights:
-    """Penalty weights Φ of (6-14), per unit of each violation measure.
-
-    Each penalty is ``T_ref · Φ_k · violation_k`` with ``T_ref`` the straight
-    leg's still-water time (or length for the length objective), so the same
-    weights serve legs of any size. Units of the violations are given in
-    :mod:`armpa_opt.motion.cost`.
-    """
-
-    depth: float = 1.0
-    surge: float = 100.0
-    sway: float = 100.0
-    yaw_rate: float = 1000.0
-    coast: float = 20.0
-    obstacle: float = 20.0
-    ground_speed: float = 50.0
-    pitch: float = 100.0
-
-    def __post_init__(self) -> None:
-        for name, value in self.as_dict().items():
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"weights.{name}", f"must be a finite number >= 0, got {value}")
-
-    def as_dict(self) -> dict[str, float]:
-        """Weights by violation kind."""
-        return {k: float(getattr(self, k)) for k in VIOLATION_KINDS}
-
+if TYPE_CHECKING:
+    from armpa_opt.motion.penalty import CostedLeg
 
 @dataclass(frozen=True)
 class Evaluation:
@@ -94,21 +58,21 @@ class Evaluation:
     cost: np.ndarray
 
 
-def coast_clearance(problem: LegProblem, points: np.ndarray) -> np.ndarray:
+def coast_clearance(problem: CostedLeg, points: np.ndarray) -> np.ndarray:
     """Signed distance of each point to the nearest non-water cell (+inf without a map)."""
     if problem.grid is None:
         return np.full(points.shape[:-1], np.inf)
     return problem.grid.clearance_at(points[..., :2])
 
 
-def obstacle_clearance(problem: LegProblem, points: np.ndarray, times: np.ndarray) -> np.ndarray:
+def obstacle_clearance(problem: CostedLeg, points: np.ndarray, times: np.ndarray) -> np.ndarray:
     """Signed distance to the nearest obstacle boundary at the times points are reached."""
     if len(problem.obstacles) == 0:
         return np.full(points.shape[:-1], np.inf)
     return problem.obstacles.clearance(points, times)
 
 
-def evaluate_points(problem: LegProblem, points: np.ndarray, *,
+def evaluate_points(problem: CostedLeg, points: np.ndarray, *,
                     reference: bool = False) -> Evaluation:
     """Evaluate already sampled paths ``(pop, m, 3)`` (``reference``: numpy code only)."""
     v = problem.vehicle
@@ -145,28 +109,12 @@ def evaluate_points(problem: LegProblem, points: np.ndarray, *,
     return Evaluation(points, kin, clr_c, clr_o, viol, base, cost)
 
 
-def evaluate(problem: LegProblem, X: np.ndarray, *, reference: bool = False) -> Evaluation:
+def evaluate(problem: CostedLeg, X: np.ndarray, *, reference: bool = False) -> Evaluation:
     """Evaluate decision vectors ``X`` of shape ``(pop, 3n)`` (``reference``: numpy code only)."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
     return evaluate_points(problem, problem.sample(X), reference=reference)
 
 
-def cost(problem: LegProblem, X: np.ndarray) -> np.ndarray:
-    """Path cost (6-14) of each row of ``X``: ``(pop, 3n)`` → ``(pop,)``.
-
-    Uses the compiled kernel of :mod:`armpa_opt.motion._fastcost` where it applies
-    (numba installed, not switched off, a steady or vortex field, finite input);
-    otherwise, and always in :func:`reference_cost`, the numpy code of
-    :func:`evaluate`. Both give the same values to rounding.
-    """
-    X = np.atleast_2d(np.asarray(X, dtype=float))
-    from armpa_opt.motion import _fastcost
-
-    if _fastcost.supported(problem) and np.isfinite(X).all():
-        return _fastcost.path_costs(problem, X)
-    return evaluate(problem, X).cost
-
-
-def reference_cost(problem: LegProblem, X: np.ndarray) -> np.ndarray:
-    """Path cost (6-14) by the numpy reference march (what :func:`cost` must equal)."""
+def reference_cost(problem: CostedLeg, X: np.ndarray) -> np.ndarray:
+    """Path cost (6-14) by the numpy reference march (what ``LegProblem.cost`` must equal)."""
     return evaluate(problem, X, reference=True).cost

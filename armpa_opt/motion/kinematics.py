@@ -205,7 +205,7 @@ def _compiled_vortex_march(current, pts, t0, speed, model, floor):
 
     if type(current) is not VortexCurrent or not K.enabled():
         return None
-    from armpa_opt.motion._fastcost import march_vortex
+    from armpa_opt.motion._marchkernel import march_vortex
 
     tab = K.cached_vortex_tables(current)
     return march_vortex(K.frozen(pts), float(t0), float(speed), model == "crab", float(floor),

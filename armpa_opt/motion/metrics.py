@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armpa_opt.motion.cost import VIOLATION_KINDS, Evaluation, evaluate, evaluate_points
+from armpa_opt.motion.cost import Evaluation, evaluate, evaluate_points
+from armpa_opt.motion.penalty import VIOLATION_KINDS
 from armpa_opt.motion.problem import LegProblem
 from armpa_opt.motion.spline import SplineBasis
 

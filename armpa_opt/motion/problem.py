@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from armpa_opt.core.errors import ConfigError, InputError
-from armpa_opt.motion.cost import CostWeights
-from armpa_opt.motion.cost import cost as path_cost
+from armpa_opt.motion.cost import evaluate
 from armpa_opt.motion.kinematics import MODELS
+from armpa_opt.motion.penalty import PenaltyWeights
 from armpa_opt.motion.spline import SplineBasis
 from armpa_opt.world.current import CurrentField, NoCurrent
 from armpa_opt.world.grid import LEG_WINDOW_SIZE, GridMap, leg_window_bounds
@@ -66,7 +66,7 @@ class LegProblem:
     basis: SplineBasis = field(default_factory=SplineBasis)
     kinematics: str = "crab"
     objective: str = "time"
-    weights: CostWeights = field(default_factory=CostWeights)
+    weights: PenaltyWeights = field(default_factory=PenaltyWeights)
     coast_margin: float = 10.0
     obstacle_margin: float = 5.0
     name: str = "leg"
@@ -115,8 +115,20 @@ class LegProblem:
         return self.basis.sample(X, self.start, self.goal)
 
     def cost(self, X: np.ndarray) -> np.ndarray:
-        """Path cost (6-14) of a population ``(pop, 3n)`` → ``(pop,)``."""
-        return path_cost(self, X)
+        """Path cost (6-14) of a population ``(pop, 3n)`` → ``(pop,)``.
+
+        Uses the compiled kernel of :mod:`armpa_opt.motion._fastcost` where it
+        applies (numba installed, not switched off, a field it handles, finite
+        input); otherwise the numpy code of :func:`armpa_opt.motion.cost.evaluate`,
+        which stays the reference (:func:`~armpa_opt.motion.cost.reference_cost`).
+        Both give the same values to rounding.
+        """
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        from armpa_opt.motion import _fastcost  # numba is loaded by the first cost
+
+        if _fastcost.supported(self) and np.isfinite(X).all():
+            return _fastcost.path_costs(self, X)
+        return evaluate(self, X).cost
 
     def replace(self, **changes: Any) -> LegProblem:
         """A copy with some fields changed (e.g. a new start and time for re-planning)."""
@@ -153,7 +165,7 @@ def make_leg_problem(
     samples: int = 120,
     kinematics: str = "crab",
     objective: str = "time",
-    weights: CostWeights | None = None,
+    weights: PenaltyWeights | None = None,
     window_size: float = LEG_WINDOW_SIZE,
     coast_margin: float = 10.0,
     obstacle_margin: float = 5.0,
@@ -209,7 +221,7 @@ def make_leg_problem(
         basis=basis,
         kinematics=kinematics,
         objective=objective,
-        weights=weights or CostWeights(),
+        weights=weights or PenaltyWeights(),
         coast_margin=float(coast_margin),
         obstacle_margin=float(obstacle_margin),
         name=name,

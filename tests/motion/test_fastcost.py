@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from armpa_opt.motion import _fastcost
-from armpa_opt.motion.cost import cost, reference_cost
+from armpa_opt.motion.cost import reference_cost
 from armpa_opt.motion.problem import make_leg_problem
 from armpa_opt.motion.scenarios import build_scenario
 from armpa_opt.world import _kernels
@@ -42,7 +42,7 @@ def _population(problem, rng, n=60):
 def _check(problem, rng):
     assert _fastcost.supported(problem)
     X = _population(problem, rng)
-    fast = cost(problem, X)
+    fast = problem.cost(X)
     ref = reference_cost(problem, X)
     assert np.array_equal(np.isinf(fast), np.isinf(ref))
     fin = np.isfinite(ref)
@@ -82,12 +82,12 @@ def test_switch_off_is_the_reference(monkeypatch):
     X = _population(problem, np.random.default_rng(0), 10)
     monkeypatch.setattr(_kernels, "ENABLED", False)
     assert not _fastcost.supported(problem)
-    np.testing.assert_array_equal(cost(problem, X), reference_cost(problem, X))
+    np.testing.assert_array_equal(problem.cost(X), reference_cost(problem, X))
 
 
 def _check_numpy(problem, X, monkeypatch):
     """The compiled cost against the numpy reference with every compiled kernel off."""
-    fast = cost(problem, X)
+    fast = problem.cost(X)
     with monkeypatch.context() as mp:
         mp.setattr(_kernels, "ENABLED", False)
         ref = reference_cost(problem, X)

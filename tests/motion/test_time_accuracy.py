@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from armpa_opt.motion.cost import cost, reference_cost
+from armpa_opt.motion.cost import reference_cost
 from armpa_opt.motion.kinematics import MIN_GROUND_FRACTION, ground_speed, march
 from armpa_opt.motion.problem import make_leg_problem
 from armpa_opt.world import Vehicle, VortexCurrent
@@ -217,7 +217,7 @@ def test_compiled_cost_cuts_segments_like_the_reference():
     rng = np.random.default_rng(2)
     X = problem.lower + rng.random((64, problem.n_var)) * (problem.upper - problem.lower)
     X[0] = problem.straight()
-    np.testing.assert_allclose(cost(problem, X), reference_cost(problem, X), rtol=1e-9)
+    np.testing.assert_allclose(problem.cost(X), reference_cost(problem, X), rtol=1e-9)
 
 
 def test_piecewise_march_changes_snapshot_exactly_where_it_falls():
@@ -309,7 +309,7 @@ def test_compiled_cost_in_a_gridded_current_equals_the_reference(kind):
     rng = np.random.default_rng(4)
     X = problem.lower + rng.random((48, problem.n_var)) * (problem.upper - problem.lower)
     X[0] = problem.straight()
-    np.testing.assert_allclose(cost(problem, X), reference_cost(problem, X), rtol=1e-9)
+    np.testing.assert_allclose(problem.cost(X), reference_cost(problem, X), rtol=1e-9)
     # and the time is the fine integration's on the straight leg
     pts = problem.sample(X[:1])[0]
     T = march(pts, field, 250.0, V).duration[0]

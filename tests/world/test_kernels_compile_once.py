@@ -19,9 +19,10 @@ WORKLOAD = """
 import json, numpy as np
 from armpa_opt.synchron import ArmpaConfig, build_mission
 from armpa_opt.motion.scenarios import build_scenario
-from armpa_opt.motion.cost import cost
+
 from armpa_opt.world import _kernels as K
 from armpa_opt.motion import _fastcost as F
+from armpa_opt.motion import _marchkernel as M
 from armpa_opt.mission import _decode_kernel as D
 cfg = ArmpaConfig.model_validate({
     "network": {"nodes_min": 8, "nodes_max": 8, "n_tasks": 4, "budget": 9000},
@@ -32,9 +33,9 @@ world, net, harness = build_mission(cfg, seed=1)
 harness.run(seed=1)  # forecast current, sensed and drifting obstacles, re-plans, decoding
 for name in ("ch6-s1", "ch6-s2"):  # the vortex current in time, a map window, obstacles
     p = build_scenario(name, seed=1).problem()
-    cost(p, np.random.default_rng(0).uniform(p.lower, p.upper, (5, p.lower.size)))
+    p.cost(np.random.default_rng(0).uniform(p.lower, p.upper, (5, p.lower.size)))
 out = {}
-for mod in (K, F, D):
+for mod in (K, F, M, D):
     for name in dir(mod):
         fn = getattr(mod, name)
         if hasattr(fn, "signatures") and hasattr(fn, "py_func"):
