@@ -70,7 +70,7 @@ def _estimate(values: np.ndarray, claim: ClaimSpec) -> tuple[str, float, float]:
 
 def _evaluate(df: Any, spec: StudySpec, claim: ClaimSpec) -> tuple[str, str, str]:
     """(toolkit text, verdict, automatic notes) of one claim."""
-    from armpa_opt.studies.report import _ok, comparison, group_levels, select
+    from armpa_opt.studies.frames import _ok, comparison, group_levels, select
 
     df = select(_ok(df), claim.where)
     if df.empty or claim.metric not in df:
@@ -117,7 +117,7 @@ def book_section(df: Any, spec: StudySpec) -> tuple[list[str], list[str]]:
             why = f"{why} (here: {notes})"
         rows.append([claim.claim, claim.book, toolkit, verdict, why if verdict != "agrees"
                      else why or ""])
-    from armpa_opt.studies.report import markdown_table
+    from armpa_opt.studies.markdown import markdown_table
 
     lines = ["## The book and this toolkit", "",
              "Each claim of the book this study touches, with the toolkit's figure from the "
@@ -153,7 +153,7 @@ def check_mixed(df: Any, store_path: Any, *, allow_mixed: bool) -> None:
 
 def provenance_section(store: Any, df: Any) -> list[str]:
     """``## Provenance``: the code versions, dependency versions and machines of the cells."""
-    from armpa_opt.studies.report import markdown_table
+    from armpa_opt.studies.markdown import markdown_table
 
     by_code: dict[str, dict[str, Any]] = {}
     for c in store.cells():

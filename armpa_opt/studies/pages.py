@@ -6,7 +6,8 @@ import re
 from pathlib import Path
 
 from armpa_opt.core.errors import InputError
-from armpa_opt.studies.report import frame, render_table, write_report
+from armpa_opt.studies.frames import frame
+from armpa_opt.studies.report import render_table, write_report
 from armpa_opt.studies.spec import load_spec
 from armpa_opt.studies.store import Store
 

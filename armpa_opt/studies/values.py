@@ -80,7 +80,7 @@ def evaluate(df: Any, expr: str, where: str = "value") -> float:
     """
     import shlex
 
-    from armpa_opt.studies.report import _ok, at_levels
+    from armpa_opt.studies.frames import _ok, at_levels
 
     try:
         body = shlex.split(expr.split("|", 1)[0])
@@ -148,7 +148,7 @@ def splice_values(page: str | Path, root: str | Path = ".") -> bool:
     Raises:
         InputError: For a study without a spec or store, or a bad expression.
     """
-    from armpa_opt.studies.report import frame
+    from armpa_opt.studies.frames import frame
     from armpa_opt.studies.spec import load_spec
     from armpa_opt.studies.store import Store
 

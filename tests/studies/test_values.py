@@ -9,7 +9,7 @@ import pytest
 
 from armpa_opt.core.errors import InputError
 from armpa_opt.studies import Store, load_spec, run_study
-from armpa_opt.studies.report import frame
+from armpa_opt.studies.frames import frame
 from armpa_opt.studies.values import evaluate, fill, render, splice_values
 
 

@@ -83,7 +83,7 @@ class Task:
         """Markdown lines of the task's own on its study's page (after the spec's tables).
 
         For what the spec's table and figure kinds cannot say; ``df`` is the study's
-        frame (:func:`armpa_opt.studies.report.frame`), figures go into ``fig_dir``
+        frame (:func:`armpa_opt.studies.frames.frame`), figures go into ``fig_dir``
         (a :class:`~pathlib.Path`, linked as ``fig_dir.name/FILE``). Default: none.
         """
         return []

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from armpa_opt.studies import stats
-from armpa_opt.studies.report import markdown_table
+from armpa_opt.studies.markdown import markdown_table
 from armpa_opt.studies.stats import cochran_q, holm, rank_biserial, wilson
 
 __all__ = ["sections", "wilson"]

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from armpa_opt.studies.report import markdown_table
+from armpa_opt.studies.markdown import markdown_table
 from armpa_opt.studies.stats import holm
 
 REFERENCE = "reachability"
@@ -46,15 +46,15 @@ def _leg_problem(spec: Any, row: Any):
     """The leg of a cell, rebuilt from its seed and factors (what the cell planned)."""
     from armpa_opt.core.rng import spawn_seeds
     from armpa_opt.studies.tasks.base import CellInput
-    from armpa_opt.studies.tasks.motion import _scenario_problem, _zermelo_problem
+    from armpa_opt.studies.tasks.motion_legs import scenario_problem, zermelo_problem
 
     factors = {f: row[f] for f in spec.factor_names if f in row.index}
     cell = CellInput(task=spec.task, key="", seed=int(row["ref_seed"]), factors=factors,
                      formulation=spec.formulation, options=dict(spec.options))
     name = cell.param("scenario")
     if name == "zermelo":
-        return _zermelo_problem(cell)[0]
-    return _scenario_problem(cell, name, spawn_seeds(cell.seed, 2)[0])[0]
+        return zermelo_problem(cell)[0]
+    return scenario_problem(cell, name, spawn_seeds(cell.seed, 2)[0])[0]
 
 
 def _other_side(pairs: Any, spec: Any, block: list[str]) -> list[bool | None]:
