@@ -19,7 +19,7 @@
 What the planners know of the current is kept apart from the truth
 (:mod:`armpa_opt.synchron.forecast`): by default they plan on the last pattern
 corrected by the HADCP, and the mission model's t_ij are the forecast current's
-travel times along the edges (:mod:`armpa_opt.mission.edgetimes`). Planning time
+travel times along the edges (:mod:`armpa_opt.synchron.edgetimes`). Planning time
 counts in the mission clock (7-2): the vehicle waits at a waypoint for its
 mission re-plan and its next leg's path.
 
@@ -46,13 +46,13 @@ import numpy as np
 
 from armpa_opt.core.errors import ArmpaError, ConfigError
 from armpa_opt.core.result import SolveResult
-from armpa_opt.mission.edgetimes import TimedNetwork
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers import REGISTRY as MISSION_REGISTRY
 from armpa_opt.motion.replan import LegExecution
 from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
 from armpa_opt.synchron.cost import total_cost, with_plan_costs
+from armpa_opt.synchron.edgetimes import TimedNetwork
 from armpa_opt.synchron.events import Event, EventKind
 from armpa_opt.synchron.flight import LegDeadline, joined, standing
 from armpa_opt.synchron.forecast import CurrentKnowledge, Hadcp

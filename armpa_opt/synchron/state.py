@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from armpa_opt.mission.edgetimes import TimedNetwork
 from armpa_opt.mission.network import OperationNetwork
+from armpa_opt.synchron.edgetimes import TimedNetwork
 from armpa_opt.synchron.events import Event
 from armpa_opt.synchron.legs import Leg
 from armpa_opt.synchron.result import LegRecord, PlanRecord

@@ -2,7 +2,7 @@
 
 At every mission plan the network left is timed by the chosen model
 (``edge_times``): the known current along each straight edge, or the book's
-still-water ``d/|υ|`` (:mod:`armpa_opt.mission.edgetimes`). The travel times
+still-water ``d/|υ|`` (:mod:`armpa_opt.synchron.edgetimes`). The travel times
 are then scaled by the observed-speed factor κ, the flown travel time over the
 model's prediction on the legs flown so far, bounded by what the forecast can
 explain: between the smallest and the largest ratio of the known-current
@@ -11,12 +11,12 @@ times to the model's, widened by a detour allowance.
 
 from __future__ import annotations
 
-from armpa_opt.mission.edgetimes import (
+from armpa_opt.mission.network import OperationNetwork
+from armpa_opt.synchron.edgetimes import (
     TimedNetwork,
     current_travel_times,
     still_water_travel_times,
 )
-from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.synchron.forecast import CurrentKnowledge
 from armpa_opt.synchron.settings import SynchronConfig
 from armpa_opt.synchron.state import MissionState

@@ -6,9 +6,9 @@ from typing import ClassVar
 import numpy as np
 import pytest
 
-from armpa_opt.mission.edgetimes import TimedNetwork, current_travel_times
 from armpa_opt.mission.network import OperationNetwork, Task
 from armpa_opt.synchron import EventKind
+from armpa_opt.synchron.edgetimes import TimedNetwork, current_travel_times
 from armpa_opt.synchron.flight import FLIGHT_STEP
 from armpa_opt.synchron.forecast import CurrentKnowledge, ForecastCurrent, Hadcp
 from armpa_opt.world.current import CurrentField, TimeVariation, UniformCurrent
