@@ -390,6 +390,16 @@ def check_spec(spec: StudySpec) -> None:
     if spec.task not in TASKS:
         raise ConfigError("task", f"unknown task kind {spec.task!r}; known: {', '.join(TASKS)}")
     task = TASKS.get(spec.task)
+    _check_factors(spec, task)
+    columns = {*spec.factor_names, "replicate", "seed", "status"}
+    _check_tables(spec, columns)
+    _check_claims(spec, columns)
+    _check_figures(spec, columns)
+    task.check(spec)
+
+
+def _check_factors(spec: StudySpec, task: Any) -> None:
+    """Every factor is the task's (or a swept setting), every required one is there."""
     for name in spec.factor_names:
         if name.startswith(SET_PREFIX):
             if not re.fullmatch(r"[a-z_][a-z0-9_]*", name[len(SET_PREFIX):]):
@@ -411,7 +421,10 @@ def check_spec(spec: StudySpec) -> None:
                 f"unknown metric {metric!r} of task {task.name!r}; known: "
                 f"{', '.join(sorted(task.metrics))}",
             )
-    columns = {*spec.factor_names, "replicate", "seed", "status"}
+
+
+def _check_tables(spec: StudySpec, columns: set[str]) -> None:
+    """Every table's metrics, groups, columns and control are the study's."""
     for i, table in enumerate(spec.tables):
         for j, metric in enumerate(table.metrics):
             if metric not in spec.metrics:
@@ -436,6 +449,10 @@ def check_spec(spec: StudySpec) -> None:
                 raise ConfigError(f"tables[{i}].control", f"must be a level of "
                                   f"{table.by[0]!r} in a ranking table; levels: "
                                   f"{', '.join(levels) or 'none'}")
+
+
+def _check_claims(spec: StudySpec, columns: set[str]) -> None:
+    """Every claim of the book is stated so the store can test it."""
     for i, claim in enumerate(spec.claims):
         where = f"claims[{i}]"
         if claim.metric not in spec.metrics:
@@ -464,6 +481,10 @@ def check_spec(spec: StudySpec) -> None:
         if claim.verdict in ("differs", "not comparable") and not claim.why.strip():
             raise ConfigError(f"{where}.why", f"verdict {claim.verdict!r} needs its why: the "
                               "cause and the evidence")
+
+
+def _check_figures(spec: StudySpec, columns: set[str]) -> None:
+    """Every figure's axes, and every ``where`` and block, name the study's columns."""
     for name, table in [*((f"tables[{i}]", t) for i, t in enumerate(spec.tables)),
                         *((f"figures[{i}]", f) for i, f in enumerate(spec.figures)),
                         *((f"claims[{i}]", c) for i, c in enumerate(spec.claims))]:
@@ -486,4 +507,3 @@ def check_spec(spec: StudySpec) -> None:
         if fig.kind == "line" and (fig.x is None or fig.x not in columns):
             raise ConfigError(f"figures[{i}].x", f"a line figure needs x = a factor, "
                               f"got {fig.x!r}")
-    task.check(spec)

@@ -423,11 +423,15 @@ def _sink_side(g, flow, source: int) -> np.ndarray:
     return side
 
 
-@functools.cache
 def _plugins() -> tuple[type, type]:
     """The SCIP plugin classes (built on first use: importing SCIP is not free)."""
+    return _subtour_handler_class(), _tour_heuristic_class()
+
+
+@functools.cache
+def _subtour_handler_class() -> type:
+    """The constraint handler class of the subtour cuts (a subclass of SCIP's ``Conshdlr``)."""
     from pyscipopt import Conshdlr as _Conshdlr
-    from pyscipopt import Heur as _Heur
 
     class _SubtourHandler(_Conshdlr):
         """Constraint handler enforcing and separating the subtour cuts."""
@@ -436,60 +440,16 @@ def _plugins() -> tuple[type, type]:
             self.m, self.cfg = m, cfg
             self.sep = _SubtourCuts(m, cfg)
 
-        def _add(self, cuts) -> tuple[bool, bool]:
-            """Add the cuts as LP rows; returns (added any, found infeasible)."""
-            scip, m = self.model, self.m
-            added = cutoff = False
-            for side, v in cuts:
-                inside = side[m.eu] != side[m.ev]
-                # the virtual edge D-S of a path crossing the cut: x(delta(W)) + 1 >= 2 y_v
-                lhs = -1.0 if not m.tour and side[m.d] != side[m.s] else 0.0
-                row = scip.createEmptyRowUnspec(name="gsec", lhs=lhs, rhs=None, local=False,
-                                                removable=True)
-                scip.cacheRowExtensions(row)
-                for i in np.flatnonzero(inside).tolist():
-                    scip.addVarToRow(row, m.x[i], 1.0)
-                scip.addVarToRow(row, m.y[v], -2.0)
-                scip.flushRowExtensions(row)
-                cutoff |= scip.addCut(row, forcecut=True)
-                scip.releaseRow(row)
-                added = True
-                m.cuts += 1
-            return added, cutoff
-
-        def _logical(self, xv, yv) -> tuple[bool, bool]:
-            """Add the violated logical cuts x_e <= y_v (v an end of e other than S, D)."""
-            scip, m = self.model, self.m
-            added = cutoff = False
-            found = 0
-            for end in (m.eu, m.ev):
-                yend = np.array([yv[int(v)] for v in end.tolist()])
-                free = ~np.isin(end, [m.s, m.d])
-                for i in np.flatnonzero(free & (xv > yend + 1e-4)).tolist():
-                    row = scip.createEmptyRowUnspec(name="logic", lhs=None, rhs=0.0,
-                                                    local=False, removable=True)
-                    scip.cacheRowExtensions(row)
-                    scip.addVarToRow(row, m.x[i], 1.0)
-                    scip.addVarToRow(row, m.y[int(end[i])], -1.0)
-                    scip.flushRowExtensions(row)
-                    cutoff |= scip.addCut(row, forcecut=False)
-                    scip.releaseRow(row)
-                    added = True
-                    found += 1
-                    if found >= 10 * self.cfg.max_cuts:
-                        break
-            m.logical += found
-            return added, cutoff
-
         def _separate(self, sol, fractional: bool):
             from pyscipopt import SCIP_RESULT
 
             xv, yv = _values(self.model, self.m, sol)
             self.m.rounds += 1
             cuts = self.sep.violated(xv, yv, fractional)
-            added, cutoff = self._add(cuts) if cuts else (False, False)
+            added, cutoff = _add_cuts(self.model, self.m, cuts) if cuts else (False, False)
             if fractional:
-                more, cut2 = self._logical(xv, yv)
+                more, cut2 = _add_logical_cuts(self.model, self.m, xv, yv,
+                                               10 * self.cfg.max_cuts)
                 added, cutoff = added or more, cutoff or cut2
             if not added:
                 return None
@@ -528,6 +488,13 @@ def _plugins() -> tuple[type, type]:
             # the handler has no constraints to lock for; dual reductions are off instead
             pass
 
+    return _SubtourHandler
+
+
+@functools.cache
+def _tour_heuristic_class() -> type:
+    """The primal heuristic class (a subclass of SCIP's ``Heur``)."""
+    from pyscipopt import Heur as _Heur
 
     class _TourHeuristic(_Heur):
         """Primal heuristic: a tour through the nodes the LP wants, polished by local search."""
@@ -560,7 +527,52 @@ def _plugins() -> tuple[type, type]:
                 return {"result": SCIP_RESULT.FOUNDSOL}
             return {"result": SCIP_RESULT.DIDNOTFIND}
 
-    return _SubtourHandler, _TourHeuristic
+    return _TourHeuristic
+
+
+def _add_cuts(scip, m: _Model, cuts) -> tuple[bool, bool]:
+    """Add the subtour cuts as LP rows; returns (added any, found infeasible)."""
+    added = cutoff = False
+    for side, v in cuts:
+        inside = side[m.eu] != side[m.ev]
+        # the virtual edge D-S of a path crossing the cut: x(delta(W)) + 1 >= 2 y_v
+        lhs = -1.0 if not m.tour and side[m.d] != side[m.s] else 0.0
+        row = scip.createEmptyRowUnspec(name="gsec", lhs=lhs, rhs=None, local=False,
+                                        removable=True)
+        scip.cacheRowExtensions(row)
+        for i in np.flatnonzero(inside).tolist():
+            scip.addVarToRow(row, m.x[i], 1.0)
+        scip.addVarToRow(row, m.y[v], -2.0)
+        scip.flushRowExtensions(row)
+        cutoff |= scip.addCut(row, forcecut=True)
+        scip.releaseRow(row)
+        added = True
+        m.cuts += 1
+    return added, cutoff
+
+
+def _add_logical_cuts(scip, m: _Model, xv, yv, most: int) -> tuple[bool, bool]:
+    """Add the violated logical cuts x_e <= y_v (v an end of e other than S, D)."""
+    added = cutoff = False
+    found = 0
+    for end in (m.eu, m.ev):
+        yend = np.array([yv[int(v)] for v in end.tolist()])
+        free = ~np.isin(end, [m.s, m.d])
+        for i in np.flatnonzero(free & (xv > yend + 1e-4)).tolist():
+            row = scip.createEmptyRowUnspec(name="logic", lhs=None, rhs=0.0,
+                                            local=False, removable=True)
+            scip.cacheRowExtensions(row)
+            scip.addVarToRow(row, m.x[i], 1.0)
+            scip.addVarToRow(row, m.y[int(end[i])], -1.0)
+            scip.flushRowExtensions(row)
+            cutoff |= scip.addCut(row, forcecut=False)
+            scip.releaseRow(row)
+            added = True
+            found += 1
+            if found >= most:
+                break
+    m.logical += found
+    return added, cutoff
 
 
 def _cheapest_insertion(net, wanted: list[int]) -> list[int]:
