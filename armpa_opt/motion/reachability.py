@@ -384,13 +384,7 @@ def arrival_front(problem: LegProblem, resolution: float, *, cfl: float = 0.5,
     Raises:
         FrontTimeout: ``deadline`` passed before the march ended.
     """
-    if problem.kinematics != "crab":
-        raise ConfigError("kinematics", "the reachability front models the crab kinematics "
-                          f"(the physical one), not {problem.kinematics!r}")
-    if not (math.isfinite(resolution) and resolution > 0):
-        raise ConfigError("resolution", f"must be a positive number of metres, got {resolution}")
-    if not 0.0 < cfl <= 0.9:
-        raise ConfigError("cfl", f"must lie in (0, 0.9], got {cfl}")
+    _check_front_settings(problem, resolution, cfl)
     leg = _Leg(problem, float(resolution))
     h, t0 = leg.h, problem.t0
     speed = problem.speed
@@ -433,29 +427,15 @@ def arrival_front(problem: LegProblem, resolution: float, *, cfl: float = 0.5,
     while t < min(t_end, stop_at):
         if time.perf_counter() > deadline:
             raise FrontTimeout(f"{t - t0:.0f} s of leg time marched in {steps} steps")
-        cx, cy = leg.current(t)
-        alpha = float(np.max(speed + np.abs(cx)) + np.max(speed + np.abs(cy)))
-        dt = cfl * h / alpha
-        change = leg.next_change(t)
-        if t + dt > change:
-            dt = max(change - t, 1e-9)
-        if leg.problem.current.time_variation is TimeVariation.CONTINUOUS:
-            cx, cy = leg.current(t + 0.5 * dt)
+        dt, cx, cy = _time_step(leg, t, cfl)
         if leg.moving:
             dist = np.ascontiguousarray(leg.distance(t + dt))
         if steps % BAND_EVERY == 0:
-            # the narrow band: nodes within 8h of a zero level (in φ), widened; deep
-            # inside nothing moves the front any more, far outside is downstream of it
-            band = np.zeros(leg.shape, dtype=bool)
-            for ph in phis:
-                band |= np.abs(ph) < BAND_CELLS * h
-            active = ndimage.maximum_filter(band.view(np.uint8), size=2 * BAND_DILATE + 1)
-            rr = np.nonzero(active.any(axis=1))[0]
-            cc = np.nonzero(active.any(axis=0))[0]
-            if len(rr) == 0:
+            band = _narrow_band(phis, h)
+            if band is None:
                 return done("the front vanished (the reachable set left the leg window)",
                             first(arrivals), steps)
-            bounds = (rr[0], rr[-1] + 1, cc[0], cc[-1] + 1)
+            active, bounds = band
         new = 0
         for k, cone in enumerate(cones):
             RK.rk3_step(phis[k], cx, cy, dist, speed, sway, cone, h, dt, *bounds, active,
@@ -485,6 +465,54 @@ def arrival_front(problem: LegProblem, resolution: float, *, cfl: float = 0.5,
                     steps)
     return Front(leg.x, leg.y, first(arrivals), goal_time, t0, h, leg.depths, steps, "",
                  blocked0, cones, tuple(arrivals))
+
+
+def _check_front_settings(problem: LegProblem, resolution: float, cfl: float) -> None:
+    """Refuse a leg or grid the front cannot march (naming the setting)."""
+    if problem.kinematics != "crab":
+        raise ConfigError("kinematics", "the reachability front models the crab kinematics "
+                          f"(the physical one), not {problem.kinematics!r}")
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise ConfigError("resolution", f"must be a positive number of metres, got {resolution}")
+    if not 0.0 < cfl <= 0.9:
+        raise ConfigError("cfl", f"must lie in (0, 0.9], got {cfl}")
+
+
+def _time_step(leg: _Leg, t: float, cfl: float) -> tuple[float, np.ndarray, np.ndarray]:
+    """``(dt, cx, cy)``: a CFL step from ``t`` and the current it is marched in.
+
+    The step ends at the next snapshot change at the latest; in a continuous field
+    the current is read at its middle.
+    """
+    speed = leg.problem.speed
+    cx, cy = leg.current(t)
+    alpha = float(np.max(speed + np.abs(cx)) + np.max(speed + np.abs(cy)))
+    dt = cfl * leg.h / alpha
+    change = leg.next_change(t)
+    if t + dt > change:
+        dt = max(change - t, 1e-9)
+    if leg.problem.current.time_variation is TimeVariation.CONTINUOUS:
+        cx, cy = leg.current(t + 0.5 * dt)
+    return dt, cx, cy
+
+
+def _narrow_band(phis: list[np.ndarray], h: float
+                 ) -> tuple[np.ndarray, tuple[int, int, int, int]] | None:
+    """``(active, bounds)`` of the narrow band, or None if no front is left.
+
+    The band holds the nodes within ``BAND_CELLS·h`` of a zero level (in φ), widened by
+    ``BAND_DILATE``: deep inside nothing moves the front any more, far outside is
+    downstream of it.
+    """
+    band = np.zeros(phis[0].shape, dtype=bool)
+    for ph in phis:
+        band |= np.abs(ph) < BAND_CELLS * h
+    active = ndimage.maximum_filter(band.view(np.uint8), size=2 * BAND_DILATE + 1)
+    rr = np.nonzero(active.any(axis=1))[0]
+    cc = np.nonzero(active.any(axis=0))[0]
+    if len(rr) == 0:
+        return None
+    return active, (rr[0], rr[-1] + 1, cc[0], cc[-1] + 1)
 
 
 def _sway_binds(leg: _Leg, sway: float) -> bool:
