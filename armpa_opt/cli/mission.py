@@ -17,6 +17,7 @@ from armpa_opt.cli.common import (
     value_of,
 )
 from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.rng import check_seed
 from armpa_opt.mission.solvers import REGISTRY
 
 app = command_group("Mission planning on operation networks (book ch. 5).")
@@ -37,8 +38,7 @@ BudgetOpt = Annotated[
 
 
 def _check_seed(seed: int, option: str) -> None:
-    if not 0 <= seed < 2**32:
-        raise ConfigError(option, f"must be an integer in [0, 2^32), got {seed}")
+    check_seed(seed, option)
 
 
 def _orienteering_file(spec: str) -> Path:

@@ -20,6 +20,7 @@ from armpa_opt.cli.common import (
 )
 from armpa_opt.cli.currents import CURRENT_HELP
 from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.rng import check_seed
 from armpa_opt.motion.scenarios import SCENARIOS
 from armpa_opt.motion.solvers import REGISTRY
 
@@ -195,8 +196,7 @@ def solve(
                           "--set vehicle.speed=2.0")
     instance = make_solver(cls, settings)
     for value, option in ((seed, "--seed"), (scenario_seed, "--scenario-seed")):
-        if value is not None and not 0 <= value < 2**32:
-            raise ConfigError(option, f"must be an integer in [0, 2^32), got {value}")
+        check_seed(value, option, optional=True)
     if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
         raise ConfigError("--time-limit", f"must be a finite number of seconds > 0, "
                           f"got {time_limit}")

@@ -103,15 +103,14 @@ def run(
     from rich.console import Console
 
     from armpa_opt.cli.common import check_out_dir
-    from armpa_opt.core.errors import ConfigError
     from armpa_opt.core.resources import formulation_path
+    from armpa_opt.core.rng import check_seed
     from armpa_opt.synchron.config import build_mission, read_config
     from armpa_opt.synchron.report import markdown_table, plot_mission
 
     path = formulation_path(config) if config is not None else None
     cfg = read_config(path)
-    if seed is not None and not 0 <= seed < 2**32:
-        raise ConfigError("--seed", f"must be an integer in [0, 2^32), got {seed}")
+    check_seed(seed, "--seed", optional=True)
     if concurrent is not None:
         cfg = cfg.model_copy(
             update={"loop": cfg.loop.model_copy(update={"concurrent": concurrent})}

@@ -32,11 +32,11 @@ def _world(config: str | None, seed: int | None, current: str | None = None):
     """The world of ``--config`` (default: Whitsunday), ``--seed`` and ``--current``."""
     from armpa_opt.cli.currents import current_config, named_by_options
     from armpa_opt.core.resources import formulation_path
+    from armpa_opt.core.rng import check_seed
     from armpa_opt.world.config import WorldConfig
     from armpa_opt.world.world import build_world, read_world_config
 
-    if seed is not None and not 0 <= seed < 2**32:
-        raise ConfigError("--seed", f"must be an integer in [0, 2^32), got {seed}")
+    check_seed(seed, "--seed", optional=True)
     path = formulation_path(config) if config is not None else None
     cfg = read_world_config(path) if path is not None else WorldConfig()
     update: dict = {}

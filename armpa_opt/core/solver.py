@@ -23,10 +23,9 @@ import time
 from dataclasses import dataclass, fields, replace
 from typing import Any, ClassVar
 
-import numpy as np
-
 from armpa_opt.core.errors import ConfigError, SolverUnavailableError
 from armpa_opt.core.result import SolveResult, SolverStats, Status
+from armpa_opt.core.rng import check_seed
 
 
 class Timer:
@@ -146,10 +145,7 @@ class Solver:
             isinstance(time_limit, int | float) and math.isfinite(time_limit) and time_limit > 0
         ):
             raise ConfigError("time_limit", f"must be > 0 seconds, got {time_limit!r}")
-        if seed is not None and not (
-            isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0
-        ):
-            raise ConfigError("seed", f"must be an integer >= 0 or None, got {seed!r}")
+        check_seed(seed, optional=True)
         self.check_available()
         warm = None if warm_start is None else self.prepare_warm_start(problem, warm_start)
         with Timer() as timer:

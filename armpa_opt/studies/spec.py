@@ -20,6 +20,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.rng import derive_seed
 
 __all__ = [
     "Cell",
@@ -289,8 +290,7 @@ class Cell:
 
 def replicate_seed(root: int, replicate: int) -> int:
     """The seed of replicate ``r``: ``SeedSequence(root, spawn_key=(r,))`` as a uint32."""
-    ss = np.random.SeedSequence(root, spawn_key=(replicate,))
-    return int(ss.generate_state(1, dtype=np.uint32)[0])
+    return derive_seed(root, replicate)
 
 
 def _sampled_levels(spec: StudySpec, replicate: int) -> dict[str, int]:

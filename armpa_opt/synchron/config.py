@@ -19,6 +19,7 @@ from pydantic import Field, model_validator
 
 from armpa_opt.core.config import FromFormulation, StrictModel, read_model, shipped_table, validate
 from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.rng import SEED_LIMIT, check_seed, derive_seed
 from armpa_opt.mission.generate import generate_network
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.synchron.harness import Synchron
@@ -120,7 +121,7 @@ def chapter7_world() -> WorldConfig:
 class ArmpaConfig(StrictModel):
     """A whole ARMPA mission: world, network, loop and solvers (defaults: ``armpa_ch7.toml``)."""
 
-    seed: int = Field(ge=0, lt=2**32)
+    seed: int = Field(ge=0, lt=SEED_LIMIT)
     world: WorldConfig = Field(default_factory=chapter7_world)
     network: NetworkSection = Field(default_factory=NetworkSection)
     loop: LoopSection = Field(default_factory=LoopSection)
@@ -147,11 +148,6 @@ def read_config(path: str | Path | None) -> ArmpaConfig:
     return read_model(path, ArmpaConfig)
 
 
-def _child(root: int, index: int) -> int:
-    ss = np.random.SeedSequence(root, spawn_key=(index,))
-    return int(ss.generate_state(1, dtype=np.uint32)[0])
-
-
 def build_mission(
     cfg: ArmpaConfig,
     *,
@@ -166,10 +162,10 @@ def build_mission(
     draws, the network's size and topology, and the run itself.
     """
     root = cfg.seed if seed is None else seed
-    if not (isinstance(root, int) and 0 <= root < 2**32):
-        raise ConfigError("seed", f"must be an integer in [0, 2^32), got {root!r}")
-    world = build_world(cfg.world.model_copy(update={"seed": _child(root, 0)}), base_dir=base_dir)
-    rng = np.random.default_rng(_child(root, 1))
+    check_seed(root)
+    world = build_world(cfg.world.model_copy(update={"seed": derive_seed(root, 0)}),
+                        base_dir=base_dir)
+    rng = np.random.default_rng(derive_seed(root, 1))
     n = int(rng.integers(cfg.network.nodes_min, cfg.network.nodes_max + 1))
     net = generate_network(
         world.grid,

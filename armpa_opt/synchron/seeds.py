@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
-import numpy as np
+from armpa_opt.core.rng import derive_seed
 
 
 class Stream(IntEnum):
@@ -50,5 +50,4 @@ class SeedStreams:
         is the first, with the seed it always had.
         """
         key = (int(stream), index) if attempt == 0 else (int(stream), index, attempt)
-        ss = np.random.SeedSequence(self.root, spawn_key=key)
-        return int(ss.generate_state(1, dtype=np.uint32)[0])
+        return derive_seed(self.root, key)

@@ -6,9 +6,8 @@ import math
 from dataclasses import fields, replace
 from typing import Any
 
-import numpy as np
-
 from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.rng import derive_seed
 from armpa_opt.studies.tasks.base import (
     TASKS,
     CellInput,
@@ -242,7 +241,7 @@ class Orienteering(Task):
         network = load_orienteering(builtin_orienteering(name), budget=budget)
         problem = _mission_problem(network, "orienteering")
         solver = cell.param("solver")
-        seed = int(np.random.SeedSequence(cell.seed).generate_state(1, dtype=np.uint32)[0])
+        seed = derive_seed(cell.seed)
         row = _solve(cell, solver, problem, seed, form.solvers.get(solver_name(solver), {}),
                      f"orienteering:{name}", cell.param("time_limit"))
         optimum = builtin_optima(name).get(network.budget)
@@ -315,7 +314,7 @@ class MissionCorpus(Task):
         inst = {c.name: c for c in corpus}[cell.param("instance")]
         problem = _mission_problem(inst.network(), "orienteering")
         solver = cell.param("solver")
-        seed = int(np.random.SeedSequence(cell.seed).generate_state(1, dtype=np.uint32)[0])
+        seed = derive_seed(cell.seed)
         row = _solve(cell, solver, problem, seed, form.solvers.get(solver_name(solver), {}),
                      f"corpus:{inst.name}", cell.param("time_limit"))
         weight = row["objective_value"] if row.get("route") else 0.0
@@ -391,7 +390,7 @@ class OPLib(Task):
         network = load_oplib(oplib_path(name))
         problem = _mission_problem(network, "orienteering")
         solver = cell.param("solver")
-        seed = int(np.random.SeedSequence(cell.seed).generate_state(1, dtype=np.uint32)[0])
+        seed = derive_seed(cell.seed)
         row = _solve(cell, solver, problem, seed, form.solvers.get(solver_name(solver), {}),
                      f"oplib:{name}", cell.param("time_limit"))
         ref = check_tour(network, oplib_reference(name).route).score
