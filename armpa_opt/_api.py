@@ -97,9 +97,7 @@ def _mission_problem(
 
     if isinstance(network, MissionProblem):
         if objective != network.objective:
-            return MissionProblem(
-                network.network, objective=objective, phi=network.phi, hints=network.hints
-            )
+            return MissionProblem(network.network, objective=objective, phi=network.phi)
         return network
     if isinstance(network, str | Path):
         p = _existing_file(network, "network file")

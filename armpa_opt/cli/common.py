@@ -119,10 +119,27 @@ def run_guarded(app: typer.Typer, args: list[str] | None = None) -> int:
     return code if isinstance(code, int) else 0
 
 
+class _StderrHandler(logging.StreamHandler):
+    """A stream handler writing to whatever ``sys.stderr`` is when a record is emitted.
+
+    A handler that kept the stream it was made with would write to a closed stream
+    once a caller that captured stderr (a test runner, ``typer.testing.CliRunner``,
+    a notebook) has let it go.
+    """
+
+    @property  # type: ignore[override]
+    def stream(self):  # noqa: D102
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:
+        pass
+
+
 def configure_logging(verbose: int) -> None:
     """Route library and backend log records to stderr (``-v``: debug level)."""
     level = logging.DEBUG if verbose > 0 else logging.WARNING
-    handler = logging.StreamHandler(sys.stderr)
+    handler = _StderrHandler()
     handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
     root = logging.getLogger("armpa_opt")
     root.handlers[:] = [handler]

@@ -23,35 +23,34 @@ from armpa_opt.mission.decode import KEY_HIGH, KEY_LOW, decode_batch, encode
 from armpa_opt.mission.evaluate import (
     CostWeights,
     batch_metrics,
-    check_structure,
     orienteering_fitness,
 )
 from armpa_opt.mission.network import OperationNetwork
 
 OBJECTIVES = ("orienteering", "book")
+"""Names of the mission objectives."""
 
 INFEASIBLE_OFFSET = 1e6
 """Added to C_R of routes over T_nabla in the metaheuristics' fitness (feasibility first)."""
-"""Names of the mission objectives."""
 
 
 @dataclass(frozen=True, eq=False)
 class MissionProblem:
     """A mission planning instance.
 
+    Known routes (e.g. the previous plan when re-planning) are not part of the
+    problem: they go to ``Solver.solve(problem, warm_start=...)``, which refuses a
+    route that is not valid in the network.
+
     Attributes:
         network: The operation network (carries S, D, T_nabla and the speed).
         objective: ``"orienteering"`` or ``"book"``.
         phi: Factors of the mission cost (5-5).
-        hints: Known routes (e.g. the previous plan when re-planning); metaheuristics
-            seed their first population with them and CP-SAT uses the best as a hint.
-            Routes that are not structurally valid in ``network`` are ignored.
     """
 
     network: OperationNetwork
     objective: str = "orienteering"
     phi: CostWeights = field(default_factory=CostWeights)
-    hints: tuple[tuple[int, ...], ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.network, OperationNetwork):
@@ -60,9 +59,6 @@ class MissionProblem:
             raise ConfigError(
                 "objective", f"must be one of {', '.join(OBJECTIVES)}, got {self.objective!r}"
             )
-        hints = tuple(tuple(int(n) for n in r) for r in self.hints)
-        valid = tuple(r for r in hints if not check_structure(self.network, r))
-        object.__setattr__(self, "hints", valid)
 
     @property
     def sense(self) -> str:

@@ -46,6 +46,7 @@ import numpy as np
 
 from armpa_opt.core.errors import ArmpaError, ConfigError
 from armpa_opt.core.result import SolveResult
+from armpa_opt.mission.evaluate import check_structure
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers import REGISTRY as MISSION_REGISTRY
@@ -301,16 +302,15 @@ class Synchron:
         index = len(state.plans)
         if index >= self.config.max_mission_plans:
             return None
-        problem = MissionProblem(
-            net,
-            objective=self.objective,
-            phi=self.config.phi,
-            hints=(hint,) if len(hint) > 1 else (),
-        )
+        problem = MissionProblem(net, objective=self.objective, phi=self.config.phi)
+        # the rest of the previous plan seeds the search where it is still a route of
+        # the re-planning network (a node it passes may have been dropped since)
+        usable = len(hint) > 1 and not check_structure(net, hint)
         res = self.mission.solve(
             problem,
             seed=seeds.seed(Stream.MISSION, index),
             time_limit=self.config.mission_time_limit,
+            warm_start=hint if usable else None,
         )
         state.cpu_mission += res.stats.cpu_time
         if self.config.planning_time_in_clock:

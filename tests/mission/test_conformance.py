@@ -158,14 +158,19 @@ def test_moo_returns_a_pareto_set():
     assert by_cost.metrics["cost"] == pytest.approx(chosen["cost"])
 
 
-def test_hints_seed_the_search():
+def test_a_warm_start_seeds_the_search_and_a_bad_one_is_refused():
     net = small_network(2, 30)
     opt = get_solver("milp-cpsat").solve(net)
-    hinted = MissionProblem(net, hints=(opt.solution, (0, 99)))
-    assert hinted.hints == (opt.solution,)  # invalid hint dropped
-    res = get_solver("de", iterations=1).solve(hinted, seed=0)
+    problem = MissionProblem(net)
+    res = get_solver("de", iterations=1).solve(problem, seed=0, warm_start=[opt.solution])
     assert res.objective == pytest.approx(opt.objective)
-    assert get_solver("milp-cpsat").solve(hinted).objective == pytest.approx(opt.objective)
+    warm = get_solver("milp-cpsat").solve(problem, warm_start=opt.solution)
+    assert warm.objective == pytest.approx(opt.objective)
+    # one channel, checked: a route that is not one of the network's is an error, not
+    # silently dropped (node 99 does not exist)
+    for name in ("de", "milp-cpsat", "nsga2"):
+        with pytest.raises(InputError, match="warm_start"):
+            get_solver(name).solve(problem, seed=0, warm_start=[opt.solution, (0, 99)])
 
 
 def test_restricted_network_replans(water):

@@ -82,6 +82,7 @@ class AnytimeCPSAT(MissionSolver):
         seed: int | None,
         time_limit: float | None,
         timer: Timer,
+        warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
         cfg: AnytimeConfig = self.config  # type: ignore[assignment]
         net = problem.network
@@ -91,16 +92,17 @@ class AnytimeCPSAT(MissionSolver):
         heuristic = REGISTRY.get(cfg.heuristic)
         overrides = {"iterations": cfg.iterations} if heuristic.stochastic else {}
         first = heuristic(**overrides).solve(
-            problem, seed=seed, time_limit=cfg.heuristic_share * limit
+            problem, seed=seed, time_limit=cfg.heuristic_share * limit,
+            warm_start=warm_start or None,
         )
-        hints = problem.hints
+        hints = warm_start
         if _has_route(first):
             hints = (tuple(first.solution), *hints)
         left = max(limit - timer.elapsed(), (1.0 - cfg.heuristic_share) * limit / 2)
         from armpa_opt.mission.solvers.cpsat import CPSATSolver
 
         exact = CPSATSolver(num_workers=cfg.num_workers).solve(
-            MissionProblem(net, hints=hints), seed=seed, time_limit=left
+            MissionProblem(net), seed=seed, time_limit=left, warm_start=hints or None
         )
         # a time-limited CP-SAT run may stop before its first route (TIME_LIMIT, no route)
         candidates = [r for r in (exact, first) if _has_route(r)]

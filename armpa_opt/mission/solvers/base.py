@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from typing import Any, ClassVar
@@ -71,10 +70,9 @@ class MissionSolver(Solver):
         warm_start: tuple[tuple[int, ...], ...] | None,
         timer: Timer,
     ) -> SolveResult:
-        """Hand the problem, with the warm start as hints, to :meth:`_solve`."""
-        if warm_start:
-            problem = dataclasses.replace(problem, hints=(*warm_start, *problem.hints))
-        return self._solve(problem, seed=seed, time_limit=time_limit, timer=timer)
+        """Hand the problem and the checked warm-start routes to :meth:`_solve`."""
+        return self._solve(problem, seed=seed, time_limit=time_limit, timer=timer,
+                           warm_start=warm_start or ())
 
     def error_result(self, problem: MissionProblem, message: str) -> SolveResult:
         """An ERROR result carrying the backend's message."""
@@ -87,6 +85,7 @@ class MissionSolver(Solver):
         seed: int | None,
         time_limit: float | None,
         timer: Timer,
+        warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
         raise NotImplementedError
 

@@ -109,6 +109,7 @@ class KnapsackBoundSolver(MissionSolver):
         seed: int | None,
         time_limit: float | None,
         timer: Timer,
+        warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
         cfg: KnapsackConfig = self.config  # type: ignore[assignment]
         bound, msg = knapsack_bound(problem, time_limit)

@@ -145,6 +145,7 @@ class BranchCutSolver(MissionSolver):
         seed: int | None,
         time_limit: float | None,
         timer: Timer,
+        warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
         from pyscipopt import Model, quicksum
 
@@ -208,7 +209,7 @@ class BranchCutSolver(MissionSolver):
             scip.includeHeur(heuristic_cls(m, net, problem), "lptour", "LP-guided tour",
                              "Y", timingmask=SCIP_HEURTIMING.AFTERLPNODE,
                              freq=cfg.heuristic_freq)
-        routes = list(problem.hints)
+        routes = list(warm_start)
         if cfg.memetic is not None and not routes:
             from armpa_opt.mission.solvers.base import REGISTRY as _solvers
 

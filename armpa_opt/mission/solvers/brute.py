@@ -90,6 +90,7 @@ class BruteForceSolver(MissionSolver):
         seed: int | None,
         time_limit: float | None,
         timer: Timer,
+        warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
         cfg: BruteForceConfig = self.config  # type: ignore[assignment]
         net = problem.network

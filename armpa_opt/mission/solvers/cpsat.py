@@ -93,6 +93,7 @@ class CPSATSolver(MissionSolver):
         seed: int | None,
         time_limit: float | None,
         timer: Timer,
+        warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
         cfg: CPSATConfig = self.config  # type: ignore[assignment]
         data = arc_data(problem.network)
@@ -101,7 +102,7 @@ class CPSATSolver(MissionSolver):
         values = np.concatenate([data.arc_weight, data.node_score])
         w_scale = integer_scale(values, cfg.weight_resolution)
         t_scale = cfg.time_resolution / data.budget
-        hint = _best_hint(problem)
+        hint = _best_hint(problem, warm_start)
         status, chosen, bound_scaled, wall_limit_hit = _run(
             data, w_scale, t_scale, "floor", cfg, seed, time_limit, hint
         )
@@ -137,11 +138,13 @@ class CPSATSolver(MissionSolver):
         return result
 
 
-def _best_hint(problem: MissionProblem) -> list[int] | None:
+def _best_hint(problem: MissionProblem, routes: tuple[tuple[int, ...], ...]
+               ) -> list[int] | None:
+    """The feasible route of highest weight among ``routes`` (None if there is none)."""
     from armpa_opt.mission.evaluate import route_metrics
 
     best, best_w = None, -math.inf
-    for r in problem.hints:
+    for r in routes:
         m = route_metrics(problem.network, r)
         if m["feasible"] and m["weight"] > best_w:
             best, best_w = list(r), m["weight"]

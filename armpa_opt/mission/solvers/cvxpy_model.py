@@ -104,6 +104,7 @@ class CvxpySolver(MissionSolver):
         seed: int | None,
         time_limit: float | None,
         timer: Timer,
+        warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
         import cvxpy as cp
 

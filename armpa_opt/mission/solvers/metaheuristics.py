@@ -77,13 +77,14 @@ class _Metaheuristic(MissionSolver):
         seed: int | None,
         time_limit: float | None,
         timer: Timer,
+        warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
         cfg: MetaheuristicConfig = self.config  # type: ignore[assignment]
         rng = as_generator(seed)
         pop = cfg.engine.pop_size
         init = problem.initial_keys(pop, rng) if cfg.feasible_init else None
-        if problem.hints:
-            seeds = np.array([encode(problem.network, r, rng) for r in problem.hints[:pop]])
+        if warm_start:
+            seeds = np.array([encode(problem.network, r, rng) for r in warm_start[:pop]])
             init = seeds if init is None else np.vstack([seeds, init])[:pop]
         remaining = None if time_limit is None else max(time_limit - timer.elapsed(), 1e-3)
         res, route, extra = self._search(problem, rng, init, remaining)

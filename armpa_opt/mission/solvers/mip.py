@@ -205,6 +205,7 @@ class MIPSolver(MissionSolver):
         seed: int | None,
         time_limit: float | None,
         timer: Timer,
+        warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
         cfg: MIPConfig = self.config  # type: ignore[assignment]
         data = arc_data(problem.network)

@@ -102,12 +102,13 @@ class _PymooSolver(MissionSolver):
         seed: int | None,
         time_limit: float | None,
         timer: Timer,
+        warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
         cfg: MOOConfig = self.config  # type: ignore[assignment]
         rng = as_generator(seed)
         init = problem.initial_keys(cfg.pop_size, rng) if cfg.feasible_init else None
-        if problem.hints:
-            seeds = np.array([encode(problem.network, r, rng) for r in problem.hints])
+        if warm_start:
+            seeds = np.array([encode(problem.network, r, rng) for r in warm_start])
             init = seeds if init is None else np.vstack([seeds, init])[: cfg.pop_size]
         algorithm = self._algorithm(init)
         algorithm.setup(

@@ -1,0 +1,17 @@
+"""Test-wide isolation: the command line configures the toolkit's logger; each test starts
+from the logger as it was (a CLI test run in process must not decide where the next test's
+log records go)."""
+
+from __future__ import annotations
+
+import logging
+
+import pytest
+
+
+@pytest.fixture(autouse=True)
+def _restore_toolkit_logger():
+    log = logging.getLogger("armpa_opt")
+    saved = (log.handlers[:], log.level, log.propagate)
+    yield
+    log.handlers[:], log.level, log.propagate = saved
