@@ -20,9 +20,12 @@ from typing import Any
 from armpa_opt.core.version import __version__
 
 __all__ = [
+    "PreparedMission",
     "__version__",
     "generate_network",
+    "load_config",
     "load_world",
+    "prepare_mission",
     "run_mission",
     "solve_leg",
     "solve_mission",

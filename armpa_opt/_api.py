@@ -10,6 +10,7 @@ is a :class:`~armpa_opt.core.errors.ConfigError` that names it.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +23,7 @@ if TYPE_CHECKING:
     from armpa_opt.motion.problem import LegProblem
     from armpa_opt.synchron.config import ArmpaConfig
     from armpa_opt.synchron.events import Event
+    from armpa_opt.synchron.harness import Synchron
     from armpa_opt.synchron.result import MissionResult
     from armpa_opt.world.current import CurrentField
     from armpa_opt.world.grid import GridMap
@@ -29,7 +31,8 @@ if TYPE_CHECKING:
     from armpa_opt.world.vehicle import Vehicle
     from armpa_opt.world.world import World
 
-__all__ = ["generate_network", "load_world", "run_mission", "solve_leg", "solve_mission"]
+__all__ = ["PreparedMission", "generate_network", "load_config", "load_world",
+           "prepare_mission", "run_mission", "solve_leg", "solve_mission"]
 
 
 def _existing_file(path: str | Path, what: str) -> Path:
@@ -333,11 +336,24 @@ def load_world(
     return _world.load_world(_existing_file(path, "world config"), seed=seed)
 
 
-def _armpa_config(config: ArmpaConfig | Mapping[str, Any] | str | Path | None) -> ArmpaConfig:
+def load_config(config: ArmpaConfig | Mapping[str, Any] | str | Path | None = None
+                ) -> ArmpaConfig:
+    """An ARMPA configuration, validated (``None``: the book's chapter-7 mission).
+
+    Args:
+        config: A built-in formulation's name (``armpa_ch7``, ``armpa_quick``), a TOML
+            file, a dict of the same tables (``world``, ``network``, ``loop``,
+            ``solvers``) or an :class:`~armpa_opt.synchron.ArmpaConfig`.
+
+    Raises:
+        ConfigError: For an unknown key, setting or out-of-range value.
+        InputError: If the file does not exist or is not valid TOML.
+    """
     from pydantic import ValidationError
 
+    from armpa_opt.core.config import validation_to_config_error
+    from armpa_opt.core.resources import formulation_path
     from armpa_opt.synchron.config import ArmpaConfig, read_config
-    from armpa_opt.world.config import validation_to_config_error
 
     if config is None or isinstance(config, ArmpaConfig):
         return config or ArmpaConfig()
@@ -346,7 +362,74 @@ def _armpa_config(config: ArmpaConfig | Mapping[str, Any] | str | Path | None) -
             return ArmpaConfig.model_validate(dict(config))
         except ValidationError as exc:
             raise validation_to_config_error(exc, ArmpaConfig, "") from None
-    return read_config(_existing_file(config, "config file"))
+    return read_config(formulation_path(config, "config"))
+
+
+@dataclass(frozen=True)
+class PreparedMission:
+    """A mission ready to fly: its world, network and Synchron loop, and the root seed.
+
+    Attributes:
+        config: The configuration it was built from.
+        world: The operating field (map, current, obstacles, vehicle).
+        network: The operation network the mission planner routes through.
+        harness: The Synchron loop, with both planners.
+        seed: Root seed of the world, network and run.
+    """
+
+    config: ArmpaConfig
+    world: World
+    network: OperationNetwork
+    harness: Synchron
+    seed: int
+
+    def run(self, on_event: Callable[[Event], None] | None = None) -> MissionResult:
+        """Fly the mission once (``on_event``: called with each timeline event)."""
+        return self.harness.run(seed=self.seed, on_event=on_event)
+
+    def plot(self, result: MissionResult, path: str | Path, *, three_d: bool = False) -> None:
+        """Draw the Fig 7.8 picture of ``result`` (map, plans, flown paths) to ``path``."""
+        from armpa_opt.synchron.report import plot_mission
+
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        plot_mission(result, self.world, self.network, path, three_d=three_d)
+
+
+def prepare_mission(
+    config: ArmpaConfig | Mapping[str, Any] | str | Path | None = None,
+    *,
+    mission_solver: str | None = None,
+    motion_solver: str | None = None,
+    seed: int | None = None,
+    concurrent: bool | None = None,
+    base_dir: str | Path | None = None,
+) -> PreparedMission:
+    """Build one ARMPA mission: the world, the network and the loop, all from one seed.
+
+    Args: as :func:`run_mission`; ``base_dir`` is the folder relative file names of
+        the config (a map image, a NetCDF current) are read from (default: the config
+        file's folder, else the working folder).
+
+    Raises:
+        ConfigError: For an unknown key, setting or out-of-range value.
+        InputError: If the config file does not exist or is not valid TOML.
+    """
+    from armpa_opt.core.resources import formulation_path
+    from armpa_opt.synchron.config import build_mission
+
+    if base_dir is None and isinstance(config, str | Path):
+        base_dir = formulation_path(config, "config").parent
+    cfg = load_config(config)
+    if concurrent is not None:
+        cfg = cfg.model_copy(
+            update={"loop": cfg.loop.model_copy(update={"concurrent": concurrent})}
+        )
+    root = cfg.seed if seed is None else seed
+    world, network, harness = build_mission(
+        cfg, seed=root, mission_solver=mission_solver, motion_solver=motion_solver,
+        base_dir=None if base_dir is None else Path(base_dir),
+    )
+    return PreparedMission(cfg, world, network, harness, root)
 
 
 def run_mission(
@@ -366,8 +449,8 @@ def run_mission(
     loop re-plans when legs run late or obstacles appear.
 
     Args:
-        config: An ARMPA TOML file (e.g. the book's ``formulations/armpa_ch7.toml``),
-            a dict of the same tables (``world``, ``network``, ``loop``, ``solvers``),
+        config: An ARMPA TOML file or a built-in formulation's name (``armpa_ch7``,
+            ``armpa_quick``), a dict of the same tables (``world``, ``network``, ``loop``, ``solvers``),
             an :class:`~armpa_opt.synchron.ArmpaConfig`, or ``None`` for chapter 7.
         mission_solver: Mission solver name (default: the config's).
         motion_solver: Motion solver name (default: the config's).
@@ -398,25 +481,9 @@ def run_mission(
         >>> len(result.legs) == len(result.route) - 1
         True
     """
-    from armpa_opt.synchron.config import build_mission
-
-    cfg = _armpa_config(config)
-    if concurrent is not None:
-        cfg = cfg.model_copy(
-            update={"loop": cfg.loop.model_copy(update={"concurrent": concurrent})}
-        )
-    base_dir = Path(config).parent if isinstance(config, str | Path) else None
-    world, network, harness = build_mission(
-        cfg,
-        seed=seed,
-        mission_solver=mission_solver,
-        motion_solver=motion_solver,
-        base_dir=base_dir,
-    )
-    result = harness.run(seed=cfg.seed if seed is None else seed, on_event=on_event)
+    mission = prepare_mission(config, mission_solver=mission_solver,
+                              motion_solver=motion_solver, seed=seed, concurrent=concurrent)
+    result = mission.run(on_event)
     if figure is not None:
-        from armpa_opt.synchron.report import plot_mission
-
-        Path(figure).parent.mkdir(parents=True, exist_ok=True)
-        plot_mission(result, world, network, figure)
+        mission.plot(result, figure)
     return result

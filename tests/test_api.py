@@ -201,6 +201,20 @@ def test_run_mission_matches_the_harness_and_draws_fig_7_8(tmp_path):
     assert (tmp_path / "fig.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_a_prepared_mission_flies_as_run_mission_does():
+    # the CLI's `armpa run` prepares the mission (to print what it is) and then flies it
+    small = {"network": {"nodes_min": 8, "nodes_max": 8, "n_tasks": 4, "budget": 9000},
+             "solvers": {"mission_options": {"pop_size": 10, "iterations": 5},
+                         "motion_options": {"pop_size": 10, "iterations": 5}},
+             "loop": {"replan_iterations": 3, "planning_time_in_clock": False}}
+    mission = armpa_opt.prepare_mission(small, seed=3)
+    assert mission.seed == 3 and mission.network.n_nodes == 8
+    flown = mission.run()
+    again = run_mission(small, seed=3)
+    assert flown.route == again.route and flown.route_time == again.route_time
+    assert armpa_opt.load_config("armpa_quick").network.nodes_min == 12
+
+
 def test_run_mission_rejects_bad_config(tmp_path):
     with pytest.raises(ConfigError, match="nodes_mn"):
         run_mission({"network": {"nodes_mn": 3}})

@@ -102,42 +102,38 @@ def run(
     """Run the book's chapter-7 mission: mission and motion planning in closed loop."""
     from rich.console import Console
 
+    from armpa_opt._api import load_config, prepare_mission
     from armpa_opt.cli.common import check_out_dir
     from armpa_opt.core.resources import formulation_path
     from armpa_opt.core.rng import check_seed
-    from armpa_opt.synchron.config import build_mission, read_config
-    from armpa_opt.synchron.report import markdown_table, plot_mission
+    from armpa_opt.synchron.report import markdown_table
 
     path = formulation_path(config) if config is not None else None
-    cfg = read_config(path)
     check_seed(seed, "--seed", optional=True)
-    if concurrent is not None:
-        cfg = cfg.model_copy(
-            update={"loop": cfg.loop.model_copy(update={"concurrent": concurrent})}
-        )
-    cfg = _with_currents(cfg, current, forecast_current)
+    cfg = _with_currents(load_config(path), current, forecast_current)
     check_out_dir(out)
     with named_by_options(current, forecast_current):
-        world, network, harness = build_mission(
+        mission = prepare_mission(
             cfg, seed=seed, mission_solver=value_of(mission_solver),
-            motion_solver=value_of(motion_solver), base_dir=path.parent if path else None,
+            motion_solver=value_of(motion_solver), concurrent=concurrent,
+            base_dir=path.parent if path else None,
         )
     console = err_console if json_out else Console()
-    run_seed = cfg.seed if seed is None else seed
+    network, harness = mission.network, mission.harness
     if not json_out:
         console.print(
             f"[bold]ARMPA[/]: {network.n_nodes} waypoints, {network.n_tasks} tasks, "
             f"T_nabla = {network.budget:.0f} s, mission [cyan]{harness.mission_name}[/] x "
-            f"motion [cyan]{harness.motion_name}[/], seed {run_seed}",
+            f"motion [cyan]{harness.motion_name}[/], seed {mission.seed}",
             highlight=False,
         )
-    result = _run_with_progress(harness, run_seed, console, live=is_terminal() and not json_out)
+    result = _run_with_progress(mission, console, live=is_terminal() and not json_out)
     result.save_json(out / "mission.json")
     (out / "table_7_1.md").write_text(markdown_table(result) + "\n")
     if plot:
-        plot_mission(result, world, network, out / "mission.png", three_d=three_d)
-    instance = f"formulation:{path.stem if path else 'armpa_ch7'},seed={run_seed}"
-    _report(result, out, console, json_out, plot, instance=instance, config=cfg)
+        mission.plot(result, out / "mission.png", three_d=three_d)
+    instance = f"formulation:{path.stem if path else 'armpa_ch7'},seed={mission.seed}"
+    _report(result, out, console, json_out, plot, instance=instance, config=mission.config)
     if not result.success:
         raise typer.Exit(1)
 
@@ -154,16 +150,16 @@ def _with_currents(cfg, current: str | None, forecast: str | None):
     return cfg.model_copy(update={"world": cfg.world.model_copy(update={"current": cc})})
 
 
-def _run_with_progress(harness, seed: int, console, *, live: bool):
+def _run_with_progress(mission, console, *, live: bool):
     """Run the mission, with a live display of its progress on a terminal."""
     if not live:
-        return harness.run(seed=seed)
+        return mission.run()
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     with Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
                   console=console, transient=True) as progress:
         task = progress.add_task("planning the mission ...", total=None)
-        return harness.run(seed=seed, on_event=_Progress(progress, task))
+        return mission.run(on_event=_Progress(progress, task))
 
 
 def _report(result, out: Path, console, json_out: bool, plot: bool, *, instance: str,
