@@ -450,8 +450,9 @@ def run_mission(
 
     Args:
         config: An ARMPA TOML file or a built-in formulation's name (``armpa_ch7``,
-            ``armpa_quick``), a dict of the same tables (``world``, ``network``, ``loop``, ``solvers``),
-            an :class:`~armpa_opt.synchron.ArmpaConfig`, or ``None`` for chapter 7.
+            ``armpa_quick``), a dict of the same tables (``world``, ``network``,
+            ``loop``, ``solvers``), an :class:`~armpa_opt.synchron.ArmpaConfig`, or
+            ``None`` for chapter 7.
         mission_solver: Mission solver name (default: the config's).
         motion_solver: Motion solver name (default: the config's).
         seed: Root seed of the world, network and run (default: the config's).
