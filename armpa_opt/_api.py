@@ -20,7 +20,9 @@ if TYPE_CHECKING:
     from armpa_opt.core.result import SolveResult
     from armpa_opt.mission.network import OperationNetwork
     from armpa_opt.mission.problem import MissionProblem
+    from armpa_opt.mission.solvers.base import MissionSolver
     from armpa_opt.motion.problem import LegProblem
+    from armpa_opt.motion.solvers.base import MotionSolver
     from armpa_opt.synchron.config import ArmpaConfig
     from armpa_opt.synchron.events import Event
     from armpa_opt.synchron.harness import Synchron
@@ -115,7 +117,7 @@ def _mission_problem(
 
 def solve_mission(
     network: OperationNetwork | MissionProblem | str | Path,
-    solver: str = "de",
+    solver: str | MissionSolver = "de",
     *,
     objective: str = "orienteering",
     seed: int | None = None,
@@ -129,7 +131,8 @@ def solve_mission(
             (network JSON, or an orienteering instance ``Tmax P`` / ``x y score``).
         solver: Registry name: ``de``, ``pso``, ``bbo``, ``nsga2``, ``nsga3``,
             ``milp-cpsat``, ``milp-mip``, ``milp-cvxpy``, ``knapsack-bound``,
-            ``brute-force`` (``armpa mission solvers`` lists them).
+            ``brute-force`` (``armpa mission solvers`` lists them), or a solver
+            instance already configured (then no ``settings``).
         objective: ``"orienteering"`` (maximise the collected weight W_R within
             T_nabla) or ``"book"`` (minimise the mission cost C_R of (5-5)).
         seed: Seed of the solver's random choices.
@@ -162,18 +165,38 @@ def solve_mission(
         armpa_opt.core.errors.ConfigError: popsize: not a setting of solver 'de'; ...
     """
     from armpa_opt.mission.solvers import REGISTRY
+    from armpa_opt.mission.solvers.base import MissionSolver
 
-    cls = REGISTRY.get(solver)
-    instance = cls(**settings)
-    cls.check_available()
+    instance = _solver_instance(REGISTRY, MissionSolver, solver, settings)
     return instance.solve(_mission_problem(network, objective), seed=seed, time_limit=time_limit)
+
+
+def _solver_instance(registry: Any, base: type, solver: Any, settings: dict[str, Any]) -> Any:
+    """The solver ``solver`` names (built with ``settings``), or ``solver`` itself.
+
+    Raises:
+        ConfigError: If settings come with a ready solver (its settings are fixed).
+    """
+    if isinstance(solver, str):
+        cls = registry.get(solver)
+        instance = cls(**settings)
+        cls.check_available()
+        return instance
+    if settings:
+        raise ConfigError(sorted(settings)[0], "give settings with a solver name, not with "
+                          f"a ready solver ({type(solver).__name__} has its own)")
+    if not isinstance(solver, base):
+        raise ConfigError("solver", f"expected a registry name or a {base.__name__}, "
+                          f"got {type(solver).__name__}")
+    type(solver).check_available()
+    return solver
 
 
 def solve_leg(
     problem_or_start: LegProblem | Any,
     goal: Any = None,
     *,
-    solver: str = "de",
+    solver: str | MotionSolver = "de",
     seed: int | None = None,
     time_limit: float | None = None,
     world: World | None = None,
@@ -194,7 +217,8 @@ def solve_leg(
         problem_or_start: A leg problem, or the start point.
         goal: The goal point (only with a start point).
         solver: Registry name: ``de``, ``pso``, ``bbo``, ``nlp-ipopt``, ``hybrid``,
-            ``scipy-de``, ``pymoo-de``, ``pymoo-pso`` (``armpa motion solvers``).
+            ``scipy-de``, ``pymoo-de``, ``pymoo-pso`` (``armpa motion solvers``), or a
+            solver instance already configured (then no ``settings``).
         seed: Seed of the solver's random choices.
         time_limit: Wall-clock limit in seconds.
         world: Take the map, current and vehicle from this world (see :func:`load_world`)
@@ -229,10 +253,9 @@ def solve_leg(
         666.7
     """
     from armpa_opt.motion.solvers import REGISTRY
+    from armpa_opt.motion.solvers.base import MotionSolver
 
-    cls = REGISTRY.get(solver)
-    instance = cls(**settings)
-    cls.check_available()
+    instance = _solver_instance(REGISTRY, MotionSolver, solver, settings)
     problem = _leg_problem(
         problem_or_start,
         goal,

@@ -220,3 +220,18 @@ def test_run_mission_rejects_bad_config(tmp_path):
         run_mission({"network": {"nodes_mn": 3}})
     with pytest.raises(InputError, match="does not exist"):
         run_mission(tmp_path / "missing.toml")
+
+
+def test_a_ready_solver_is_accepted_and_settings_beside_it_are_refused():
+    from armpa_opt.mission.solvers import get_solver
+    from armpa_opt.motion.solvers import get_solver as get_motion_solver
+
+    net = tight_network(1)
+    de = get_solver("de", pop_size=10, iterations=5)
+    by_object = solve_mission(net, de, seed=2)
+    by_name = solve_mission(net, "de", seed=2, pop_size=10, iterations=5)
+    assert by_object.solution == by_name.solution
+    with pytest.raises(ConfigError, match="pop_size: give settings with a solver name"):
+        solve_mission(net, de, pop_size=20)
+    with pytest.raises(ConfigError, match="expected a registry name or a MissionSolver"):
+        solve_mission(net, get_motion_solver("de"))

@@ -153,9 +153,9 @@ def solve(
     ] = None,
 ) -> None:
     """Plan a route with one solver and report its metrics."""
+    from armpa_opt._api import solve_mission
     from armpa_opt.cli.common import check_out_path
     from armpa_opt.core.result import solve_row
-    from armpa_opt.mission import MissionProblem
 
     cls = REGISTRY.get(value_of(solver))
     settings = solver_settings(config, sets)
@@ -168,15 +168,15 @@ def solve(
         check_out_path(plot, "--plot")
     net, map_ = _network(network, orienteering, nodes, network_seed, budget,
                          value_of(endpoints))
-    problem = MissionProblem(net, objective=value_of(objective))
-    result = instance.solve(problem, seed=seed, time_limit=time_limit)
+    result = solve_mission(net, instance, objective=value_of(objective), seed=seed,
+                           time_limit=time_limit)
     row = solve_row(
         result,
         layer="mission",
         instance=_instance_id(network, orienteering, nodes, network_seed),
         seed=seed,
         settings=instance.config,
-        problem={"objective": problem.objective, "budget": net.budget},
+        problem={"objective": value_of(objective), "budget": net.budget},
     )
     row["route"] = list(result.solution) if result.solution is not None else None
     if plot is not None:

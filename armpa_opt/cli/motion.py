@@ -183,6 +183,7 @@ def solve(
     three_d: ThreeDOpt = False,
 ) -> None:
     """Plan one leg and report its time, length, violations and effort."""
+    from armpa_opt._api import solve_leg
     from armpa_opt.cli.common import check_out_path
     from armpa_opt.core.result import solve_row
     from armpa_opt.motion.metrics import violations_of
@@ -205,7 +206,7 @@ def solve(
     kin = value_of(kinematics)
     leg = _leg(value_of(scenario), scenario_seed if scenario_seed is not None else seed,
                start, goal, speed, value_of(vehicle), vehicle_settings, current, map_, kin)
-    result = instance.solve(leg.problem, seed=seed, time_limit=time_limit)
+    result = solve_leg(leg.problem, solver=instance, seed=seed, time_limit=time_limit)
     if plot is not None:
         from armpa_opt.motion.plot import save_leg_figure
 
