@@ -320,15 +320,20 @@ def _leg_problem(
 
 
 def load_world(
-    path: str | Path | Mapping[str, Any] | None = None, *, seed: int | None = None
+    path: str | Path | Mapping[str, Any] | None = None, *, seed: int | None = None,
+    current: Any = None,
 ) -> World:
     """The operating field: map, ocean current, obstacle model, vehicle and sonar.
 
     Args:
         path: A world TOML file (keys at top level or under ``[world]``, e.g. the
-            book's formulations), a dict of the same keys, or ``None`` for the default
-            world (the Whitsunday map, a vortex current, REMUS-100).
+            book's formulations) or a built-in formulation's name, a dict of the same
+            keys, or ``None`` for the default world (the Whitsunday map, a vortex
+            current, REMUS-100).
         seed: Root seed of the random parts (overrides the file's ``seed``).
+        current: Replaces the world's current: a
+            :class:`~armpa_opt.world.config.CurrentConfig` or a dict of its keys
+            (``{"kind": "uniform", "u": 0.3}``).
 
     Returns:
         The world, a :class:`~armpa_opt.world.World`.
@@ -347,16 +352,28 @@ def load_world(
         >>> lake.grid.extent, lake.grid.land_fraction
         ((0.0, 2000.0, 0.0, 2000.0), 0.0)
     """
+    from armpa_opt.core.config import validate
+    from armpa_opt.core.resources import formulation_path
+    from armpa_opt.core.rng import check_seed
     from armpa_opt.world import world as _world
+    from armpa_opt.world.config import CurrentConfig, WorldConfig
 
+    base_dir = None
     if path is None:
-        return _world.default_world(0 if seed is None else seed)
-    if isinstance(path, Mapping):
-        data = dict(path)
-        if seed is not None:
-            data["seed"] = seed
-        return _world.build_world(data)
-    return _world.load_world(_existing_file(path, "world config"), seed=seed)
+        cfg = WorldConfig()
+    elif isinstance(path, Mapping):
+        cfg = validate(WorldConfig, dict(path))
+    else:
+        file = formulation_path(path, "world config")
+        cfg, base_dir = _world.read_world_config(file), file.parent
+    update: dict[str, Any] = {}
+    if seed is not None:
+        update["seed"] = check_seed(seed)
+    if current is not None:
+        update["current"] = (current if isinstance(current, CurrentConfig)
+                             else validate(CurrentConfig, current, "current"))
+    return _world.build_world(cfg.model_copy(update=update) if update else cfg,
+                              base_dir=base_dir)
 
 
 def load_config(config: ArmpaConfig | Mapping[str, Any] | str | Path | None = None

@@ -30,24 +30,16 @@ CurrentOpt = Annotated[
 
 def _world(config: str | None, seed: int | None, current: str | None = None):
     """The world of ``--config`` (default: Whitsunday), ``--seed`` and ``--current``."""
+    from armpa_opt._api import load_world
     from armpa_opt.cli.currents import current_config, named_by_options
     from armpa_opt.core.resources import formulation_path
     from armpa_opt.core.rng import check_seed
-    from armpa_opt.world.config import WorldConfig
-    from armpa_opt.world.world import build_world, read_world_config
 
     check_seed(seed, "--seed", optional=True)
     path = formulation_path(config) if config is not None else None
-    cfg = read_world_config(path) if path is not None else WorldConfig()
-    update: dict = {}
-    if seed is not None:
-        update["seed"] = seed
-    if current is not None:
-        update["current"] = current_config(current)
-    if update:
-        cfg = cfg.model_copy(update=update)
+    cc = current_config(current) if current is not None else None
     with named_by_options(current):
-        return build_world(cfg, base_dir=path.parent if path is not None else None)
+        return load_world(path, seed=seed, current=cc)
 
 
 def _wrote(path: Path, as_json: bool, text: str = "", **facts) -> None:

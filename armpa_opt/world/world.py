@@ -26,7 +26,7 @@ from pydantic import ValidationError
 
 from armpa_opt.core.config import read_model
 from armpa_opt.core.errors import ConfigError, InputError
-from armpa_opt.core.rng import as_generator, spawn_seeds
+from armpa_opt.core.rng import as_generator, check_seed, spawn_seeds
 from armpa_opt.world.coastline import WHITSUNDAY, GeoWindow, whitsunday_map
 from armpa_opt.world.config import (
     CurrentConfig,
@@ -448,16 +448,10 @@ def load_world(path: str | Path, seed: int | None = None) -> World:
     """
     cfg = read_world_config(path)
     if seed is not None:
-        cfg = cfg.model_copy(update={"seed": _check_seed(seed)})
+        cfg = cfg.model_copy(update={"seed": check_seed(seed)})
     return build_world(cfg, base_dir=Path(path).parent)
 
 
 def default_world(seed: int = 0) -> World:
     """The Whitsunday mission world: shipped map, vortex current, REMUS-100."""
-    return build_world(WorldConfig(seed=_check_seed(seed)))
-
-
-def _check_seed(seed: int) -> int:
-    if not isinstance(seed, int | np.integer) or seed < 0:
-        raise ConfigError("seed", f"must be an integer >= 0, got {seed!r}")
-    return int(seed)
+    return build_world(WorldConfig(seed=check_seed(seed)))
