@@ -24,6 +24,7 @@ __all__ = [
     "__version__",
     "generate_network",
     "load_config",
+    "load_network",
     "load_world",
     "prepare_mission",
     "run_mission",

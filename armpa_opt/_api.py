@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from armpa_opt.world.vehicle import Vehicle
     from armpa_opt.world.world import World
 
-__all__ = ["PreparedMission", "generate_network", "load_config", "load_world",
+__all__ = ["PreparedMission", "generate_network", "load_config", "load_network", "load_world",
            "prepare_mission", "run_mission", "solve_leg", "solve_mission"]
 
 
@@ -93,10 +93,60 @@ def generate_network(
     return _generate(map_, n_nodes=n_nodes, seed=seed, **settings)
 
 
+def load_network(
+    source: str | Path, *, budget: float | None = None, endpoints: str | None = None,
+    option: str = "network",
+) -> OperationNetwork:
+    """An operation network from a file or a bundled instance's name, by the file's kind.
+
+    Args:
+        source: A network JSON (from ``armpa mission generate``), an OPLib/TSPLIB
+            orienteering file (``.oplib``, ``.tsp``: a depot tour), an orienteering
+            text file (``Tmax P`` / ``x y score``), or the name of a bundled instance
+            (``tsiligirides_1``, ``chao_diamond_64``, ``kroA150-gen3``, ...).
+        budget: Replaces the instance's T_nabla (seconds, or its cost limit).
+        endpoints: Start/end of an orienteering text instance (``first-last``,
+            ``first-second``; default by name: Chao's are ``first-second``).
+        option: The name the error messages give ``source`` (e.g. ``--network``).
+
+    Raises:
+        InputError: If the file is missing or malformed, or no instance has the name.
+    """
+    from armpa_opt.mission.io import load_network as _load_network
+    from armpa_opt.mission.io import load_orienteering
+    from armpa_opt.mission.tsplib import SUFFIXES
+
+    path = _instance_file(source, option)
+    if path.suffix.lower() == ".json" or path.suffix.lower() in SUFFIXES:
+        return _load_network(path, budget=budget)
+    return load_orienteering(path, budget=budget, endpoints=endpoints)
+
+
+def _instance_file(source: str | Path, option: str) -> Path:
+    """The file of ``source``: an existing file, or a bundled instance of that name."""
+    from armpa_opt.mission.io import builtin_orienteering
+    from armpa_opt.mission.tsplib import oplib_path
+
+    p = Path(source)
+    if p.is_file():
+        return p
+    if p.is_dir():
+        raise InputError(f"{option} {source}: is a folder; give an instance file")
+    if "/" in str(source) or "\\" in str(source) or p.suffix not in ("", ".txt", ".oplib"):
+        raise InputError(f"{option} {source}: file does not exist")
+    try:
+        return builtin_orienteering(p.stem)
+    except InputError as exc:
+        try:
+            return oplib_path(p.stem)
+        except InputError as exc2:
+            raise InputError(f"{option} {source}: file does not exist; {exc}; {exc2}"
+                             ) from None
+
+
 def _mission_problem(
     network: OperationNetwork | MissionProblem | str | Path, objective: str
 ) -> MissionProblem:
-    from armpa_opt.mission.io import load_network, load_orienteering
     from armpa_opt.mission.network import OperationNetwork
     from armpa_opt.mission.problem import MissionProblem
 
@@ -105,8 +155,7 @@ def _mission_problem(
             return MissionProblem(network.network, objective=objective, phi=network.phi)
         return network
     if isinstance(network, str | Path):
-        p = _existing_file(network, "network file")
-        network = load_network(p) if p.suffix.lower() == ".json" else load_orienteering(p)
+        network = load_network(network)
     if not isinstance(network, OperationNetwork):
         raise InputError(
             f"network: expected an OperationNetwork, a MissionProblem or a file path, "

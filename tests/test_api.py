@@ -235,3 +235,22 @@ def test_a_ready_solver_is_accepted_and_settings_beside_it_are_refused():
         solve_mission(net, de, pop_size=20)
     with pytest.raises(ConfigError, match="expected a registry name or a MissionSolver"):
         solve_mission(net, get_motion_solver("de"))
+
+
+def test_load_network_reads_each_kind_of_instance_by_its_file(tmp_path):
+    from armpa_opt.mission import save_network
+    from armpa_opt.mission.tsplib import oplib_path
+
+    net = tight_network(2)
+    save_network(net, tmp_path / "net.json")
+    assert armpa_opt.load_network(tmp_path / "net.json").n_nodes == net.n_nodes
+    oplib = armpa_opt.load_network("eil51-gen1")  # a bundled OPLib instance: a depot tour
+    assert oplib.is_tour and oplib.n_nodes == 51
+    assert armpa_opt.load_network(oplib_path("eil51-gen1"), budget=100).budget == 100
+    chao = armpa_opt.load_network("tsiligirides_1", budget=40)
+    assert chao.budget == 40 and not chao.is_tour
+    # a TSPLIB file handed to solve_mission is read as TSPLIB, not as a text instance
+    res = solve_mission(oplib_path("eil51-gen1"), "de", seed=0, pop_size=10, iterations=3)
+    assert res.status.has_solution and res.solution[0] == res.solution[-1]
+    with pytest.raises(InputError, match="--network nowhere: file does not exist"):
+        armpa_opt.load_network("nowhere", option="--network")

@@ -41,28 +41,6 @@ def _check_seed(seed: int, option: str) -> None:
     check_seed(seed, option)
 
 
-def _orienteering_file(spec: str) -> Path:
-    p = Path(spec)
-    if p.is_file():
-        return p
-    if p.is_dir():
-        raise InputError(f"--orienteering {spec}: is a folder; give an instance file")
-    if "/" in spec or "\\" in spec or p.suffix not in ("", ".txt", ".oplib"):
-        raise InputError(f"--orienteering {spec}: file does not exist")
-    from armpa_opt.mission.io import builtin_orienteering
-    from armpa_opt.mission.tsplib import oplib_path
-
-    try:
-        return builtin_orienteering(p.stem)
-    except InputError as exc:
-        try:
-            return oplib_path(p.stem)
-        except InputError as exc2:
-            raise InputError(
-                f"--orienteering {spec}: file does not exist; {exc}; {exc2}"
-            ) from None
-
-
 def _network(
     network: Path | None,
     orienteering: str | None,
@@ -72,8 +50,9 @@ def _network(
     endpoints: str | None,
 ):
     """The network the user asked for, and the map it lives on (or ``None``)."""
-    from armpa_opt.mission import generate_network, load_network, load_orienteering
+    from armpa_opt._api import generate_network, load_network
     from armpa_opt.mission.generate import default_mission_map
+    from armpa_opt.mission.tsplib import SUFFIXES
 
     given = [o for o in (network, orienteering, nodes) if o is not None]
     if len(given) > 1:
@@ -81,21 +60,21 @@ def _network(
     if budget is not None and not (math.isfinite(budget) and budget > 0):
         raise ConfigError("--budget", f"must be a finite number of seconds > 0, got {budget}")
     if network is not None:
-        from armpa_opt.mission.tsplib import SUFFIXES
-
-        if network.suffix.lower() in SUFFIXES:  # TSPLIB coordinates are not on a map
-            return load_network(network, budget=budget), None
-        return load_network(network, budget=budget), default_mission_map()
+        if not network.is_file():
+            raise InputError(f"--network {network}: "
+                             + ("is a folder; give a network file" if network.is_dir()
+                                else "file does not exist"))
+        net = load_network(network, budget=budget, option="--network")
+        # TSPLIB coordinates are not on a map
+        return net, None if network.suffix.lower() in SUFFIXES else default_mission_map()
     if orienteering is not None:
-        path = _orienteering_file(orienteering)
-        if path.suffix.lower() in (".oplib", ".tsp"):
-            return load_network(path, budget=budget), None
-        return load_orienteering(path, budget=budget, endpoints=endpoints), None
+        return load_network(orienteering, budget=budget, endpoints=endpoints,
+                            option="--orienteering"), None
     _check_seed(network_seed, "--network-seed")
     map_ = default_mission_map()
     extra = {} if budget is None else {"budget": budget}
     n = 40 if nodes is None else nodes
-    return generate_network(map_, n_nodes=n, seed=network_seed, **extra), map_
+    return generate_network(n, seed=network_seed, map_=map_, **extra), map_
 
 
 def _instance_id(network: Path | None, orienteering: str | None, nodes: int | None,
@@ -224,8 +203,9 @@ def generate(
     json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
 ) -> None:
     """Draw a seeded operation network on the Whitsunday map and save it as JSON."""
+    from armpa_opt._api import generate_network
     from armpa_opt.cli.common import check_out_path
-    from armpa_opt.mission import generate_network, save_network
+    from armpa_opt.mission import save_network
 
     _check_seed(network_seed, "--network-seed")
     if budget is not None and not (math.isfinite(budget) and budget > 0):
@@ -234,7 +214,7 @@ def generate(
     extra: dict = {"keep_land_edges": keep_land_edges}
     if budget is not None:
         extra["budget"] = budget
-    net = generate_network(n_nodes=nodes, seed=network_seed, **extra)
+    net = generate_network(nodes, seed=network_seed, **extra)
     save_network(net, out)
     facts = {"out": str(out), "nodes": net.n_nodes, "edges": net.n_edges, "tasks": net.n_tasks,
              "start": net.start, "end": net.end, "budget": net.budget}
