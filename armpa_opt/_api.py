@@ -283,7 +283,7 @@ def solve_leg(
 
     Returns:
         The result, a :class:`~armpa_opt.core.result.SolveResult` whose ``solution`` is a
-        :class:`~armpa_opt.motion.Path` and whose metrics include ``path_time`` (s),
+        :class:`~armpa_opt.motion.PlannedPath` and whose metrics include ``path_time`` (s),
         ``length`` (m) and ``feasible``.
 
     Raises:

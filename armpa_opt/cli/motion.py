@@ -230,7 +230,7 @@ def solve(
 
 
 @dataclass(frozen=True)
-class _Leg:
+class _LegRequest:
     problem: Any
     grid: Any
     instance: str
@@ -238,7 +238,7 @@ class _Leg:
 
 def _leg(scenario: str | None, scenario_seed: int, start: str | None, goal: str | None,
          speed: float | None, vehicle: str, vehicle_settings: dict, current: str, map_: str,
-         kinematics: str) -> _Leg:
+         kinematics: str) -> _LegRequest:
     """The leg the user asked for: a book scenario or start/goal in a current and map."""
     from armpa_opt.motion.problem import make_leg_problem
     from armpa_opt.world import REMUS_100
@@ -250,7 +250,7 @@ def _leg(scenario: str | None, scenario_seed: int, start: str | None, goal: str 
             raise InputError("give either --scenario or --start/--goal, not both")
         sc = build_scenario(scenario, scenario_seed)
         veh = build_vehicle(sc.world.vehicle, vehicle, speed, vehicle_settings)
-        return _Leg(sc.problem(kinematics=kinematics, vehicle=veh), sc.world.grid,
+        return _LegRequest(sc.problem(kinematics=kinematics, vehicle=veh), sc.world.grid,
                     f"scenario:{scenario},seed={scenario_seed}")
     if start is None or goal is None:
         raise InputError("give --start and --goal (x,y,z in m), or --scenario")
@@ -268,7 +268,7 @@ def _leg(scenario: str | None, scenario_seed: int, start: str | None, goal: str 
                                kinematics=kinematics)
     if grid is not None and field.has_land:
         grid = field.merge_land(grid)  # the figure shows the current's land as the planner did
-    return _Leg(problem, grid, f"leg:{start}->{goal},current={current},map={map_}")
+    return _LegRequest(problem, grid, f"leg:{start}->{goal},current={current},map={map_}")
 
 
 def _load_map(spec: str):

@@ -1,7 +1,7 @@
 """Motion layer: leg problems, B-spline paths, kinematics, cost (6-14), solvers, re-planning."""
 
 from armpa_opt.motion.cost import Evaluation, evaluate, reference_cost
-from armpa_opt.motion.metrics import Path, make_path, path_metrics, profiles
+from armpa_opt.motion.metrics import PlannedPath, make_path, path_metrics, profiles
 from armpa_opt.motion.penalty import VIOLATION_KINDS, PenaltyWeights
 from armpa_opt.motion.problem import LegProblem, make_leg_problem
 from armpa_opt.motion.spline import SplineBasis
@@ -10,7 +10,7 @@ __all__ = [
     "VIOLATION_KINDS",
     "Evaluation",
     "LegProblem",
-    "Path",
+    "PlannedPath",
     "PenaltyWeights",
     "SplineBasis",
     "evaluate",

@@ -1,6 +1,6 @@
 """Paths and their metrics: length, time, violations, clearances, profiles (Fig 6.12).
 
-A :class:`Path` is what every motion solver returns as its solution: the
+A :class:`PlannedPath` is what every motion solver returns as its solution: the
 decision vector, all control points, the sampled points and the time each
 sample is reached. :func:`path_metrics` recomputes every reported number from
 the path with the same cost code the optimisers use, and checks collisions
@@ -23,7 +23,7 @@ KINEMATIC_TOL = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
-class Path:
+class PlannedPath:
     """A planned leg path.
 
     Attributes:
@@ -45,7 +45,7 @@ class Path:
 
     @property
     def length(self) -> float:
-        """Path length ``L_℘`` (m)."""
+        """PlannedPath length ``L_℘`` (m)."""
         return float(np.linalg.norm(np.diff(self.points, axis=0), axis=1).sum())
 
     def to_dict(self) -> dict[str, list]:
@@ -57,7 +57,7 @@ class Path:
         }
 
 
-def own_problem(problem: LegProblem, x: np.ndarray | Path) -> LegProblem:
+def own_problem(problem: LegProblem, x: np.ndarray | PlannedPath) -> LegProblem:
     """The leg problem a path was planned in: ``problem``, or it with the path's own spline.
 
     Most solvers plan in the problem's spline (``n`` free control points, ``m``
@@ -65,7 +65,7 @@ def own_problem(problem: LegProblem, x: np.ndarray | Path) -> LegProblem:
     reference follows routes the leg's spline cannot) is evaluated with a basis of
     its own size and the problem's degree, so every metric reads it unchanged.
     """
-    if not isinstance(x, Path):
+    if not isinstance(x, PlannedPath):
         return problem
     n_free, m = x.x.size // 3, len(x.points)
     if n_free == problem.basis.n_free and m == problem.basis.samples:
@@ -74,12 +74,12 @@ def own_problem(problem: LegProblem, x: np.ndarray | Path) -> LegProblem:
     return problem.replace(basis=basis)
 
 
-def make_path(problem: LegProblem, x: np.ndarray) -> Path:
-    """Build the :class:`Path` of decision vector ``x`` in ``problem``."""
+def make_path(problem: LegProblem, x: np.ndarray) -> PlannedPath:
+    """Build the :class:`PlannedPath` of decision vector ``x`` in ``problem``."""
     x = np.asarray(x, dtype=float).reshape(-1)
     ev = evaluate(problem, x[None])
     control = problem.basis.full_control(x.reshape(-1, 3), problem.start, problem.goal)
-    return Path(x=x.copy(), control=control, points=ev.points[0], times=ev.kin.times[0])
+    return PlannedPath(x=x.copy(), control=control, points=ev.points[0], times=ev.kin.times[0])
 
 
 def dense_evaluation(
@@ -99,7 +99,7 @@ def dense_evaluation(
     return evaluate_points(problem, basis.sample(x, problem.start, problem.goal))
 
 
-def path_metrics(problem: LegProblem, x: np.ndarray | Path) -> dict[str, float | bool]:
+def path_metrics(problem: LegProblem, x: np.ndarray | PlannedPath) -> dict[str, float | bool]:
     """Every reported scalar of a path.
 
     Keys: ``path_time``, ``length``, ``cost``, ``violation_<kind>`` for each kind of
@@ -109,7 +109,7 @@ def path_metrics(problem: LegProblem, x: np.ndarray | Path) -> dict[str, float |
     optimisers saw); collisions and clearances use a dense resampling.
     """
     problem = own_problem(problem, x)
-    xv = x.x if isinstance(x, Path) else np.asarray(x, dtype=float).reshape(-1)
+    xv = x.x if isinstance(x, PlannedPath) else np.asarray(x, dtype=float).reshape(-1)
     ev = evaluate(problem, xv[None])
     dense = dense_evaluation(problem, xv)
     min_coast = float(dense.coast_clearance.min())
@@ -143,7 +143,7 @@ def violations_of(metrics: dict) -> dict[str, float]:
     return {k: float(metrics[f"violation_{k}"]) for k in VIOLATION_KINDS}
 
 
-def profiles(problem: LegProblem, x: np.ndarray | Path) -> dict[str, np.ndarray]:
+def profiles(problem: LegProblem, x: np.ndarray | PlannedPath) -> dict[str, np.ndarray]:
     """Surge, sway and yaw-rate profiles along a path (book Fig 6.12).
 
     Returns:
@@ -153,7 +153,7 @@ def profiles(problem: LegProblem, x: np.ndarray | Path) -> dict[str, np.ndarray]
         with ``s[1:]``), plus the limits ``u_max``, ``sway_max``, ``yaw_rate_max``.
     """
     problem = own_problem(problem, x)
-    xv = x.x if isinstance(x, Path) else np.asarray(x, dtype=float).reshape(-1)
+    xv = x.x if isinstance(x, PlannedPath) else np.asarray(x, dtype=float).reshape(-1)
     kin = evaluate(problem, xv[None]).kin
     s_nodes = np.r_[0.0, np.cumsum(kin.ds[0])]
     v = problem.vehicle

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from armpa_opt.motion.metrics import Path, profiles
+from armpa_opt.motion.metrics import PlannedPath, profiles
 from armpa_opt.motion.problem import LegProblem
 
 PATH_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:brown",
@@ -20,11 +20,11 @@ PATH_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", 
 MAP_COLOURS = ("#7a5230", "#9ec9e8", "#f2f7fb")
 
 
-def _paths(results: Mapping[str, Any]) -> dict[str, Path]:
+def _paths(results: Mapping[str, Any]) -> dict[str, PlannedPath]:
     out = {}
     for name, r in results.items():
-        p = r if isinstance(r, Path) else getattr(r, "solution", None)
-        if isinstance(p, Path):
+        p = r if isinstance(r, PlannedPath) else getattr(r, "solution", None)
+        if isinstance(p, PlannedPath):
             out[name] = p
     return out
 
@@ -36,7 +36,7 @@ def draw_plan(ax: Any, problem: LegProblem, results: Mapping[str, Any], *,
     Args:
         ax: Matplotlib axes.
         problem: The leg problem.
-        results: Name → :class:`SolveResult` or :class:`Path`.
+        results: Name → :class:`SolveResult` or :class:`PlannedPath`.
         t: Time of the current slice and obstacle positions (default: leg start).
         arrows: Quiver arrows per axis.
         grid: Map to draw (default: the problem's window).

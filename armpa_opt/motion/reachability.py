@@ -73,7 +73,7 @@ PROBE_DEPTHS = 11
 """Depths probed over the band to decide whether a field depends on depth."""
 
 DIST_CAP = 24
-"""Cells beyond which the distance to the blocked set is not measured (see ``_Leg.distance``)."""
+"""Cells beyond which the distance to the blocked set is not measured (``_FrontGrid.distance``)."""
 
 GOAL_PATCH = 2
 """Nodes each side of the goal that must be reached before the march stops (backtracking)."""
@@ -181,7 +181,7 @@ def candidate_depths(problem: LegProblem) -> np.ndarray:
     return np.unique(np.round(nodes, 9))
 
 
-class _Leg:
+class _FrontGrid:
     """The leg on the grid: node coordinates, currents and the blocked set over time."""
 
     def __init__(self, problem: LegProblem, h: float):
@@ -292,7 +292,7 @@ START_DIRECTIONS = 720
 """Normal directions over which the start's reachable set is computed (its gauge)."""
 
 
-def _start_disc(leg: _Leg, t0: float, sway: float, cone: int = 0
+def _start_disc(leg: _FrontGrid, t0: float, sway: float, cone: int = 0
                 ) -> tuple[np.ndarray, np.ndarray, float]:
     """``φ`` and arrival times after a short time ``τ`` (``INIT_CELLS`` cells of travel).
 
@@ -340,7 +340,7 @@ def _bilinear(field: np.ndarray, x0: float, y0: float, h: float, xy: np.ndarray)
                  + field[j + 1, i] * (1 - tx) * ty + field[j + 1, i + 1] * tx * ty)
 
 
-def _goal_patch(leg: _Leg, goal: np.ndarray) -> tuple[slice, slice]:
+def _goal_patch(leg: _FrontGrid, goal: np.ndarray) -> tuple[slice, slice]:
     i = int(math.floor((goal[0] - leg.x[0]) / leg.h))
     j = int(math.floor((goal[1] - leg.y[0]) / leg.h))
     ny, nx = leg.shape
@@ -348,7 +348,7 @@ def _goal_patch(leg: _Leg, goal: np.ndarray) -> tuple[slice, slice]:
             slice(max(i - GOAL_PATCH + 1, 0), min(i + GOAL_PATCH + 1, nx)))
 
 
-def _connected(leg: _Leg, free: np.ndarray) -> bool:
+def _connected(leg: _FrontGrid, free: np.ndarray) -> bool:
     """Whether start and goal lie in one component of the free nodes (8-connected)."""
     labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
     p = leg.problem
@@ -385,7 +385,7 @@ def arrival_front(problem: LegProblem, resolution: float, *, cfl: float = 0.5,
         FrontTimeout: ``deadline`` passed before the march ended.
     """
     _check_front_settings(problem, resolution, cfl)
-    leg = _Leg(problem, float(resolution))
+    leg = _FrontGrid(problem, float(resolution))
     h, t0 = leg.h, problem.t0
     speed = problem.speed
     sway = float(problem.vehicle.sway_max)
@@ -478,7 +478,7 @@ def _check_front_settings(problem: LegProblem, resolution: float, cfl: float) ->
         raise ConfigError("cfl", f"must lie in (0, 0.9], got {cfl}")
 
 
-def _time_step(leg: _Leg, t: float, cfl: float) -> tuple[float, np.ndarray, np.ndarray]:
+def _time_step(leg: _FrontGrid, t: float, cfl: float) -> tuple[float, np.ndarray, np.ndarray]:
     """``(dt, cx, cy)``: a CFL step from ``t`` and the current it is marched in.
 
     The step ends at the next snapshot change at the latest; in a continuous field
@@ -515,7 +515,7 @@ def _narrow_band(phis: list[np.ndarray], h: float
     return active, (rr[0], rr[-1] + 1, cc[0], cc[-1] + 1)
 
 
-def _sway_binds(leg: _Leg, sway: float) -> bool:
+def _sway_binds(leg: _FrontGrid, sway: float) -> bool:
     """Whether the sway limit may forbid headings anywhere on the leg (then two cones)."""
     if sway >= 1e299:
         return False

@@ -28,7 +28,7 @@ from armpa_opt.core.result import SolveResult
 from armpa_opt.core.rng import as_generator
 from armpa_opt.motion.cost import evaluate_points
 from armpa_opt.motion.kinematics import march
-from armpa_opt.motion.metrics import KINEMATIC_TOL, Path
+from armpa_opt.motion.metrics import KINEMATIC_TOL, PlannedPath
 from armpa_opt.motion.problem import LegProblem, make_leg_problem
 from armpa_opt.motion.solvers.base import MotionSolver
 from armpa_opt.world.current import CurrentField
@@ -49,14 +49,14 @@ class ReplanOutcome:
     """
 
     adopted: bool
-    path: Path
+    path: PlannedPath
     result: SolveResult
     previous_cost: float
     new_cost: float
     warm_start: np.ndarray
 
 
-def remaining_points(previous: Path, position: np.ndarray) -> np.ndarray:
+def remaining_points(previous: PlannedPath, position: np.ndarray) -> np.ndarray:
     """The part of ``previous`` still ahead of ``position``, starting at ``position``."""
     pts = previous.points
     i = int(np.argmin(np.linalg.norm(pts - position, axis=1)))
@@ -66,7 +66,7 @@ def remaining_points(previous: Path, position: np.ndarray) -> np.ndarray:
     return np.vstack([position[None], rest])
 
 
-def reproject(previous: Path, problem: LegProblem) -> np.ndarray:
+def reproject(previous: PlannedPath, problem: LegProblem) -> np.ndarray:
     """Re-project a previous path onto ``problem``'s leg (new start, same goal).
 
     Returns:
@@ -82,7 +82,7 @@ def reproject(previous: Path, problem: LegProblem) -> np.ndarray:
 
 def replan(
     problem_now: LegProblem,
-    previous_path: Path,
+    previous_path: PlannedPath,
     solver: MotionSolver,
     *,
     seed: int | None = None,
@@ -165,7 +165,7 @@ class LegExecution:
     path_time: float
     reached: bool
     events: tuple[ReplanEvent, ...]
-    plans: tuple[Path, ...]
+    plans: tuple[PlannedPath, ...]
     initial: SolveResult
     collision_free: bool
     min_clearance_coast: float
@@ -186,7 +186,7 @@ def _snapshot(current: CurrentField, t: float) -> int:
 
 
 @dataclass(frozen=True)
-class _Leg:
+class _FlightSetup:
     """What stays fixed while a leg is flown: the world, the sensing, the re-planner."""
 
     world: Any
@@ -213,24 +213,24 @@ class _Leg:
 class _LegState:
     """The running state of a leg: where the vehicle is, what it follows, what happened."""
 
-    path: Path
+    path: PlannedPath
     pos: np.ndarray
     t: float
     snap: int
     n_sensed: int
     cpu: float
     evals: int
-    plans: list[Path]
+    plans: list[PlannedPath]
     events: list[ReplanEvent]
     traj: list[np.ndarray]
     times: list[float]
     reached: bool = False
 
 
-def _start_state(leg: _Leg, first: SolveResult, a: np.ndarray, t0: float,
+def _start_state(leg: _FlightSetup, first: SolveResult, a: np.ndarray, t0: float,
                  n_sensed: int) -> _LegState:
     """The state at the leg's start, following the initial plan ``first``."""
-    path: Path = first.solution  # type: ignore[assignment]
+    path: PlannedPath = first.solution  # type: ignore[assignment]
     event = ReplanEvent(t0, tuple(a), "initial", True, math.nan, float(first.objective),
                         first.stats.evaluations, first.stats.cpu_time, first.status.value)
     return _LegState(
@@ -240,7 +240,7 @@ def _start_state(leg: _Leg, first: SolveResult, a: np.ndarray, t0: float,
     )
 
 
-def _advance(leg: _Leg, state: _LegState) -> bool:
+def _advance(leg: _FlightSetup, state: _LegState) -> bool:
     """Follow the path in the true current up to the next update; ``True`` at the goal."""
     ahead = remaining_points(state.path, state.pos)
     model = leg.options.get("kinematics", "crab")
@@ -260,7 +260,7 @@ def _advance(leg: _Leg, state: _LegState) -> bool:
     return False
 
 
-def _sense_and_replan(leg: _Leg, state: _LegState) -> None:
+def _sense_and_replan(leg: _FlightSetup, state: _LegState) -> None:
     """Sense at the vehicle's position; re-plan after a current step or with obstacles in view."""
     if np.linalg.norm(leg.goal - state.pos) < leg.stop_distance:
         return
@@ -296,7 +296,7 @@ def _record_replan(state: _LegState, out: ReplanOutcome, reason: str) -> None:
         state.plans.append(state.path)
 
 
-def _execution(leg: _Leg, state: _LegState, first: SolveResult, t0: float) -> LegExecution:
+def _execution(leg: _FlightSetup, state: _LegState, first: SolveResult, t0: float) -> LegExecution:
     """The executed leg, with its clearances to the coast and to the true obstacles."""
     traj, times = np.array(state.traj), np.array(state.times)
     grid, truth = leg.world.grid, leg.truth
@@ -358,7 +358,7 @@ def simulate_leg(
     a, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     if truth is None:
         truth = world.leg_obstacles(a, b, gen, t0)
-    leg = _Leg(world=world, sonar=sonar, truth=truth, goal=b, gen=gen,
+    leg = _FlightSetup(world=world, sonar=sonar, truth=truth, goal=b, gen=gen,
                options=opts, replanner=replan_solver or solver,
                budget=budget, update_period=update_period, stop_distance=stop_distance)
     problem = leg.problem_at(a, t0)

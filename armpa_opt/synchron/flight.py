@@ -34,7 +34,7 @@ from armpa_opt.core.errors import ArmpaError
 from armpa_opt.core.result import SolveResult
 from armpa_opt.motion.cost import coast_clearance, evaluate_points
 from armpa_opt.motion.kinematics import march
-from armpa_opt.motion.metrics import Path
+from armpa_opt.motion.metrics import PlannedPath
 from armpa_opt.motion.problem import LegProblem, make_leg_problem
 from armpa_opt.motion.replan import LegExecution, ReplanEvent, remaining_points, replan
 from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
@@ -178,7 +178,7 @@ CHORD_FLOOR = 0.75
 class _Flown:
     """The running state of one leg's flight."""
 
-    path: Path
+    path: PlannedPath
     plans: list
     traj: list
     times: list

@@ -6,7 +6,7 @@ import pytest
 from armpa_opt.core.errors import SolverUnavailableError
 from armpa_opt.core.result import Status
 from armpa_opt.motion.analytic import uniform_current_time, zermelo_shear_time
-from armpa_opt.motion.metrics import Path
+from armpa_opt.motion.metrics import PlannedPath
 from armpa_opt.motion.problem import make_leg_problem
 from armpa_opt.motion.solvers import REGISTRY, get_solver
 from armpa_opt.motion.solvers.nlp import NLPIpopt
@@ -37,7 +37,7 @@ def test_uniform_current_matches_closed_form(name, uniform_problem):
     solver = small(name)
     r = solver.solve(p, seed=3)
     assert r.status is Status.FEASIBLE
-    assert isinstance(r.solution, Path)
+    assert isinstance(r.solution, PlannedPath)
     assert abs(r.metrics["path_time"] - exact) / exact < 0.005
     assert r.stats.evaluations > 0
     for key in ("length", "collision_free", "cost", "violation_sway",

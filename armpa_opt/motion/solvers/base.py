@@ -12,7 +12,7 @@ from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.core.registry import Registry
 from armpa_opt.core.result import SolveResult, SolverStats, Status
 from armpa_opt.core.solver import Solver, SolverConfig, Timer
-from armpa_opt.motion.metrics import Path, make_path, path_metrics
+from armpa_opt.motion.metrics import PlannedPath, make_path, path_metrics
 from armpa_opt.motion.problem import LegProblem
 
 
@@ -28,7 +28,7 @@ REGISTRY: Registry[type[MotionSolver]] = Registry("motion solver")
 class MotionSolver(Solver):
     """Base of the motion-layer solvers: warm starts, path metrics and status.
 
-    A warm start is a decision vector or a :class:`Path` of the same leg
+    A warm start is a decision vector or a :class:`PlannedPath` of the same leg
     (re-project an older path with :func:`armpa_opt.motion.replan.reproject`).
     Subclasses implement :meth:`_solve`, returning the best decision vector and
     effort counters; this class evaluates the path with the common metrics and
@@ -56,10 +56,10 @@ class MotionSolver(Solver):
                               f"{', '.join(self.objectives)}, not {problem.objective!r}")
         return problem
 
-    def prepare_warm_start(self, problem: LegProblem, warm_start: np.ndarray | Path
+    def prepare_warm_start(self, problem: LegProblem, warm_start: np.ndarray | PlannedPath
                            ) -> np.ndarray:
         """The warm start as a decision vector inside the leg's box."""
-        x0 = warm_start.x if isinstance(warm_start, Path) else np.asarray(warm_start, float)
+        x0 = warm_start.x if isinstance(warm_start, PlannedPath) else np.asarray(warm_start, float)
         x0 = x0.reshape(-1)
         if x0.size != problem.n_var:
             raise InputError(f"warm_start: expected {problem.n_var} values, got {x0.size}")

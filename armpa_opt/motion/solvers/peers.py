@@ -108,7 +108,7 @@ class _PymooPeer(MotionSolver):
         cfg = self.config
         fun, count = counted(problem.cost)
 
-        class _Leg(Problem):
+        class _PymooLeg(Problem):
             def __init__(self):
                 super().__init__(n_var=problem.n_var, n_obj=1, xl=problem.lower,
                                  xu=problem.upper, elementwise=False)
@@ -124,7 +124,7 @@ class _PymooPeer(MotionSolver):
             termination = TerminationCollection(termination, TimeBasedTermination(time_limit))
         seed = int(rng.integers(2**31 - 1))
         res = pymoo_minimize(
-            _Leg(), self._algorithm(cfg.pop_size, init), termination, seed=seed,
+            _PymooLeg(), self._algorithm(cfg.pop_size, init), termination, seed=seed,
             verbose=False, save_history=False,
         )
         x = np.asarray(res.X, dtype=float).reshape(-1)

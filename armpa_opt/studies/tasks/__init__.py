@@ -7,6 +7,6 @@ from armpa_opt.studies.tasks import (  # noqa: F401  (registration)
     multimodal,
     probe,
 )
-from armpa_opt.studies.tasks.base import TASKS, CellInput, Task
+from armpa_opt.studies.tasks.base import TASKS, CellInput, StudyTask
 
-__all__ = ["TASKS", "CellInput", "Task"]
+__all__ = ["TASKS", "CellInput", "StudyTask"]

@@ -9,7 +9,7 @@ from typing import Any, ClassVar
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.registry import Registry
 
-__all__ = ["TASKS", "CellInput", "Task", "check_solver_settings", "solver_name",
+__all__ = ["TASKS", "CellInput", "StudyTask", "check_solver_settings", "solver_name",
            "solver_settings"]
 
 
@@ -46,7 +46,7 @@ class CellInput:
         return {k[4:]: v for k, v in self.factors.items() if k.startswith("set.")}
 
 
-class Task:
+class StudyTask:
     """A kind of study cell: which factors it reads, which metrics it returns.
 
     Subclasses set the class attributes and implement :meth:`run`, which returns
@@ -89,7 +89,7 @@ class Task:
         return []
 
 
-TASKS: Registry[type[Task]] = Registry("study task")
+TASKS: Registry[type[StudyTask]] = Registry("study task")
 
 
 def solver_settings(cell: CellInput, solver: str, base: dict[str, Any] | None = None,
@@ -153,7 +153,7 @@ def check_solver_settings(spec: Any, registry: Any, prefix: str = "") -> None:
             raise ConfigError(f"settings.{name}", f"invalid settings ({exc})") from None
 
 
-def check_options(spec: Any, task: type[Task]) -> None:
+def check_options(spec: Any, task: type[StudyTask]) -> None:
     """Every fixed option is a known factor name."""
     for name in spec.options:
         if name not in task.factors:

@@ -9,7 +9,7 @@ from armpa_opt.core.errors import ConfigError
 from armpa_opt.studies.tasks.base import (
     TASKS,
     CellInput,
-    Task,
+    StudyTask,
     check_formulation,
     check_options,
     check_solver_names,
@@ -70,7 +70,7 @@ def _read_config(path: Any) -> Any:
 
 
 @TASKS.register("mission_run")
-class MissionRun(Task):
+class MissionRun(StudyTask):
     """One simulated ARMPA mission from the cell seed (world, network and run).
 
     Solver settings: ``[settings."mission:NAME"]`` and ``[settings."motion:NAME"]``
@@ -193,7 +193,7 @@ def _perf_module() -> Any:
 
 
 @TASKS.register("perf")
-class Perf(Task):
+class Perf(StudyTask):
     """One case of the performance benchmark (:mod:`armpa_opt.bench.perf`).
 
     The module provides ``run_case(name, *, seed) -> dict`` (one row) and

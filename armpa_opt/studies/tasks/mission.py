@@ -11,7 +11,7 @@ from armpa_opt.core.rng import derive_seed
 from armpa_opt.studies.tasks.base import (
     TASKS,
     CellInput,
-    Task,
+    StudyTask,
     check_formulation,
     check_options,
     check_solver_names,
@@ -98,7 +98,7 @@ def _formulation_of(cell: CellInput) -> Any:
     return _formulation(formulation_path(cell.formulation, option="formulation"))
 
 
-def _check_common(spec: Any, task: type[Task]) -> None:
+def _check_common(spec: Any, task: type[StudyTask]) -> None:
     from armpa_opt.mission.solvers import REGISTRY
 
     check_options(spec, task)
@@ -113,7 +113,7 @@ def _check_common(spec: Any, task: type[Task]) -> None:
 
 
 @TASKS.register("mission_solve")
-class MissionSolve(Task):
+class MissionSolve(StudyTask):
     """Generate a network from the cell seed and plan a route on it (book ch. 5).
 
     With ``reference`` (e.g. ``milp-cpsat``) the reference solver plans the same
@@ -182,7 +182,7 @@ class MissionSolve(Task):
 
 
 @TASKS.register("orienteering")
-class Orienteering(Task):
+class Orienteering(StudyTask):
     """A built-in orienteering set (Tsiligirides, Chao) at one budget, one solver.
 
     ``budget = ["optima"]`` expands to every budget with a published optimum.
@@ -253,7 +253,7 @@ class Orienteering(Task):
 
 
 @TASKS.register("mission_corpus")
-class MissionCorpus(Task):
+class MissionCorpus(StudyTask):
     """An instance of the binding-budget corpus (:mod:`armpa_opt.mission.corpus`), one solver.
 
     Every corpus instance has an optimum proven by CP-SAT when the corpus was built;
@@ -325,7 +325,7 @@ class MissionCorpus(Task):
 
 
 @TASKS.register("oplib")
-class OPLib(Task):
+class OPLib(StudyTask):
     """A bundled OPLib instance (a depot tour, :mod:`armpa_opt.mission.tsplib`), one solver.
 
     ``instance = ["all"]`` expands to every bundled instance (Gen1-3, n <= 400),

@@ -8,7 +8,7 @@ from armpa_opt.core.errors import ConfigError
 from armpa_opt.studies.tasks.base import (
     TASKS,
     CellInput,
-    Task,
+    StudyTask,
     check_formulation,
     check_options,
     check_solver_names,
@@ -27,7 +27,7 @@ from armpa_opt.studies.tasks.motion_legs import (
 
 
 @TASKS.register("motion_leg")
-class MotionLeg(Task):
+class MotionLeg(StudyTask):
     """Plan one leg with a motion solver: a seeded book scenario or a Zermelo leg."""
 
     name = "motion_leg"

@@ -51,7 +51,7 @@ from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.studies.tasks.base import (
     TASKS,
     CellInput,
-    Task,
+    StudyTask,
     check_options,
     check_solver_names,
     check_solver_settings,
@@ -412,7 +412,7 @@ def field_facts(f: Field, problem: Any) -> dict[str, Any]:
 
 
 @TASKS.register("motion_multimodal")
-class MultimodalLeg(Task):
+class MultimodalLeg(StudyTask):
     """Plan a leg with two locally optimal routes; which side did the solver take?"""
 
     name = "motion_multimodal"

@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from armpa_opt.studies.tasks.base import TASKS, CellInput, Task, check_options
+from armpa_opt.studies.tasks.base import TASKS, CellInput, StudyTask, check_options
 
 
 @TASKS.register("probe")
-class Probe(Task):
+class Probe(StudyTask):
     """Runner test cell: deterministic numbers from the seed; raise, sleep or die on demand."""
 
     name = "probe"
