@@ -145,7 +145,7 @@ def test_a_path_clear_along_its_spline_can_cross_land_between_its_samples():
 
 
 def test_an_initial_plan_that_crosses_land_between_its_samples_is_not_taken():
-    from armpa_opt.synchron.harness import _unplannable
+    from armpa_opt.synchron.leg_runner import _unplannable
     from armpa_opt.synchron.legs import LegPlanner
     from armpa_opt.synchron.seeds import SeedStreams
     from armpa_opt.synchron.settings import SynchronConfig
