@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
-from typing import Generic, TypeVar
+from collections.abc import Callable, Iterator, Mapping
+from typing import Any, Generic, TypeVar
 
-from armpa_opt.core.errors import ArmpaError
+from armpa_opt.core.errors import ArmpaError, ConfigError
 
 T = TypeVar("T")
 
@@ -52,6 +52,35 @@ class Registry(Generic[T]):
         except KeyError:
             known = ", ".join(sorted(self._entries))
             raise UnknownNameError(f"unknown {self.kind} {name!r}; registered: {known}") from None
+
+    def build(self, name: object, settings: Mapping[str, Any] | None = None, *,
+              where: str, name_field: str | None = None) -> Any:
+        """The entry ``name`` built with ``settings``: how a settings table is checked.
+
+        Building a solver validates its settings' names and values, so a file is
+        refused when it is read, not when a run reaches the solver.
+
+        Args:
+            name: The registry name.
+            settings: Keyword settings of the entry.
+            where: Dotted field the settings sit under (``solvers.mission_options``);
+                a bad setting is reported as ``where.SETTING``.
+            name_field: The field that names the entry (default: ``where``).
+
+        Raises:
+            ConfigError: Naming the field of an unknown name or a refused setting.
+        """
+        if not isinstance(name, str) or name not in self._entries:
+            raise ConfigError(name_field or where, f"unknown {self.kind} {name!r}; "
+                              f"registered: {', '.join(sorted(self._entries))}")
+        try:
+            return self._entries[name](**dict(settings or {}))  # type: ignore[operator]
+        except ConfigError as exc:
+            raise ConfigError(f"{where}.{exc.field}",
+                              str(exc).removeprefix(f"{exc.field}: ")) from None
+        except TypeError as exc:
+            # a value of a type the entry's own checks do not expect (e.g. a table)
+            raise ConfigError(where, f"invalid settings ({exc})") from None
 
     def names(self, where: Callable[[T], bool] | None = None) -> list[str]:
         """Sorted names, optionally only those whose entry satisfies ``where``."""

@@ -17,7 +17,6 @@ from typing import Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from armpa_opt.core.config import StrictModel, merge_defaults, read_model, shipped_table
-from armpa_opt.core.errors import ConfigError
 from armpa_opt.mission.evaluate import CostWeights
 from armpa_opt.mission.generate import NetworkConfig
 
@@ -54,17 +53,7 @@ class MissionFormulation(StrictModel):
         from armpa_opt.mission.solvers import REGISTRY
 
         for name, settings in solvers.items():
-            if name not in REGISTRY:
-                raise ConfigError(name, f"{name!r} is not a mission solver (registered: "
-                                  f"{', '.join(REGISTRY.names())})")
-            try:
-                REGISTRY.get(name)(**settings)  # validates the names and values now
-            except ConfigError as exc:
-                raise ConfigError(f"{name}.{exc.field}",
-                                  str(exc).removeprefix(f"{exc.field}: ")) from None
-            except TypeError as exc:
-                # a value of a type the solver's own checks do not expect (e.g. a table)
-                raise ConfigError(name, f"invalid settings ({exc})") from None
+            REGISTRY.build(name, settings, where=name)
         return solvers
 
     def solver(self, name: str):

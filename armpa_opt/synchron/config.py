@@ -18,7 +18,6 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from armpa_opt.core.config import FromFormulation, StrictModel, read_model, shipped_table, validate
-from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.rng import SEED_LIMIT, check_seed, derive_seed
 from armpa_opt.mission.generate import generate_network
 from armpa_opt.mission.network import OperationNetwork
@@ -68,17 +67,7 @@ def _check_options(layer: str, name: str, options: dict[str, Any]) -> None:
         from armpa_opt.mission.solvers import REGISTRY
     else:
         from armpa_opt.motion.solvers import REGISTRY
-    if name not in REGISTRY:
-        known = ", ".join(REGISTRY.names())
-        raise ConfigError(layer, f"{name!r} is not a {layer} solver (registered: {known})")
-    try:
-        REGISTRY.get(name)(**options)
-    except ConfigError as exc:
-        message = str(exc).removeprefix(f"{exc.field}: ")
-        raise ConfigError(f"{layer}_options.{exc.field}", message) from None
-    except TypeError as exc:
-        # a value of a type the solver's own checks do not expect
-        raise ConfigError(f"{layer}_options", f"invalid settings ({exc})") from None
+    REGISTRY.build(name, options, where=f"{layer}_options", name_field=layer)
 
 
 class SolverSection(StrictModel):

@@ -60,7 +60,7 @@ from armpa_opt.mission.solvers.base import REGISTRY
 from armpa_opt.mission.solvers.metaheuristics import (
     BBOSolver,
     DESolver,
-    MetaheuristicConfig,
+    MissionMetaheuristicConfig,
     PSOSolver,
 )
 from armpa_opt.optim import Engine, OptimResult, minimize
@@ -70,7 +70,7 @@ DENSE_DEGREE = 20
 
 
 @dataclass(frozen=True, kw_only=True)
-class MemeticConfig(MetaheuristicConfig):
+class MemeticConfig(MissionMetaheuristicConfig):
     """Settings of a memetic planner (engine settings as for the book's solver).
 
     Attributes:

@@ -31,7 +31,7 @@ from armpa_opt.optim import BBOConfig, DEConfig, EngineConfig, OptimResult, PSOC
 
 
 @dataclass(frozen=True, kw_only=True)
-class MetaheuristicConfig(SolverConfig):
+class MissionMetaheuristicConfig(SolverConfig):
     """Settings of a metaheuristic mission planner.
 
     Attributes:
@@ -50,14 +50,14 @@ class _Metaheuristic(MissionSolver):
     stochastic: ClassVar[bool] = True
     supports_warm_start: ClassVar[bool] = True
     engine_config: ClassVar[type[EngineConfig]] = DEConfig
-    Config = MetaheuristicConfig
+    Config = MissionMetaheuristicConfig
 
     @classmethod
     def setting_names(cls) -> set[str]:
         """The planner's settings and its engine's (``pop_size``, ``iterations``, ...)."""
         return super().setting_names() | {f.name for f in dataclasses.fields(cls.engine_config)}
 
-    def __init__(self, config: MetaheuristicConfig | None = None, **overrides: Any):
+    def __init__(self, config: MissionMetaheuristicConfig | None = None, **overrides: Any):
         # engine fields (pop_size, iterations, cr, ...) may be given directly
         engine_fields = {f.name for f in dataclasses.fields(self.engine_config)}
         eng = {k: overrides.pop(k) for k in list(overrides) if k in engine_fields}
@@ -79,7 +79,7 @@ class _Metaheuristic(MissionSolver):
         timer: Timer,
         warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
-        cfg: MetaheuristicConfig = self.config  # type: ignore[assignment]
+        cfg: MissionMetaheuristicConfig = self.config  # type: ignore[assignment]
         rng = as_generator(seed)
         pop = cfg.engine.pop_size
         init = problem.initial_keys(pop, rng) if cfg.feasible_init else None
@@ -110,7 +110,7 @@ class _Metaheuristic(MissionSolver):
         time_limit: float | None,
     ) -> tuple[OptimResult, list[int], dict[str, Any]]:
         """Run the engine; returns its result, the route to report and extra fields."""
-        cfg: MetaheuristicConfig = self.config  # type: ignore[assignment]
+        cfg: MissionMetaheuristicConfig = self.config  # type: ignore[assignment]
         res = minimize(
             cfg.engine,
             problem.fitness,

@@ -35,7 +35,7 @@ from armpa_opt.optim.base import check_range
 
 
 @dataclass(frozen=True, kw_only=True)
-class MetaheuristicConfig(MotionSolverConfig):
+class MotionMetaheuristicConfig(MotionSolverConfig):
     """Settings common to the population-based motion planners.
 
     Attributes:
@@ -55,7 +55,7 @@ class MetaheuristicConfig(MotionSolverConfig):
     def __post_init__(self) -> None:
         # the engine checks population, iterations and its operators' settings now,
         # so a bad setting is a ConfigError at construction, not a failed run
-        if type(self).engine is not MetaheuristicConfig.engine:
+        if type(self).engine is not MotionMetaheuristicConfig.engine:
             self.engine()
         check_range(self, "warm_spread", 0.0, 1.0)
         check_range(self, "warm_fraction", 0.0, 1.0)
@@ -98,7 +98,7 @@ class MetaheuristicSolver(MotionSolver):
 
 
 @dataclass(frozen=True, kw_only=True)
-class DEMotionConfig(MetaheuristicConfig):
+class DEMotionConfig(MotionMetaheuristicConfig):
     """Book DE for motion: ``F ∈ [0.2, 0.8]``, ``CR = 0.4``."""
 
     f_min: float = 0.2
@@ -114,7 +114,7 @@ class DEMotionConfig(MetaheuristicConfig):
 
 
 @dataclass(frozen=True, kw_only=True)
-class PSOMotionConfig(MetaheuristicConfig):
+class PSOMotionConfig(MotionMetaheuristicConfig):
     """Book PSO for motion: ``c1 = 1.8``, ``c2 = 2.5``, inertia 1.5 → 0.5."""
 
     c1: float = 1.8
@@ -131,7 +131,7 @@ class PSOMotionConfig(MetaheuristicConfig):
 
 
 @dataclass(frozen=True, kw_only=True)
-class BBOMotionConfig(MetaheuristicConfig):
+class BBOMotionConfig(MotionMetaheuristicConfig):
     """Book BBO for motion: ``E_r = 1`` (μ ∈ [0, 1]), ``λ = 1 − μ``, ``m_max = 0.1``."""
 
     m_max: float = 0.1
@@ -178,7 +178,7 @@ __all__ = [
     "BBOMotionConfig",
     "DEMotion",
     "DEMotionConfig",
-    "MetaheuristicConfig",
+    "MotionMetaheuristicConfig",
     "MetaheuristicSolver",
     "PSOMotion",
     "PSOMotionConfig",

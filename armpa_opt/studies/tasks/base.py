@@ -141,16 +141,7 @@ def check_solver_settings(spec: Any, registry: Any, prefix: str = "") -> None:
         solver = solver_name(name.removeprefix(prefix) if prefix else name)
         if prefix and not name.startswith(prefix):
             continue
-        if solver not in registry:
-            raise ConfigError(f"settings.{name}", f"unknown {registry.kind} {solver!r}; "
-                              f"registered: {', '.join(registry)}")
-        try:
-            registry.get(solver)(**table)
-        except ConfigError as exc:
-            raise ConfigError(f"settings.{name}.{exc.field}",
-                              str(exc).removeprefix(f"{exc.field}: ")) from None
-        except TypeError as exc:
-            raise ConfigError(f"settings.{name}", f"invalid settings ({exc})") from None
+        registry.build(solver, table, where=f"settings.{name}")
 
 
 def check_options(spec: Any, task: type[StudyTask]) -> None:
