@@ -320,30 +320,38 @@ def _pick(gain_w: np.ndarray, gain_t: np.ndarray, ok: np.ndarray, over: bool) ->
     return int(np.argmax(np.where(tie, gain_t, -np.inf)))
 
 
+def _segments(g: _Graph, ra: np.ndarray, pairs: list[tuple[int, int]]
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(i, j, time, weight, free nodes)`` of each segment ``r[i..j]`` of ``pairs``.
+
+    A segment's time and weight (its edges and inner nodes' scores) come from the
+    route's cumulative sums in O(1); its free nodes are those a new path may use:
+    off the route, or released by the move.
+    """
+    on_route = np.zeros(g.k, dtype=bool)
+    on_route[ra] = True
+    cum_t = np.concatenate([[0.0], np.cumsum(g.T[ra[:-1], ra[1:]])])
+    cum_w = np.concatenate([[0.0], np.cumsum(g.W[ra[:-1], ra[1:]])])
+    cum_s = np.concatenate([[0.0], np.cumsum(g.s[ra])])
+    lo_i = np.array([p[0] for p in pairs])
+    hi_j = np.array([p[1] for p in pairs])
+    old_t = cum_t[hi_j] - cum_t[lo_i]
+    old_w = cum_w[hi_j] - cum_w[lo_i] + (cum_s[hi_j] - cum_s[lo_i + 1])  # inner node scores
+    free = np.broadcast_to(~on_route, (len(pairs), g.k)).copy()
+    for p, (i, j) in enumerate(pairs):
+        free[p, ra[i + 1 : j]] = True
+    return lo_i, hi_j, old_t, old_w, free
+
+
 def _reroute(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _Move | None:
     """Best replacement of the inner nodes of a segment ``r[i..j]`` by <= max_insert nodes."""
     n = len(r)
     ra = np.asarray(r)
-    on_route = np.zeros(g.k, dtype=bool)
-    on_route[ra] = True
-    # cumulative time / weight along the route, to price a segment in O(1)
-    edge_t = g.T[ra[:-1], ra[1:]]
-    edge_w = g.W[ra[:-1], ra[1:]]
-    cum_t = np.concatenate([[0.0], np.cumsum(edge_t)])
-    cum_w = np.concatenate([[0.0], np.cumsum(edge_w)])
-    cum_s = np.concatenate([[0.0], np.cumsum(g.s[ra])])
     pairs = [(i, j) for i in range(n - 1) for j in range(i + 1, min(n, i + cfg.max_release + 2))]
     if not pairs:
         return None
-    lo_i = np.array([p[0] for p in pairs])
-    hi_j = np.array([p[1] for p in pairs])
+    lo_i, hi_j, old_t, old_w, free = _segments(g, ra, pairs)
     a, b = ra[lo_i], ra[hi_j]
-    old_t = cum_t[hi_j] - cum_t[lo_i]
-    old_w = cum_w[hi_j] - cum_w[lo_i] + (cum_s[hi_j] - cum_s[lo_i + 1])  # inner node scores
-    # nodes a new path may use: off the route, or released by this move
-    free = np.broadcast_to(~on_route, (len(pairs), g.k)).copy()
-    for p, (i, j) in enumerate(pairs):
-        free[p, ra[i + 1 : j]] = True
     over = slack < 0
     best: _Move | None = None
     # a tour keeps two nodes besides the depot: new length n - (j - i - 1) + inserted != 3

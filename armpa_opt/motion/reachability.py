@@ -402,14 +402,7 @@ def arrival_front(problem: LegProblem, resolution: float, *, cfl: float = 0.5,
         return done("the goal is enclosed: no water connects it to the start inside the leg "
                     "window, with land and the known obstacles grown by their margins",
                     np.full(leg.shape, np.inf), 0)
-    cones = (1, -1) if _sway_binds(leg, sway) else (0,)
-    phis, arrivals = [], []
-    for cone in cones:
-        phi_c, arr_c, t = _start_disc(leg, t0, sway, cone)
-        np.maximum(phi_c, -dist, out=phi_c)
-        arr_c[blocked0] = np.inf
-        phis.append(phi_c)
-        arrivals.append(arr_c)
+    cones, phis, arrivals, t = _initial_fronts(leg, t0, sway, dist, blocked0)
     k1, k2, nxt = (np.empty_like(phis[0]) for _ in range(3))
     goal = problem.goal
     rows, cols = _goal_patch(leg, goal)
@@ -465,6 +458,24 @@ def arrival_front(problem: LegProblem, resolution: float, *, cfl: float = 0.5,
                     steps)
     return Front(leg.x, leg.y, first(arrivals), goal_time, t0, h, leg.depths, steps, "",
                  blocked0, cones, tuple(arrivals))
+
+
+def _initial_fronts(leg: _FrontGrid, t0: float, sway: float, dist: np.ndarray,
+                    blocked: np.ndarray) -> tuple[tuple[int, ...], list, list, float]:
+    """``(cones, φ per cone, arrival times per cone, t)`` of the start disc.
+
+    Two heading cones (either side of the current) where the sway limit may bind,
+    one otherwise; φ is held outside the blocked set and its nodes never arrive.
+    """
+    cones = (1, -1) if _sway_binds(leg, sway) else (0,)
+    phis, arrivals, t = [], [], t0
+    for cone in cones:
+        phi_c, arr_c, t = _start_disc(leg, t0, sway, cone)
+        np.maximum(phi_c, -dist, out=phi_c)
+        arr_c[blocked] = np.inf
+        phis.append(phi_c)
+        arrivals.append(arr_c)
+    return cones, phis, arrivals, t
 
 
 def _check_front_settings(problem: LegProblem, resolution: float, cfl: float) -> None:

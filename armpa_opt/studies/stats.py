@@ -354,23 +354,9 @@ def compare(wide: Any, metric: str, *, higher_is_better: bool = False, paired: b
             else list(itertools.combinations(groups, 2)))
     for a, b in todo:
         va, vb = columns[a], columns[b]
-        a12 = vargha_delaney(va, vb)
-        if paired:
-            d = _zero_ties(va - vb, scale)
-            _, _, p = wilcoxon(d)
-            med, lo, hi = bootstrap_median(d)
-            better_a = (sign * d < 0)
-            wins, losses = int(better_a.sum()), int((sign * d > 0).sum())
-            ties = int((d == 0).sum())
-        else:
-            both = np.concatenate([va, vb])
-            p = 1.0 if len(va) == 0 or len(vb) == 0 or np.ptp(both) == 0 else float(
-                stats.mannwhitneyu(va, vb, alternative="two-sided").pvalue)
-            med = float(np.median(va) - np.median(vb)) if len(va) and len(vb) else math.nan
-            lo = hi = math.nan
-            wins = ties = losses = 0
+        p, med, lo, hi, wins, ties, losses = _pair_test(va, vb, paired, sign, scale)
         raw.append(p)
-        rows.append((a, b, med, lo, hi, a12, wins, ties, losses))
+        rows.append((a, b, med, lo, hi, vargha_delaney(va, vb), wins, ties, losses))
     pairs = {}
     for (a, b, med, lo, hi, a12, wins, ties, losses), p_raw, p in zip(rows, raw, holm(raw),
                                                                     strict=True):
@@ -385,6 +371,29 @@ def compare(wide: Any, metric: str, *, higher_is_better: bool = False, paired: b
                                    better)
     return Comparison(metric, groups, paired, higher_is_better, n_blocks, dropped, omnibus,
                       stat, p_omni, w, mean_ranks, means, medians, pairs, control)
+
+
+def _pair_test(va: np.ndarray, vb: np.ndarray, paired: bool, sign: float, scale: float
+               ) -> tuple[float, float, float, float, int, int, int]:
+    """``(p, median difference, its interval, wins, ties, losses)`` of one pair.
+
+    Paired: Wilcoxon's signed-rank test on the block differences (rounding noise
+    zeroed), a bootstrap interval of their median and the blocks each side wins.
+    Unpaired: Mann–Whitney U and the difference of the medians (no interval, no wins).
+    """
+    from scipy import stats
+
+    if paired:
+        d = _zero_ties(va - vb, scale)
+        _, _, p = wilcoxon(d)
+        med, lo, hi = bootstrap_median(d)
+        wins, losses = int((sign * d < 0).sum()), int((sign * d > 0).sum())
+        return p, med, lo, hi, wins, int((d == 0).sum()), losses
+    both = np.concatenate([va, vb])
+    p = 1.0 if len(va) == 0 or len(vb) == 0 or np.ptp(both) == 0 else float(
+        stats.mannwhitneyu(va, vb, alternative="two-sided").pvalue)
+    med = float(np.median(va) - np.median(vb)) if len(va) and len(vb) else math.nan
+    return p, med, math.nan, math.nan, 0, 0, 0
 
 
 def honest_ranking(cmp: Comparison) -> list[list[str]]:

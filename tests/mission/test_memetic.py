@@ -139,9 +139,11 @@ def test_anytime_leaves_cpsat_its_share_of_the_limit(monkeypatch):
     seen = {}
     original = cpsat.CPSATSolver.solve
 
-    def spy(self, problem, *, seed=None, time_limit=None):
+    def spy(self, problem, *, seed=None, time_limit=None, warm_start=None):
         seen["limit"] = time_limit
-        return original(self, problem, seed=seed, time_limit=time_limit)
+        seen["warm_start"] = warm_start
+        return original(self, problem, seed=seed, time_limit=time_limit,
+                        warm_start=warm_start)
 
     monkeypatch.setattr(cpsat.CPSATSolver, "solve", spy)
     net = small_network(5, 30, frac=0.3)
@@ -149,6 +151,8 @@ def test_anytime_leaves_cpsat_its_share_of_the_limit(monkeypatch):
         net, seed=0, time_limit=1.0
     )
     assert seen["limit"] >= 0.3 - 1e-9
+    # the heuristic's route reaches CP-SAT through the one checked channel
+    assert seen["warm_start"] and seen["warm_start"][0][0] == net.start
 
 
 def test_anytime_settings():

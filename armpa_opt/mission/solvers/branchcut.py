@@ -147,7 +147,7 @@ class BranchCutSolver(MissionSolver):
         timer: Timer,
         warm_start: tuple[tuple[int, ...], ...] = (),
     ) -> SolveResult:
-        from pyscipopt import Model, quicksum
+        from pyscipopt import Model
 
         cfg: BranchCutConfig = self.config  # type: ignore[assignment]
         net = problem.network
@@ -179,24 +179,7 @@ class BranchCutSolver(MissionSolver):
         m = _Model(s, d, net.is_tour, nodes, eu, ev, et, ew, x, y)
         for var in y.values():  # branch on the nodes first (Fischetti et al.)
             scip.chgVarBranchPriority(var, 10)
-        inc: dict[int, list[int]] = {v: [] for v in y}
-        for i, (a, b) in enumerate(zip(eu.tolist(), ev.tolist(), strict=True)):
-            inc[a].append(i)
-            inc[b].append(i)
-        if net.is_tour:
-            m.z = scip.addVar(vtype="B", name="z")
-            for v in y:
-                if v != s:
-                    scip.addCons(y[v] <= m.z)
-            scip.addCons(quicksum(x[i] for i in inc[s]) == 2 * m.z)
-        else:
-            # closed by the virtual edge D-S (fixed to 1): S and D have one real edge each
-            scip.addCons(quicksum(x[i] for i in inc[s]) == 1)
-            scip.addCons(quicksum(x[i] for i in inc[d]) == 1)
-        for v in y:
-            if v not in (s, d):
-                scip.addCons(quicksum(x[i] for i in inc[v]) == 2 * y[v])
-        scip.addCons(quicksum(float(t) * x[i] for i, t in enumerate(et.tolist())) <= net.budget)
+        _add_degree_rows(scip, m, net)
         scip.setMaximize()
         handler_cls, heuristic_cls = _plugins()
         hdlr = handler_cls(m, cfg)
@@ -529,6 +512,30 @@ def _tour_heuristic_class() -> type:
             return {"result": SCIP_RESULT.DIDNOTFIND}
 
     return _TourHeuristic
+
+
+def _add_degree_rows(scip, m: _Model, net) -> None:
+    """Degree equations (2 y_v at a visited node, S and D as the route's ends) and the budget."""
+    from pyscipopt import quicksum
+
+    inc: dict[int, list[int]] = {v: [] for v in m.y}
+    for i, (a, b) in enumerate(zip(m.eu.tolist(), m.ev.tolist(), strict=True)):
+        inc[a].append(i)
+        inc[b].append(i)
+    if net.is_tour:
+        m.z = scip.addVar(vtype="B", name="z")
+        for v in m.y:
+            if v != m.s:
+                scip.addCons(m.y[v] <= m.z)
+        scip.addCons(quicksum(m.x[i] for i in inc[m.s]) == 2 * m.z)
+    else:
+        # closed by the virtual edge D-S (fixed to 1): S and D have one real edge each
+        scip.addCons(quicksum(m.x[i] for i in inc[m.s]) == 1)
+        scip.addCons(quicksum(m.x[i] for i in inc[m.d]) == 1)
+    for v in m.y:
+        if v not in (m.s, m.d):
+            scip.addCons(quicksum(m.x[i] for i in inc[v]) == 2 * m.y[v])
+    scip.addCons(quicksum(float(t) * m.x[i] for i, t in enumerate(m.et.tolist())) <= net.budget)
 
 
 def _add_cuts(scip, m: _Model, cuts) -> tuple[bool, bool]:

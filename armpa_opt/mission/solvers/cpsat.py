@@ -25,6 +25,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -151,6 +152,24 @@ def _best_hint(problem: MissionProblem, routes: tuple[tuple[int, ...], ...]
     return best
 
 
+def _cp_solver(cfg: CPSATConfig, seed: int | None, time_limit: float | None) -> Any:
+    """A CP-SAT solver with the config's workers, the seed, the limit and the log routed."""
+    from ortools.sat.python import cp_model
+
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = cfg.num_workers
+    solver.parameters.random_seed = 0 if seed is None else int(seed) % (2**31)
+    solver.parameters.log_search_progress = cfg.log
+    if not cfg.log and logger.isEnabledFor(logging.DEBUG):
+        # the search log goes to logging, never to the terminal
+        solver.parameters.log_search_progress = True
+        solver.parameters.log_to_stdout = False
+        solver.log_callback = logger.debug
+    if time_limit is not None:
+        solver.parameters.max_time_in_seconds = float(time_limit)
+    return solver
+
+
 def _run(
     data: ArcData,
     w_scale: float,
@@ -212,17 +231,7 @@ def _run(
         if data.tour:
             model.AddHint(empty, len(hint) == 1)
 
-    solver = cp_model.CpSolver()
-    solver.parameters.num_workers = cfg.num_workers
-    solver.parameters.random_seed = 0 if seed is None else int(seed) % (2**31)
-    solver.parameters.log_search_progress = cfg.log
-    if not cfg.log and logger.isEnabledFor(logging.DEBUG):
-        # the search log goes to logging, never to the terminal
-        solver.parameters.log_search_progress = True
-        solver.parameters.log_to_stdout = False
-        solver.log_callback = logger.debug
-    if time_limit is not None:
-        solver.parameters.max_time_in_seconds = float(time_limit)
+    solver = _cp_solver(cfg, seed, time_limit)
     code = solver.Solve(model)
     status = _status_map().get(code, Status.ERROR)
     hit_limit = time_limit is not None and solver.WallTime() >= 0.98 * time_limit
