@@ -22,7 +22,7 @@ from armpa_opt.mission.generate import NetworkConfig
 from armpa_opt.motion.scenarios import DEFAULTS, build_scenario, load_scenario_config, load_zermelo
 from armpa_opt.motion.solvers import REGISTRY as MOTION
 from armpa_opt.synchron.config import ArmpaConfig, chapter7_world, read_config
-from armpa_opt.synchron.settings import LoopSection, SynchronConfig
+from armpa_opt.synchron.settings import SynchronConfig
 from armpa_opt.world import ShearCurrent
 from armpa_opt.world.config import WorldConfig
 from armpa_opt.world.world import read_world_config
@@ -45,13 +45,13 @@ def check_armpa_ch7(cfg):
     # the file is the default
     assert cfg == ArmpaConfig() == read_config(None)
     assert cfg.world == chapter7_world()
-    assert SynchronConfig.from_section(cfg.loop) == SynchronConfig()
+    assert cfg.loop == SynchronConfig()
 
 
 def check_armpa_quick(cfg):
     assert cfg.network.budget == 9000.0 and cfg.loop.objective == "orienteering"
     # keys the file leaves out of [loop] are armpa_ch7's
-    book = LoopSection()
+    book = SynchronConfig()
     assert cfg.loop.time_reserve == book.time_reserve and cfg.loop.phi == book.phi
     assert cfg.solvers.motion_options == {"pop_size": 60, "iterations": 60}
 
@@ -188,7 +188,7 @@ def test_changing_a_formulation_file_changes_the_python_default(edited_formulati
     edited_formulations("armpa_ch7", "n_static = 1", "n_static = 4")
     edited_formulations("motion_ch6_s1", "expected_time = 1800.0", "expected_time = 1500.0")
     assert SynchronConfig().late_tolerance == 42.0 and SynchronConfig().phi.phi5 == 500.0
-    assert LoopSection().late_tolerance == 42.0
+    assert SynchronConfig().late_tolerance == 42.0
     assert ArmpaConfig().world.obstacles.n_static == 4
     # a file of one's own that leaves the key out takes the edited default
     own = tmp_path / "own.toml"
@@ -215,7 +215,7 @@ def test_phi_and_cpu_weight_are_set_from_the_file(tmp_path):
     p = tmp_path / "armpa.toml"
     p.write_text("[loop]\ncpu_weight = 0.25\n\n[loop.phi]\nphi5 = 10.0\n", encoding="utf-8")
     cfg = read_config(p)
-    settings = SynchronConfig.from_section(cfg.loop)
+    settings = cfg.loop
     assert settings.cpu_weight == 0.25
     # the factors left out keep the file's defaults
     assert settings.phi == CostWeights(phi1=1.0, phi2=10.0, phi3=1.0, phi4=1.0, phi5=10.0)

@@ -11,7 +11,7 @@ refused, NaN and infinity refused, numbers bounded); any failure becomes one
 The book's defaults are written once, in the shipped formulation files. A
 model that declares ``defaults_from = ("armpa_ch7", "loop")`` takes every key
 a caller leaves out from that table of the shipped file (:func:`shipped_table`),
-so ``LoopSection()`` *is* the ``[loop]`` table of ``armpa_ch7.toml``.
+so ``SynchronConfig()`` *is* the ``[loop]`` table of ``armpa_ch7.toml``.
 """
 
 from __future__ import annotations

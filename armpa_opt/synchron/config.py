@@ -22,13 +22,12 @@ from armpa_opt.core.rng import SEED_LIMIT, check_seed, derive_seed
 from armpa_opt.mission.generate import generate_network
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.synchron.harness import Synchron
-from armpa_opt.synchron.settings import LoopSection, SynchronConfig
+from armpa_opt.synchron.settings import SynchronConfig
 from armpa_opt.world.config import WorldConfig
 from armpa_opt.world.world import World, build_world
 
 __all__ = [
     "ArmpaConfig",
-    "LoopSection",
     "NetworkSection",
     "SolverSection",
     "build_mission",
@@ -113,7 +112,7 @@ class ArmpaConfig(StrictModel):
     seed: int = Field(ge=0, lt=SEED_LIMIT)
     world: WorldConfig = Field(default_factory=chapter7_world)
     network: NetworkSection = Field(default_factory=NetworkSection)
-    loop: LoopSection = Field(default_factory=LoopSection)
+    loop: SynchronConfig = Field(default_factory=SynchronConfig)
     solvers: SolverSection = Field(default_factory=SolverSection)
 
     @model_validator(mode="before")
@@ -166,7 +165,6 @@ def build_mission(
         neighbours_mean=cfg.network.neighbours_mean,
         neighbours_sd=cfg.network.neighbours_sd,
     )
-    sync_cfg = SynchronConfig.from_section(cfg.loop)
     # the options of the file belong to the file's solvers; another solver named
     # on top of the file runs with its own defaults
     mission_name = mission_solver or cfg.solvers.mission
@@ -176,7 +174,7 @@ def build_mission(
         net,
         mission_solver=mission_name,
         motion_solver=motion_name,
-        config=sync_cfg,
+        config=cfg.loop,
         mission_options=(
             cfg.solvers.mission_options if mission_name == cfg.solvers.mission else {}
         ),

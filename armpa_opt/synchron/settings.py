@@ -1,73 +1,31 @@
-"""Settings of the Synchron closed loop.
+"""Settings of the Synchron closed loop: the ``[loop]`` table of an ARMPA formulation.
 
 The ``[loop]`` table of ``formulations/armpa_ch7.toml`` declares the defaults
-(it is the one place they are written): :class:`LoopSection` validates a
-``[loop]`` table and fills the keys it leaves out from the shipped file, and
-:class:`SynchronConfig`, the harness's runtime settings, takes its defaults
-and its checks from :class:`LoopSection`.
+(it is the one place they are written): :class:`SynchronConfig` validates a
+``[loop]`` table, fills the keys it leaves out from the shipped file and is what
+the harness runs with.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
 from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import Field, ValidationError
 
-from armpa_opt.core.config import FromFormulation, validate
+from armpa_opt.core.config import FromFormulation, validation_to_config_error
 from armpa_opt.mission.evaluate import CostWeights
 
-__all__ = ["LoopSection", "SynchronConfig"]
+__all__ = ["SynchronConfig"]
 
 
-class LoopSection(FromFormulation):
-    """The ``[loop]`` table of an ARMPA formulation (see :class:`SynchronConfig`).
-
-    Keys left out take the values of ``[loop]`` in the shipped ``armpa_ch7.toml``.
-    """
-
-    defaults_from = ("armpa_ch7", "loop")
-
-    objective: Literal["book", "orienteering"]
-    late_tolerance: float = Field(ge=0)
-    replan_trigger: Literal["slack", "late"]
-    time_reserve: float = Field(ge=0, lt=1)
-    reserve_min: float = Field(ge=0)
-    adapt_speed: bool
-    obstacle_margin: float = Field(ge=0, le=1000)
-    update_period: float = Field(gt=0)
-    replan_iterations: int | None = Field(ge=1, le=10_000)
-    mission_time_limit: float | None = Field(gt=0)
-    max_mission_plans: int = Field(ge=1, le=10_000)
-    kinematics: Literal["crab", "book"]
-    samples: int = Field(ge=10, le=2000)
-    concurrent: bool
-    cpu_weight: float = Field(ge=0)
-    phi: CostWeights
-    planning_time_in_clock: bool
-    current_knowledge: Literal["forecast", "foresight"]
-    edge_times: Literal["current", "still_water"]
-    hadcp_range: float = Field(gt=0, le=10_000)
-    hadcp_noise: float = Field(ge=0, le=1)
-    replan_threshold: float = Field(gt=0, le=10)
-    obstacle_trigger: Literal["conflict", "change"]
-    forecast_error: float = Field(ge=0, le=5)
-    leg_retries: int = Field(ge=0, le=20)
-    retry_wait: float = Field(ge=0, le=3600)
-    abandon_late_legs: bool
-
-
-def _loop_default(name: str) -> Any:
-    return field(default_factory=lambda: getattr(LoopSection(), name))
-
-
-@dataclass(frozen=True, kw_only=True)
-class SynchronConfig:
+class SynchronConfig(FromFormulation):
     """Settings of the closed loop (solver settings live with the solvers).
 
-    Every default is the value of ``[loop]`` in the shipped ``armpa_ch7.toml``;
-    the checks are those of :class:`LoopSection` (a bad value raises
-    :class:`~armpa_opt.core.errors.ConfigError` naming the field).
+    It is the ``[loop]`` table of an ARMPA formulation: every key left out takes
+    the value of ``[loop]`` in the shipped ``armpa_ch7.toml``, the one place the
+    defaults are written; a bad value raises
+    :class:`~armpa_opt.core.errors.ConfigError` naming the field, whether the
+    settings come from a file or from ``SynchronConfig(samples=60)``.
 
     Attributes:
         objective: Mission objective handed to the mission planner ("book" or "orienteering").
@@ -125,40 +83,40 @@ class SynchronConfig:
             the vehicle turns back and the mission is planned again without the leg.
     """
 
-    objective: str = _loop_default("objective")
-    late_tolerance: float = _loop_default("late_tolerance")
-    replan_trigger: str = _loop_default("replan_trigger")
-    time_reserve: float = _loop_default("time_reserve")
-    reserve_min: float = _loop_default("reserve_min")
-    adapt_speed: bool = _loop_default("adapt_speed")
-    obstacle_margin: float = _loop_default("obstacle_margin")
-    update_period: float = _loop_default("update_period")
-    replan_iterations: int | None = _loop_default("replan_iterations")
-    mission_time_limit: float | None = _loop_default("mission_time_limit")
-    max_mission_plans: int = _loop_default("max_mission_plans")
-    kinematics: str = _loop_default("kinematics")
-    samples: int = _loop_default("samples")
-    concurrent: bool = _loop_default("concurrent")
-    phi: CostWeights = _loop_default("phi")
-    cpu_weight: float = _loop_default("cpu_weight")
-    planning_time_in_clock: bool = _loop_default("planning_time_in_clock")
-    current_knowledge: str = _loop_default("current_knowledge")
-    edge_times: str = _loop_default("edge_times")
-    hadcp_range: float = _loop_default("hadcp_range")
-    hadcp_noise: float = _loop_default("hadcp_noise")
-    replan_threshold: float = _loop_default("replan_threshold")
-    obstacle_trigger: str = _loop_default("obstacle_trigger")
-    forecast_error: float = _loop_default("forecast_error")
-    leg_retries: int = _loop_default("leg_retries")
-    retry_wait: float = _loop_default("retry_wait")
-    abandon_late_legs: bool = _loop_default("abandon_late_legs")
+    defaults_from = ("armpa_ch7", "loop")
 
-    def __post_init__(self) -> None:
-        section = validate(LoopSection, {f.name: getattr(self, f.name) for f in fields(self)})
-        for f in fields(self):  # the validated values (e.g. 60 -> 60.0 for a float field)
-            object.__setattr__(self, f.name, getattr(section, f.name))
+    objective: Literal["book", "orienteering"]
+    late_tolerance: float = Field(ge=0)
+    replan_trigger: Literal["slack", "late"]
+    time_reserve: float = Field(ge=0, lt=1)
+    reserve_min: float = Field(ge=0)
+    adapt_speed: bool
+    obstacle_margin: float = Field(ge=0, le=1000)
+    update_period: float = Field(gt=0)
+    replan_iterations: int | None = Field(ge=1, le=10_000)
+    mission_time_limit: float | None = Field(gt=0)
+    max_mission_plans: int = Field(ge=1, le=10_000)
+    kinematics: Literal["crab", "book"]
+    samples: int = Field(ge=10, le=2000)
+    concurrent: bool
+    cpu_weight: float = Field(ge=0)
+    phi: CostWeights
+    planning_time_in_clock: bool
+    current_knowledge: Literal["forecast", "foresight"]
+    edge_times: Literal["current", "still_water"]
+    hadcp_range: float = Field(gt=0, le=10_000)
+    hadcp_noise: float = Field(ge=0, le=1)
+    replan_threshold: float = Field(gt=0, le=10)
+    obstacle_trigger: Literal["conflict", "change"]
+    forecast_error: float = Field(ge=0, le=5)
+    leg_retries: int = Field(ge=0, le=20)
+    retry_wait: float = Field(ge=0, le=3600)
+    abandon_late_legs: bool
 
-    @classmethod
-    def from_section(cls, section: LoopSection) -> SynchronConfig:
-        """The runtime settings of a validated ``[loop]`` table."""
-        return cls(**{f.name: getattr(section, f.name) for f in fields(cls)})
+    def __init__(self, **data: Any) -> None:
+        # built in code (``SynchronConfig(samples=60)``) as when read from a file:
+        # a bad value is a ConfigError naming the field
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            raise validation_to_config_error(exc, type(self)) from None

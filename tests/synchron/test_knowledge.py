@@ -177,16 +177,16 @@ def test_leg_motion_cost_is_the_flown_paths():
 def test_loop_factor_of_the_study_task_overrides_and_validates():
     from armpa_opt.core.errors import ConfigError
     from armpa_opt.studies.tasks.loop import _loop_overrides, _with_loop
-    from armpa_opt.synchron.settings import LoopSection
+    from armpa_opt.synchron.settings import SynchronConfig
 
     assert _loop_overrides("default") == {}
     parsed = _loop_overrides("edge_times=still_water; planning_time_in_clock=false; "
                              "update_period=120")
     assert parsed == {"edge_times": "still_water", "planning_time_in_clock": False,
                       "update_period": 120.0}
-    loop = _with_loop(LoopSection(), parsed)
+    loop = _with_loop(SynchronConfig(), parsed)
     assert loop.edge_times == "still_water" and not loop.planning_time_in_clock
     with pytest.raises(ConfigError, match="unknown"):
-        _with_loop(LoopSection(), {"nope": 1.0})
+        _with_loop(SynchronConfig(), {"nope": 1.0})
     with pytest.raises(ConfigError):
-        _with_loop(LoopSection(), {"current_knowledge": "psychic"})
+        _with_loop(SynchronConfig(), {"current_knowledge": "psychic"})
