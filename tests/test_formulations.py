@@ -304,3 +304,13 @@ def test_a_flag_takes_only_true_or_false(tmp_path, value):
         read_config(path)
     path.write_text("[loop]\nadapt_speed = false\n")
     assert read_config(path).loop.adapt_speed is False
+
+
+def test_the_network_table_is_held_to_the_generators_bounds(tmp_path):
+    # one schema of bounds: what the generator refuses, the file is refused for when read
+    path = tmp_path / "armpa.toml"
+    path.write_text("[network]\nneighbours_mean = 0.5\n")
+    with pytest.raises(ConfigError, match=r"network\.neighbours_mean: needs mean >= 1"):
+        read_config(path)
+    path.write_text("[network]\nnodes_min = 3\nnodes_max = 3\nn_tasks = 2\n")
+    assert read_config(path).network.nodes_max == 3

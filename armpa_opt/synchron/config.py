@@ -19,7 +19,7 @@ from pydantic import Field, model_validator
 
 from armpa_opt.core.config import FromFormulation, StrictModel, read_model, shipped_table, validate
 from armpa_opt.core.rng import SEED_LIMIT, check_seed, derive_seed
-from armpa_opt.mission.generate import generate_network
+from armpa_opt.mission.generate import NetworkConfig, generate_network
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.synchron.harness import Synchron
 from armpa_opt.synchron.settings import SynchronConfig
@@ -40,16 +40,22 @@ BOOK = "armpa_ch7"
 
 
 class NetworkSection(FromFormulation):
-    """How the operation network of a mission is drawn (book 7.3.1)."""
+    """How the operation network of a mission is drawn (book 7.3.1).
+
+    The network of a mission has between ``nodes_min`` and ``nodes_max`` waypoints
+    (drawn per seed); every other key is a setting of the generator,
+    :class:`~armpa_opt.mission.generate.NetworkConfig`, and is checked by it, so a
+    file is held to the bounds the generator holds every network to.
+    """
 
     defaults_from = (BOOK, "network")
 
     nodes_min: int = Field(ge=3, le=300)
     nodes_max: int = Field(ge=3, le=300)
-    n_tasks: int = Field(ge=0, le=1000)
-    neighbours_mean: float = Field(gt=0, le=50)
-    neighbours_sd: float = Field(ge=0, le=50)
-    budget: float = Field(gt=0, description="T_nabla, seconds")
+    n_tasks: int
+    neighbours_mean: float
+    neighbours_sd: float
+    budget: float = Field(description="T_nabla, seconds")
 
     @model_validator(mode="after")
     def _range(self) -> NetworkSection:
@@ -57,6 +63,10 @@ class NetworkSection(FromFormulation):
             raise ValueError(
                 f"nodes_max ({self.nodes_max}) must be >= nodes_min ({self.nodes_min})"
             )
+        for n in (self.nodes_min, self.nodes_max):  # the generator's own checks
+            NetworkConfig(n_nodes=n, n_tasks=self.n_tasks, budget=self.budget,
+                          neighbours_mean=self.neighbours_mean,
+                          neighbours_sd=self.neighbours_sd)
         return self
 
 
