@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import enum
 import logging
-import math
 import sys
-import tomllib
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -15,6 +13,7 @@ import typer
 from pydantic import ValidationError
 from rich.console import Console
 
+from armpa_opt.core.config import parse_assignments
 from armpa_opt.core.errors import ArmpaError, ConfigError, InputError
 
 err_console = Console(stderr=True)
@@ -161,33 +160,8 @@ def value_of(choice: Any) -> Any:
 
 
 def parse_set(items: Iterable[str], option: str = "--set") -> dict[str, Any]:
-    """``["a=1", "b.c=true"]`` → ``{"a": 1, "b": {"c": True}}``; values are TOML.
-
-    A value that is not a TOML literal is taken as a bare string, so
-    ``--set backend=HIGHS`` works as well as ``--set backend='"HIGHS"'``.
-    """
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise ConfigError(option, f"expected KEY=VALUE, got {item!r}")
-        parts = key.split(".")
-        if any(not p.strip() for p in parts):
-            raise ConfigError(option, f"malformed key {key!r} in {item!r}")
-        try:
-            value = tomllib.loads(f"v = {text.strip()}")["v"]
-        except (ValueError, RecursionError):  # not a TOML literal (or one past tomllib's limits)
-            value = text.strip()
-        if isinstance(value, float) and not math.isfinite(value):
-            raise ConfigError(key, f"must be a finite number, got {text.strip()!r}")
-        node = out
-        for p in parts[:-1]:
-            node = node.setdefault(p.strip(), {})
-            if not isinstance(node, dict):
-                raise ConfigError(option, f"{key!r} conflicts with an earlier --set")
-        node[parts[-1].strip()] = value
-    return out
+    """``["a=1", "b.c=true"]`` → ``{"a": 1, "b": {"c": True}}``: ``parse_assignments``."""
+    return parse_assignments(items, option)
 
 
 def read_settings_file(path: Path, option: str = "--config") -> dict[str, Any]:

@@ -19,7 +19,9 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
-from collections.abc import Mapping
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
@@ -40,6 +42,7 @@ __all__ = [
     "FromFormulation",
     "StrictModel",
     "merge_defaults",
+    "parse_assignments",
     "read_model",
     "shipped",
     "shipped_table",
@@ -258,3 +261,39 @@ def validation_to_config_error(exc: ValidationError, model: type[BaseModel],
         first = first or name
         parts.append(f"{name}: {msg}" if name != first or len(parts) else msg)
     return ConfigError(first, "; ".join(parts))
+
+
+def parse_assignments(items: Iterable[str], field: str) -> dict[str, Any]:
+    """``["a=1", "b.c=true"]`` → ``{"a": 1, "b": {"c": True}}``; values are TOML.
+
+    The one reader of ``KEY=VALUE`` settings: the command line's ``--set`` and a
+    study's ``loop`` factor (``'key=value; key=value'``). A value that is not a
+    TOML literal is taken as a bare string, so ``backend=HIGHS`` works as well as
+    ``backend='"HIGHS"'``.
+
+    Raises:
+        ConfigError: Under ``field`` for a malformed item, under the key for a
+            value that is not finite.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(field, f"expected KEY=VALUE, got {item!r}")
+        parts = key.split(".")
+        if any(not p.strip() for p in parts):
+            raise ConfigError(field, f"malformed key {key!r} in {item!r}")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except (ValueError, RecursionError):  # not a TOML literal (or one past tomllib's limits)
+            value = text.strip()
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(key, f"must be a finite number, got {text.strip()!r}")
+        node = out
+        for p in parts[:-1]:
+            node = node.setdefault(p.strip(), {})
+            if not isinstance(node, dict):
+                raise ConfigError(field, f"{key!r} conflicts with an earlier setting")
+        node[parts[-1].strip()] = value
+    return out

@@ -28,28 +28,14 @@ def _pair(cell: CellInput) -> tuple[str | None, str | None]:
 def _loop_overrides(text: Any) -> dict[str, Any]:
     """``'key=value; key=value'`` of the ``loop`` factor as a dict (``''``/``'default'``: none).
 
-    ``true``/``false`` become booleans and numbers floats; anything else stays a string.
+    Values are TOML literals, as those of ``--set`` (``true``, ``120``, ``still_water``).
     """
-    out: dict[str, Any] = {}
+    from armpa_opt.core.config import parse_assignments
+
     text = str(text or "").strip()
     if text in ("", "default"):
-        return out
-    for part in text.split(";"):
-        key, sep, raw = part.partition("=")
-        key, raw = key.strip(), raw.strip()
-        if not sep or not key:
-            raise ConfigError("factors.loop", f"expected 'key=value' pairs separated by ';', "
-                              f"got {part!r}")
-        value: Any = raw
-        if raw.lower() in ("true", "false"):
-            value = raw.lower() == "true"
-        else:
-            try:
-                value = float(raw)
-            except ValueError:
-                pass
-        out[key] = value
-    return out
+        return {}
+    return parse_assignments(text.split(";"), "factors.loop")
 
 
 def _with_loop(loop: Any, updates: dict[str, Any]) -> Any:
