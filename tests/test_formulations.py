@@ -13,7 +13,7 @@ import shutil
 import numpy as np
 import pytest
 
-from armpa_opt.core import config as core_config
+from armpa_opt.core import resources as core_resources
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.resources import formulation_path, list_formulations
 from armpa_opt.mission.config import MissionFormulation, load_formulation
@@ -163,15 +163,15 @@ def _edited_copy(folder):
         text = p.read_text(encoding="utf-8")
         assert old in text
         p.write_text(text.replace(old, new, 1), encoding="utf-8")
-        core_config.shipped.cache_clear()
+        core_resources.shipped.cache_clear()
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(core_config, "formulation_path", lambda name: folder / f"{name}.toml")
-        core_config.shipped.cache_clear()
+        mp.setattr(core_resources, "formulation_path", lambda name: folder / f"{name}.toml")
+        core_resources.shipped.cache_clear()
         try:
             yield edit
         finally:
-            core_config.shipped.cache_clear()
+            core_resources.shipped.cache_clear()
 
 
 @pytest.fixture
@@ -197,6 +197,10 @@ def test_changing_a_formulation_file_changes_the_python_default(edited_formulati
     assert cfg.loop.late_tolerance == 42.0 and cfg.loop.samples == 60
     assert DEFAULTS["ch6-s1"].expected_time == 1500.0
     assert build_scenario("ch6-s1", 0).expected_time == 1500.0
+    # the mission layer's dataclasses read theirs from mission_ch5.toml too
+    edited_formulations("mission_ch5", "n_tasks = 30", "n_tasks = 12")
+    edited_formulations("mission_ch5", "phi2 = 10.0", "phi2 = 7.0")
+    assert NetworkConfig().n_tasks == 12 and CostWeights().phi2 == 7.0
 
 
 def test_shipped_defaults_are_restored(tmp_path):

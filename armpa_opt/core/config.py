@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import functools
 import math
 import tomllib
 from collections.abc import Iterable, Mapping
@@ -36,7 +35,7 @@ from pydantic import (
 
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.io import read_toml
-from armpa_opt.core.resources import formulation_path
+from armpa_opt.core.resources import shipped
 
 __all__ = [
     "FromFormulation",
@@ -70,15 +69,6 @@ class StrictModel(BaseModel):
 
 
 # ---------------------------------------------------------------- shipped defaults
-
-
-@functools.cache
-def shipped(name: str) -> Mapping[str, Any]:
-    """The parsed table of the shipped formulation ``formulations/<name>.toml`` (cached).
-
-    Treat it as read-only; :func:`shipped_table` returns a copy to edit.
-    """
-    return read_toml(formulation_path(name))
 
 
 def shipped_table(name: str, *keys: str) -> dict[str, Any]:

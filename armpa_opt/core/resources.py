@@ -7,8 +7,11 @@ a path to a file of one's own is accepted everywhere a name is.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from armpa_opt.core.errors import InputError
 
@@ -73,3 +76,32 @@ def builtin_study_spec(name: str) -> Path | None:
         return None
     path = _folder("study_specs") / f"{stem}.toml"
     return path if path.is_file() else None
+
+
+@functools.cache
+def shipped(name: str) -> Mapping[str, Any]:
+    """The parsed table of the shipped formulation ``formulations/<name>.toml`` (cached).
+
+    Treat it as read-only (:func:`armpa_opt.core.config.shipped_table` returns a copy
+    to edit). Only the standard library is imported: the layers' own dataclasses read
+    their defaults here without loading pydantic.
+    """
+    from armpa_opt.core.io import read_toml
+
+    return read_toml(formulation_path(name))
+
+
+def shipped_default(name: str, *keys: str) -> Any:
+    """A factory of the value at ``keys`` of a shipped formulation, for a dataclass field.
+
+    ``field(default_factory=shipped_default("mission_ch5", "network", "n_tasks"))``
+    makes the file the one place the default is written; a list is read as a tuple.
+    """
+    def factory() -> Any:
+        value: Any = shipped(name)
+        for key in keys:
+            value = value[key]
+        return tuple(value) if isinstance(value, list) else value
+
+    return factory
+

@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.resources import shipped_default
 from armpa_opt.mission.network import OperationNetwork
 
 TIE_BREAK = 1e-6
@@ -33,17 +34,18 @@ TIE_BREAK = 1e-6
 class CostWeights:
     """The user factors Phi1..Phi5 of the mission cost (5-5).
 
-    Defaults: ``phi1 = 1`` (time use), ``phi2 = 10`` (inverse weight), ``phi3 = phi4 = 1``
-    (weight scale), ``phi5 = 10`` (penalty on overstepping T_nabla). With the time term
+    Defaults (``[phi]`` of the shipped ``mission_ch5.toml``): ``phi1 = 1`` (time use),
+    ``phi2 = 10`` (inverse weight), ``phi3 = phi4 = 1`` (weight scale), ``phi5 = 10``
+    (penalty on overstepping T_nabla). With the time term
     normalised, ``phi2 = 10`` makes a route of total weight ~100 trade about 0.1 of the
     time term, so both parts matter on the book's networks.
     """
 
-    phi1: float = 1.0
-    phi2: float = 10.0
-    phi3: float = 1.0
-    phi4: float = 1.0
-    phi5: float = 10.0
+    phi1: float = field(default_factory=shipped_default("mission_ch5", "phi", "phi1"))
+    phi2: float = field(default_factory=shipped_default("mission_ch5", "phi", "phi2"))
+    phi3: float = field(default_factory=shipped_default("mission_ch5", "phi", "phi3"))
+    phi4: float = field(default_factory=shipped_default("mission_ch5", "phi", "phi4"))
+    phi5: float = field(default_factory=shipped_default("mission_ch5", "phi", "phi5"))
 
     def __post_init__(self) -> None:
         for name in ("phi1", "phi2", "phi3", "phi4", "phi5"):

@@ -12,18 +12,16 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.resources import shipped_default
 from armpa_opt.core.rng import as_generator
 from armpa_opt.mission.network import (
-    DEFAULT_BUDGET,
-    DEFAULT_SPEED,
-    RISK_FLOOR,
     OperationNetwork,
     Task,
 )
@@ -38,9 +36,14 @@ class MapLike(Protocol):
     def is_water(self, xy: object) -> np.ndarray: ...  # noqa: D102
 
 
+def _ch5(key: str):
+    """The default of a network setting: ``[network]`` of the shipped ``mission_ch5.toml``."""
+    return shipped_default("mission_ch5", "network", key)
+
+
 @dataclass(frozen=True, kw_only=True)
 class NetworkConfig:
-    """Settings of :func:`generate_network` (defaults: the book's chapter 5).
+    """Settings of :func:`generate_network` (defaults: ``[network]`` of ``mission_ch5.toml``).
 
     Attributes:
         n_nodes: Number of waypoints k (book: 30-50, up to 150).
@@ -62,20 +65,20 @@ class NetworkConfig:
         max_tries: Rejection-sampling attempts per waypoint before giving up.
     """
 
-    n_nodes: int = 40
-    n_tasks: int = 30
-    neighbours_mean: float = 3.0
-    neighbours_sd: float = 1.0
-    depth: tuple[float, float] = (0.0, 100.0)
-    priority: tuple[float, float] = (1.0, 10.0)
-    risk: tuple[float, float] = (0.0, 100.0)
-    duration: tuple[float, float] = (20.0, 200.0)
-    keep_land_edges: bool = False
+    n_nodes: int = field(default_factory=_ch5("n_nodes"))
+    n_tasks: int = field(default_factory=_ch5("n_tasks"))
+    neighbours_mean: float = field(default_factory=_ch5("neighbours_mean"))
+    neighbours_sd: float = field(default_factory=_ch5("neighbours_sd"))
+    depth: tuple[float, float] = field(default_factory=_ch5("depth"))
+    priority: tuple[float, float] = field(default_factory=_ch5("priority"))
+    risk: tuple[float, float] = field(default_factory=_ch5("risk"))
+    duration: tuple[float, float] = field(default_factory=_ch5("duration"))
+    keep_land_edges: bool = field(default_factory=_ch5("keep_land_edges"))
     sample_spacing: float = 5.0
-    budget: float = DEFAULT_BUDGET
-    speed: float = DEFAULT_SPEED
-    neutral_weight: float = 1.0
-    risk_floor: float = RISK_FLOOR
+    budget: float = field(default_factory=_ch5("budget"))
+    speed: float = field(default_factory=_ch5("speed"))
+    neutral_weight: float = field(default_factory=_ch5("neutral_weight"))
+    risk_floor: float = field(default_factory=_ch5("risk_floor"))
     start: int | None = None
     end: int | None = None
     max_tries: int = 10_000

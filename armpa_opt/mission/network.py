@@ -29,14 +29,17 @@ import networkx as nx
 import numpy as np
 
 from armpa_opt.core.errors import InputError
+from armpa_opt.core.resources import shipped
 
-DEFAULT_SPEED = 2.5
-"""Water-referenced speed of the REMUS-100, m/s (SPEC 1.4)."""
+_CH5 = shipped("mission_ch5")["network"]  # the book's chapter-5 network, written once
 
-DEFAULT_BUDGET = 3.42e4
+DEFAULT_SPEED = float(_CH5["speed"])
+"""Water-referenced speed of the REMUS-100, m/s (SPEC 1.4; ``mission_ch5.toml``)."""
+
+DEFAULT_BUDGET = float(_CH5["budget"])
 """Available mission time T_nabla of the book's chapter-5 experiments, seconds."""
 
-RISK_FLOOR = 0.01
+RISK_FLOOR = float(_CH5["risk_floor"])
 """Smallest risk fraction used in w = rho / max(xi/100, floor) (SPEC 2.1)."""
 
 
