@@ -495,9 +495,18 @@ def prepare_mission(
 ) -> PreparedMission:
     """Build one ARMPA mission: the world, the network and the loop, all from one seed.
 
-    Args: as :func:`run_mission`; ``base_dir`` is the folder relative file names of
-        the config (a map image, a NetCDF current) are read from (default: the config
-        file's folder, else the working folder).
+    Args:
+        config: As for :func:`run_mission`.
+        mission_solver: Mission solver name (default: the config's).
+        motion_solver: Motion solver name (default: the config's).
+        seed: Root seed of the world, network and run (default: the config's).
+        concurrent: Plan the next leg while flying the current one (default: config).
+        base_dir: Folder the config's relative file names (a map image, a NetCDF
+            current) are read from (default: the config file's folder, else the
+            working folder).
+
+    Returns:
+        The :class:`PreparedMission`; its ``run()`` flies it.
 
     Raises:
         ConfigError: For an unknown key, setting or out-of-range value.
