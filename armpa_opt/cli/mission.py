@@ -224,6 +224,48 @@ def generate(
     typer.echo(f"wrote {out}: {net.n_nodes} nodes, {net.n_edges} edges, {net.n_tasks} tasks")
 
 
+@app.command("corpus")
+def corpus(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Corpus JSON file to write.")],
+    root: Annotated[int, typer.Option("--root", help="Root seed of the networks.")] = 9,
+    sizes: Annotated[str, typer.Option("--sizes", help="Comma-separated network sizes.")] = (
+        "15,20,25,30,35,40,45,50"),
+    time_limit: Annotated[
+        float, typer.Option("--time-limit", help="CP-SAT limit per solve, seconds.")] = 60.0,
+    map_name: Annotated[
+        str, typer.Option("--map", help="Map of the networks: open-water or whitsunday.")
+    ] = "open-water",
+    endpoints: Annotated[
+        str, typer.Option("--endpoints", help="S and D: random (a seeded pair) or farthest.")
+    ] = "random",
+) -> None:
+    """Build a binding-budget corpus: seeded networks with CP-SAT-proven optima."""
+    import json as json_text
+
+    from armpa_opt.cli.common import check_out_path
+    from armpa_opt.mission.corpus import MAPS, build_corpus
+
+    check_seed(root, "--root")
+    if map_name not in MAPS:
+        raise ConfigError("--map", f"must be one of {', '.join(MAPS)}, got {map_name!r}")
+    if endpoints not in ("random", "farthest"):
+        raise ConfigError("--endpoints", f"must be random or farthest, got {endpoints!r}")
+    if not (math.isfinite(time_limit) and time_limit > 0):
+        raise ConfigError("--time-limit", f"must be a finite number of seconds > 0, "
+                          f"got {time_limit}")
+    try:
+        ks = tuple(int(k) for k in sizes.split(","))
+    except ValueError:
+        raise ConfigError("--sizes", f"expected sizes such as 15,20,25, got {sizes!r}") from None
+    if not ks or any(not 3 <= k <= 2000 for k in ks):
+        raise ConfigError("--sizes", f"every size must lie in [3, 2000], got {sizes!r}")
+    check_out_path(out)
+    built = build_corpus(ks, root, time_limit, map_name=map_name, endpoints=endpoints)
+    out.write_text(json_text.dumps(built, indent=1) + "\n")
+    n = sum(len(e["instances"]) for e in built["networks"])
+    typer.echo(f"wrote {n} instances on {len(built['networks'])} networks to {out}")
+
+
 @app.command("solvers")
 def list_solvers(
     json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,

@@ -20,12 +20,11 @@ D), a fingerprint to detect a changed generator, and the proven optimum of
 each budget. The corpus ships with the package (:data:`DEFAULT_CORPUS`) and is
 rebuilt in place by::
 
-    python -m armpa_opt.mission.corpus
+    armpa mission corpus
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from dataclasses import dataclass
@@ -149,7 +148,7 @@ class CorpusInstance:
         ):
             raise InputError(
                 f"corpus instance {self.name}: the generator no longer reproduces this "
-                "network; rebuild the corpus (python -m armpa_opt.mission.corpus)"
+                "network; rebuild the corpus (armpa mission corpus)"
             )
         return net
 
@@ -291,7 +290,7 @@ def build_corpus(
             "(generate_network defaults), S and D a seeded random pair, budgets at "
             "25/50/75 % of T_full (best route's time with an unlimited budget) and "
             f"T_nabla = {CH7_BUDGET:g} s; optima proven by milp-cpsat. Regenerate with "
-            "python -m armpa_opt.mission.corpus"
+            "armpa mission corpus"
         ),
         "root": root,
         "map": map_name,
@@ -299,30 +298,3 @@ def build_corpus(
         "unlimited_budget": UNLIMITED,
         "networks": networks,
     }
-
-
-def main(argv: list[str] | None = None) -> None:
-    """Command-line entry point."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument(
-        "--out", type=Path, default=DEFAULT_CORPUS, help="corpus file (default: the shipped one)"
-    )
-    ap.add_argument("--root", type=int, default=DEFAULT_ROOT, help="root seed")
-    ap.add_argument(
-        "--sizes", default=",".join(map(str, SIZES)), help="comma-separated network sizes"
-    )
-    ap.add_argument("--time-limit", type=float, default=60.0, help="CP-SAT limit per solve")
-    ap.add_argument("--map", choices=MAPS, default="open-water", help="map of the networks")
-    ap.add_argument("--endpoints", choices=("random", "farthest"), default="random",
-                    help="S and D: a seeded random pair, or the farthest-apart pair")
-    args = ap.parse_args(argv)
-    sizes = tuple(int(s) for s in args.sizes.split(","))
-    corpus = build_corpus(sizes, args.root, args.time_limit, map_name=args.map,
-                          endpoints=args.endpoints)
-    args.out.write_text(json.dumps(corpus, indent=1) + "\n")
-    n = sum(len(e["instances"]) for e in corpus["networks"])
-    print(f"wrote {n} instances on {len(corpus['networks'])} networks to {args.out}")
-
-
-if __name__ == "__main__":
-    main()

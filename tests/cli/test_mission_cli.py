@@ -163,3 +163,19 @@ def test_oplib_file_with_branch_and_cut_and_memetic(tmp_path):
     bad = tmp_path / "bad.oplib"
     bad.write_text(src.read_text().replace("EDGE_WEIGHT_TYPE : ATT", "EDGE_WEIGHT_TYPE : XRAY"))
     check_clean_error(run("solve", "--network", str(bad), "--solver", "de"), "EDGE_WEIGHT_TYPE")
+
+
+def test_corpus_builds_networks_with_proven_optima(tmp_path):
+    from armpa_opt.mission.corpus import load_corpus
+
+    out = tmp_path / "corpus.json"
+    p = run("corpus", "--out", str(out), "--sizes", "12", "--time-limit", "10")
+    assert p.returncode == 0, p.stderr
+    built = json.loads(out.read_text())
+    assert len(built["networks"]) == 1 and built["networks"][0]["instances"]
+    for inst in load_corpus(out):  # each optimum is what CP-SAT proves again
+        from armpa_opt.mission.solvers import get_solver
+
+        res = get_solver("milp-cpsat").solve(inst.network())
+        assert res.status.value == "optimal" and res.objective == pytest.approx(inst.optimum)
+    check_clean_error(run("corpus", "--out", str(out), "--sizes", "2"), "--sizes")

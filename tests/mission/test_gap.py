@@ -5,17 +5,27 @@ armpa_opt.mission.corpus``) holds 32 instances: 8 seeded networks of 15-50
 nodes on open water with budgets at 25 / 50 / 75 % of T_full and T_nabla =
 14 400 s. Each solver runs once per instance with the book settings and seed =
 instance index. The bars are the measured mean / worst gaps plus a small
-margin: a regression guard, not a target (the measured table is in
-``docs/mission.md``, produced by ``python -m armpa_opt.mission.gaptable``).
+margin: a regression guard, not a target (the measured tables in ``docs/mission.md``
+come from the ``binding_gap`` and ``orienteering_benchmarks`` studies' stores).
 """
 
 import numpy as np
 import pytest
 
 from armpa_opt.mission.corpus import load_corpus
-from armpa_opt.mission.gaptable import Instance, measure
+from armpa_opt.mission.solvers import get_solver
 
-CORPUS = [Instance(c.name, c.group, c.network, c.optimum) for c in load_corpus()]
+CORPUS = load_corpus()
+
+
+def measure(solver, instances):
+    """The relative gap of one solve per instance (seed = index): (optimum - W_R) / optimum."""
+    gaps = []
+    for i, inst in enumerate(instances):
+        res = get_solver(solver).solve(inst.network(), seed=i)
+        w = res.objective if res.status.has_solution else 0.0
+        gaps.append((inst.optimum - w) / inst.optimum)
+    return gaps
 # measured mean / worst relative gap (seed = instance index, book settings)
 MEASURED = {
     "de": (0.0509, 0.669),
@@ -37,7 +47,7 @@ _RUNS: dict = {}
 
 def gaps(name):
     if name not in _RUNS:
-        _RUNS[name] = np.array([r.gap for r in measure(name, CORPUS)])
+        _RUNS[name] = np.array(measure(name, CORPUS))
     return _RUNS[name]
 
 
