@@ -10,6 +10,7 @@ from armpa_opt.studies.frames import frame
 from armpa_opt.studies.report import render_table, write_report
 from armpa_opt.studies.spec import load_spec
 from armpa_opt.studies.store import Store
+from armpa_opt.studies.tasks import TASKS
 
 __all__ = ["build_pages", "splice_tables"]
 
@@ -54,6 +55,11 @@ def build_pages(root: str | Path = ".", *, strict: bool = False,
                                 allow_mixed=allow_mixed,
                                 store_label=f"docs/results/{spec.name}.sqlite")
             written.append(page)
+            extra = TASKS.get(spec.task).docs_page(store)
+            if extra is not None:
+                path, text = extra
+                (root / "docs" / path).write_text(text, encoding="utf-8")
+                written.append(root / "docs" / path)
             link = f"[{spec.title}]({page.name})" + (" (quick version)" if quick else "")
         else:
             link = f"{spec.title} — not run yet"

@@ -88,6 +88,15 @@ class StudyTask:
         """
         return []
 
+    @classmethod
+    def docs_page(cls, store_path: Any) -> tuple[str, str] | None:
+        """A page of the docs the task writes from its study's store, or None.
+
+        ``(path under docs/, Markdown)``: ``armpa docs build`` writes it beside the
+        study's own page (the perf study writes ``performance.md``). Default: none.
+        """
+        return None
+
 
 TASKS: Registry[type[StudyTask]] = Registry("study task")
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 from typing import Any
 
 from armpa_opt.core.errors import ConfigError
@@ -164,30 +163,22 @@ class MissionRun(StudyTask):
         return row
 
 
-PERF_MODULE = "armpa_opt.bench.perf"
-
-
 def _perf_module() -> Any:
-    try:
-        return importlib.import_module(PERF_MODULE)
-    except ModuleNotFoundError as exc:
-        if exc.name and PERF_MODULE.startswith(exc.name):
-            raise ConfigError("task", f"the perf task runs {PERF_MODULE} (python -m "
-                              "armpa_opt.bench perf), which this installation does not "
-                              "have") from None
-        raise
+    from armpa_opt.studies.tasks import perf_cases
+
+    return perf_cases
 
 
 @TASKS.register("perf")
 class Perf(StudyTask):
-    """One case of the performance benchmark (:mod:`armpa_opt.bench.perf`).
+    """One case of the performance benchmark (:mod:`armpa_opt.studies.tasks.perf_cases`).
 
     The module provides ``run_case(name, *, seed) -> dict`` (one row) and
     ``list_cases() -> list[str]``.
     """
 
     name = "perf"
-    factors = {"case": "benchmark case name (armpa_opt.bench.perf.list_cases())"}
+    factors = {"case": "benchmark case name (perf_cases.list_cases())"}
     required = ("case",)
     metrics = None
 
@@ -201,14 +192,13 @@ class Perf(StudyTask):
                                   f"known: {', '.join(known)}")
 
     @classmethod
-    def preflight(cls) -> None:
-        module = _perf_module()
-        for fn in ("run_case", "list_cases"):
-            if not callable(getattr(module, fn, None)):
-                raise ConfigError("task", f"{PERF_MODULE} has no {fn}(); the perf task calls "
-                                  "run_case(name, seed=...) -> row and list_cases()")
-
-    @classmethod
     def run(cls, cell: CellInput) -> dict[str, Any]:
         row = _perf_module().run_case(cell.param("case"), seed=cell.seed)
         return dict(row)
+
+    @classmethod
+    def docs_page(cls, store_path: Any) -> tuple[str, str]:
+        """``docs/performance.md``: every row of the store, with this machine's facts."""
+        perf = _perf_module()
+        return "performance.md", perf.render(perf.rows_from_store(store_path), perf.machine())
+

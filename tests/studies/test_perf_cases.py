@@ -1,20 +1,8 @@
-"""Smoke test of the benchmark command: the quick mode writes every row (no timings)."""
+"""The perf study: its cases run as cells, and its page is rendered from the store."""
 
 import pytest
 
-from armpa_opt.bench import perf
-
-
-@pytest.mark.slow
-def test_quick_mode_writes_every_row(tmp_path):
-    out = tmp_path / "performance.md"
-    assert perf.main(["perf", "--quick", "--out", str(out), "--json",
-                      str(tmp_path / "rows.json")]) == 0
-    text = out.read_text(encoding="utf-8")
-    assert "## Machine" in text and "python -m armpa_opt.bench perf" in text
-    rows = [line.split("|")[1].strip() for line in text.splitlines()
-            if line.startswith("| ") and not line.startswith("| row")]
-    assert set(perf.ROWS) <= set(rows)
+from armpa_opt.studies.tasks import perf_cases as perf
 
 
 def test_render_is_separate_from_measuring():
@@ -30,10 +18,10 @@ def test_study_cases_render_the_page_from_a_store(tmp_path):
     assert set(spec.factors["case"]) <= set(perf.list_cases())
     store = tmp_path / "perf.sqlite"
     assert run_study(spec, store).complete
-    out = tmp_path / "performance.md"
-    assert perf.main(["perf", "--from-store", str(store), "--out", str(out)]) == 0
-    text = out.read_text(encoding="utf-8")
-    assert f"--from-store {store}" in text
+    from armpa_opt.studies.tasks import TASKS
+
+    path, text = TASKS.get("perf").docs_page(store)
+    assert path == "performance.md" and "armpa docs build" in text and "## Machine" in text
     for row in ("path cost", "priority decoding", "mission solvers"):
         assert f"| {row} |" in text
     merged = {(r["row"], r["variant"]): r for r in perf.rows_from_store(store)}

@@ -1,17 +1,18 @@
-"""Performance benchmark: every row as median and IQR over seeds.
+"""The cases of the ``perf`` study and its page: every row as median and IQR over seeds.
 
 Comparisons are measured side by side in one process (A and B alternating),
 and reported as ratios. CPU times are process times (``time.process_time``);
 whole missions run as child processes whose CPU time and peak memory come
 from the operating system's accounting of the finished child.
 
-Functions ``bench_*`` return rows (dicts); :func:`render` turns rows into the
-markdown page; :func:`run_all` runs the set of the full or quick mode.
+Functions ``bench_*`` return rows (dicts); the ``perf`` study task runs one case
+per cell (:func:`run_case`), :func:`rows_from_store` merges a store's cells into
+rows and :func:`render` writes them as ``docs/performance.md`` (``armpa docs
+build``, through the task's ``docs_page``).
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import functools
 import json
@@ -29,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-COMMAND = "python -m armpa_opt.bench perf"
+COMMAND = ("armpa study run perf --workers 1 --store docs/results/perf.sqlite` and "
+           "`armpa docs build")
 ROWS = (
     "path cost",
     "motion de",
@@ -285,14 +287,14 @@ def bench_reference(seeds: list[int]) -> list[dict]:
 
 # ---------------------------------------------------------------- mission layer
 def _network(seed: int, n_nodes: int = 50):
-    from armpa_opt import generate_network
+    from armpa_opt._api import generate_network
 
     return generate_network(n_nodes, seed=seed)
 
 
 def bench_mission(seeds: list[int], pop: int = 70, iterations: int = 100) -> list[dict]:
     """Mission DE/PSO/BBO at book settings on 50-node networks (CPU s per solve)."""
-    from armpa_opt import solve_mission
+    from armpa_opt._api import solve_mission
 
     rows = []
     nets = {seed: _network(seed) for seed in seeds}
@@ -332,7 +334,7 @@ def bench_decode(seeds: list[int], n: int = 2000) -> list[dict]:
 
 def bench_cpsat(seeds: list[int], time_limit: float = 30.0) -> list[dict]:
     """CP-SAT on 50-node networks (wall seconds to a proven optimum)."""
-    from armpa_opt import solve_mission
+    from armpa_opt._api import solve_mission
 
     wall, proven = [], []
     for seed in seeds:
@@ -544,32 +546,6 @@ def machine() -> dict[str, str]:
     return info
 
 
-def run_all(quick: bool = False) -> list[dict]:
-    """Every benchmark row: the full set, or a small smoke set (``quick``)."""
-    seeds = [1, 2] if quick else [1, 2, 3, 4, 5]
-    rows: list[dict] = []
-    rows += bench_path_cost(seeds[:1] if quick else seeds, reps=2 if quick else 20)
-    rows += bench_gridded_cost(seeds[:1] if quick else seeds, reps=2 if quick else 20)
-    if quick:
-        rows += bench_motion([1], peers=("scipy-de",), pop=20, iterations=5, numpy_seeds=1)
-        rows.append(_row("nlp-ipopt", "not run in --quick", "s CPU/leg", []))
-        rows.append(_row("reachability", "not run in --quick", "s CPU/leg", []))
-        rows += bench_mission([1], pop=10, iterations=5)
-    else:
-        rows += bench_motion(seeds, numpy_seeds=2)
-        rows += bench_nlp(seeds[:2])
-        rows += bench_reference(seeds[:2])
-        rows += bench_mission(seeds)
-    rows += bench_decode(seeds[:1], n=200 if quick else 5000)
-    rows += bench_cpsat(seeds[:1] if quick else seeds, time_limit=10.0 if quick else 30.0)
-    mission_seeds = [0] if quick else list(range(10))
-    config = "armpa_quick" if quick else "armpa_ch7"
-    rows += bench_whole_mission(mission_seeds, config)
-    rows += bench_parallel([0, 1] if quick else [0, 1, 2, 3], config)
-    rows += bench_numba_cold_warm()
-    return rows
-
-
 # ---------------------------------------------------------------- study cells
 CASES: dict[str, tuple[Callable[[int], list[dict]], str, str]] = {
     "path_cost": (lambda s: bench_path_cost([s]), "compiled", "µs/path"),
@@ -615,7 +591,7 @@ _PROVEN = re.compile(r"proven optimal in (\d+)/(\d+)$")
 
 def rows_from_store(store_path: str | Path) -> list[dict]:
     """The benchmark rows of a ``perf`` study store: each row's values over every cell."""
-    from armpa_opt.studies import Store
+    from armpa_opt.studies.store import Store
 
     merged: dict[tuple[str, str], dict] = {}
     with Store.for_reading(store_path) as store:
@@ -706,30 +682,3 @@ def _met(r: dict) -> bool | None:
         return None
     bound = float(m.group(2))
     return r["median"] <= bound if m.group(1) == "≤" else r["median"] >= bound
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m armpa_opt.bench")
-    parser.add_argument("benchmark", choices=["perf"])
-    parser.add_argument("--quick", action="store_true", help="small smoke run")
-    parser.add_argument("--out", default="docs/performance.md", help="markdown page to write")
-    parser.add_argument("--json", default=None, help="also write the rows as JSON")
-    parser.add_argument("--from-store", default=None, metavar="STORE",
-                        help="render the page from a perf study store instead of measuring")
-    args = parser.parse_args(argv)
-    if args.from_store:
-        if args.quick:
-            parser.error("--quick and --from-store exclude each other")
-        if not Path(args.from_store).is_file():
-            parser.error(f"--from-store {args.from_store}: file does not exist")
-        rows = rows_from_store(args.from_store)
-        command = (f"armpa study run perf --workers 1 --store {args.from_store}` and "
-                   f"`{COMMAND} --from-store {args.from_store}")
-    else:
-        rows = run_all(quick=args.quick)
-        command = COMMAND + (" --quick" if args.quick else "")
-    Path(args.out).write_text(render(rows, machine(), command), encoding="utf-8")
-    if args.json:
-        Path(args.json).write_text(json.dumps(rows, indent=1), encoding="utf-8")
-    print(f"wrote {args.out}")
-    return 0
