@@ -23,7 +23,13 @@ from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
+from armpa_opt.mission.solvers.base import (
+    REGISTRY,
+    MissionSolver,
+    Routes,
+    over_budget,
+    route_result,
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -75,15 +81,8 @@ class AnytimeCPSAT(MissionSolver):
         if heuristic is type(self) or "orienteering" not in heuristic.objectives:
             raise ConfigError("heuristic", f"{self.config.heuristic!r} cannot seed {self.name!r}")
 
-    def _solve(
-        self,
-        problem: MissionProblem,
-        *,
-        seed: int | None,
-        time_limit: float | None,
-        timer: Timer,
-        warm_start: tuple[tuple[int, ...], ...] = (),
-    ) -> SolveResult:
+    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
+               timer: Timer, warm_start: Routes = ()) -> SolveResult:
         cfg: AnytimeConfig = self.config  # type: ignore[assignment]
         net = problem.network
         if net.shortest_time() > net.budget:

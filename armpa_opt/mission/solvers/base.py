@@ -20,6 +20,10 @@ REGISTRY: Registry[type[MissionSolver]] = Registry("mission solver")
 """All mission solvers by name (``armpa mission solve --solver NAME``)."""
 
 
+Routes = tuple[tuple[int, ...], ...]
+"""Routes of a warm start: node ids from S to D, each checked (:meth:`MissionSolver.solve`)."""
+
+
 class MissionSolver(Solver):
     """Base of the mission solvers: problem coercion, objective check, warm starts.
 
@@ -44,7 +48,7 @@ class MissionSolver(Solver):
 
     def prepare_warm_start(
         self, problem: MissionProblem, warm_start: Sequence[int] | Sequence[Sequence[int]]
-    ) -> tuple[tuple[int, ...], ...]:
+    ) -> Routes:
         """Routes of a warm start, each checked to be a structurally valid S-D route."""
         try:
             items = list(warm_start)
@@ -67,7 +71,7 @@ class MissionSolver(Solver):
         *,
         seed: int | None,
         time_limit: float | None,
-        warm_start: tuple[tuple[int, ...], ...] | None,
+        warm_start: Routes | None,
         timer: Timer,
     ) -> SolveResult:
         """Hand the problem and the checked warm-start routes to :meth:`_solve`."""
@@ -78,15 +82,8 @@ class MissionSolver(Solver):
         """An ERROR result carrying the backend's message."""
         return route_result(self.name, problem, None, status=Status.ERROR, message=message)
 
-    def _solve(
-        self,
-        problem: MissionProblem,
-        *,
-        seed: int | None,
-        time_limit: float | None,
-        timer: Timer,
-        warm_start: tuple[tuple[int, ...], ...] = (),
-    ) -> SolveResult:
+    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
+               timer: Timer, warm_start: Routes = ()) -> SolveResult:
         raise NotImplementedError
 
 

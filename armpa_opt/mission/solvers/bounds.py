@@ -28,7 +28,13 @@ from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.decode import KEY_HIGH, KEY_LOW
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import arc_data
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
+from armpa_opt.mission.solvers.base import (
+    REGISTRY,
+    MissionSolver,
+    Routes,
+    over_budget,
+    route_result,
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -102,15 +108,8 @@ class KnapsackBoundSolver(MissionSolver):
     requires = ("scipy",)
     Config = KnapsackConfig
 
-    def _solve(
-        self,
-        problem: MissionProblem,
-        *,
-        seed: int | None,
-        time_limit: float | None,
-        timer: Timer,
-        warm_start: tuple[tuple[int, ...], ...] = (),
-    ) -> SolveResult:
+    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
+               timer: Timer, warm_start: Routes = ()) -> SolveResult:
         cfg: KnapsackConfig = self.config  # type: ignore[assignment]
         bound, msg = knapsack_bound(problem, time_limit)
         if not math.isfinite(bound):

@@ -47,7 +47,13 @@ from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import budget_distances
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
+from armpa_opt.mission.solvers.base import (
+    REGISTRY,
+    MissionSolver,
+    Routes,
+    over_budget,
+    route_result,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -138,15 +144,8 @@ class BranchCutSolver(MissionSolver):
     requires = ("pyscipopt",)
     Config = BranchCutConfig
 
-    def _solve(
-        self,
-        problem: MissionProblem,
-        *,
-        seed: int | None,
-        time_limit: float | None,
-        timer: Timer,
-        warm_start: tuple[tuple[int, ...], ...] = (),
-    ) -> SolveResult:
+    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
+               timer: Timer, warm_start: Routes = ()) -> SolveResult:
         from pyscipopt import Model
 
         cfg: BranchCutConfig = self.config  # type: ignore[assignment]

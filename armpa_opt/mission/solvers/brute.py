@@ -19,7 +19,7 @@ from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.evaluate import batch_metrics
 from armpa_opt.mission.problem import MissionProblem
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, route_result
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, Routes, route_result
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -83,15 +83,8 @@ class BruteForceSolver(MissionSolver):
     requires = ("networkx",)
     Config = BruteForceConfig
 
-    def _solve(
-        self,
-        problem: MissionProblem,
-        *,
-        seed: int | None,
-        time_limit: float | None,
-        timer: Timer,
-        warm_start: tuple[tuple[int, ...], ...] = (),
-    ) -> SolveResult:
+    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
+               timer: Timer, warm_start: Routes = ()) -> SolveResult:
         cfg: BruteForceConfig = self.config  # type: ignore[assignment]
         net = problem.network
         active = int(net.adjacency.any(axis=1).sum())

@@ -35,7 +35,13 @@ from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.evaluate import route_time
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import ArcData, arc_data, integer_scale, route_from_arcs
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
+from armpa_opt.mission.solvers.base import (
+    REGISTRY,
+    MissionSolver,
+    Routes,
+    over_budget,
+    route_result,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -87,15 +93,8 @@ class CPSATSolver(MissionSolver):
     requires = ("ortools",)
     Config = CPSATConfig
 
-    def _solve(
-        self,
-        problem: MissionProblem,
-        *,
-        seed: int | None,
-        time_limit: float | None,
-        timer: Timer,
-        warm_start: tuple[tuple[int, ...], ...] = (),
-    ) -> SolveResult:
+    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
+               timer: Timer, warm_start: Routes = ()) -> SolveResult:
         cfg: CPSATConfig = self.config  # type: ignore[assignment]
         data = arc_data(problem.network)
         if not data.reachable:

@@ -24,7 +24,13 @@ from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import arc_data, route_from_arcs
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, over_budget, route_result
+from armpa_opt.mission.solvers.base import (
+    REGISTRY,
+    MissionSolver,
+    Routes,
+    over_budget,
+    route_result,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -97,15 +103,8 @@ class CvxpySolver(MissionSolver):
     requires = ("cvxpy",)
     Config = CvxpyConfig
 
-    def _solve(
-        self,
-        problem: MissionProblem,
-        *,
-        seed: int | None,
-        time_limit: float | None,
-        timer: Timer,
-        warm_start: tuple[tuple[int, ...], ...] = (),
-    ) -> SolveResult:
+    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
+               timer: Timer, warm_start: Routes = ()) -> SolveResult:
         import cvxpy as cp
 
         cfg: CvxpyConfig = self.config  # type: ignore[assignment]

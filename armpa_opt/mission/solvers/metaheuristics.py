@@ -26,7 +26,7 @@ from armpa_opt.core.rng import as_generator
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.decode import decode, encode
 from armpa_opt.mission.problem import MissionProblem
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, route_result
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, Routes, route_result
 from armpa_opt.optim import BBOConfig, DEConfig, EngineConfig, OptimResult, PSOConfig, minimize
 
 
@@ -70,15 +70,8 @@ class _Metaheuristic(MissionSolver):
             raise ConfigError("engine", str(exc)) from None
         super().__init__(base, **overrides)
 
-    def _solve(
-        self,
-        problem: MissionProblem,
-        *,
-        seed: int | None,
-        time_limit: float | None,
-        timer: Timer,
-        warm_start: tuple[tuple[int, ...], ...] = (),
-    ) -> SolveResult:
+    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
+               timer: Timer, warm_start: Routes = ()) -> SolveResult:
         cfg: MissionMetaheuristicConfig = self.config  # type: ignore[assignment]
         rng = as_generator(seed)
         pop = cfg.engine.pop_size

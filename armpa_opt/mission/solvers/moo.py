@@ -26,7 +26,7 @@ from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.decode import encode, routes_from_batch
 from armpa_opt.mission.evaluate import route_metrics
 from armpa_opt.mission.problem import MissionProblem
-from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, route_result
+from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, Routes, route_result
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -95,15 +95,8 @@ class _PymooSolver(MissionSolver):
     def _algorithm(self, sampling: np.ndarray | None):
         raise NotImplementedError
 
-    def _solve(
-        self,
-        problem: MissionProblem,
-        *,
-        seed: int | None,
-        time_limit: float | None,
-        timer: Timer,
-        warm_start: tuple[tuple[int, ...], ...] = (),
-    ) -> SolveResult:
+    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
+               timer: Timer, warm_start: Routes = ()) -> SolveResult:
         cfg: MOOConfig = self.config  # type: ignore[assignment]
         rng = as_generator(seed)
         init = problem.initial_keys(cfg.pop_size, rng) if cfg.feasible_init else None
