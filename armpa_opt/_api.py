@@ -37,15 +37,6 @@ __all__ = ["PreparedMission", "generate_network", "load_config", "load_network",
            "prepare_mission", "run_mission", "solve_leg", "solve_mission"]
 
 
-def _existing_file(path: str | Path, what: str) -> Path:
-    p = Path(path)
-    if not p.exists():
-        raise InputError(f"{what} {p} does not exist")
-    if not p.is_file():
-        raise InputError(f"{what} {p} is not a file")
-    return p
-
-
 def generate_network(
     n_nodes: int = 40,
     *,

@@ -159,11 +159,6 @@ def value_of(choice: Any) -> Any:
 # ---------------------------------------------------------------- settings
 
 
-def parse_set(items: Iterable[str], option: str = "--set") -> dict[str, Any]:
-    """``["a=1", "b.c=true"]`` → ``{"a": 1, "b": {"c": True}}``: ``parse_assignments``."""
-    return parse_assignments(items, option)
-
-
 def read_settings_file(path: Path, option: str = "--config") -> dict[str, Any]:
     """A TOML file of settings, read with clear errors (:func:`.core.io.read_toml`)."""
     from armpa_opt.core.io import read_toml
@@ -188,7 +183,7 @@ def merge_settings(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any
 def solver_settings(config: Path | None, sets: list[str] | None) -> dict[str, Any]:
     """Settings from ``--config FILE`` then ``--set KEY=VALUE`` (later wins)."""
     data = read_settings_file(config) if config is not None else {}
-    return merge_settings(data, parse_set(sets or []))
+    return merge_settings(data, parse_assignments(sets or [], "--set"))
 
 
 def make_solver(cls: type, settings: dict[str, Any]) -> Any:

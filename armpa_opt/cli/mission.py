@@ -37,10 +37,6 @@ BudgetOpt = Annotated[
 ]
 
 
-def _check_seed(seed: int, option: str) -> None:
-    check_seed(seed, option)
-
-
 def _network(
     network: Path | None,
     orienteering: str | None,
@@ -70,7 +66,7 @@ def _network(
     if orienteering is not None:
         return load_network(orienteering, budget=budget, endpoints=endpoints,
                             option="--orienteering"), None
-    _check_seed(network_seed, "--network-seed")
+    check_seed(network_seed, "--network-seed")
     map_ = default_mission_map()
     extra = {} if budget is None else {"budget": budget}
     n = 40 if nodes is None else nodes
@@ -139,7 +135,7 @@ def solve(
     cls = REGISTRY.get(value_of(solver))
     settings = solver_settings(config, sets)
     instance = make_solver(cls, settings)
-    _check_seed(seed, "--seed")
+    check_seed(seed, "--seed")
     if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
         raise ConfigError("--time-limit", f"must be a finite number of seconds > 0, "
                           f"got {time_limit}")
@@ -207,7 +203,7 @@ def generate(
     from armpa_opt.cli.common import check_out_path
     from armpa_opt.mission import save_network
 
-    _check_seed(network_seed, "--network-seed")
+    check_seed(network_seed, "--network-seed")
     if budget is not None and not (math.isfinite(budget) and budget > 0):
         raise ConfigError("--budget", f"must be a finite number of seconds > 0, got {budget}")
     check_out_path(out)

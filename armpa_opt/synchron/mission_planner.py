@@ -177,22 +177,9 @@ class MissionPlanner:
         remaining = self.network.budget - state.time
         state.plan_deadline = self.network.budget - self.reserve(remaining)
         kind = EventKind.MISSION_PLAN if not state.plans else EventKind.MISSION_REPLAN
-        state.plans.append(
-            PlanRecord(
-                index=len(state.plans),
-                start=state.node,
-                start_time=state.time,
-                budget=remaining,
-                route=route,
-                route_time=float(res.metrics["route_time"]),
-                weight=float(res.metrics["weight"]),
-                cost=float(res.metrics["cost"]),
-                status=res.status.value,
-                cpu_time=res.stats.cpu_time,
-                reason=reason,
-                wait_time=res.stats.cpu_time if self.config.planning_time_in_clock else 0.0,
-            )
-        )
+        self._append_plan(state, route, float(res.metrics["route_time"]),
+                          weight=float(res.metrics["weight"]), cost=float(res.metrics["cost"]),
+                          status=res.status.value, cpu=res.stats.cpu_time, reason=reason)
         detail = {
             "reason": reason,
             "kappa": state.kappa,
@@ -204,6 +191,16 @@ class MissionPlanner:
         state.emit(Event(state.time, kind, state.node, detail))
         return route
 
+    def _append_plan(self, state: MissionState, route: tuple[int, ...], route_time: float, *,
+                     weight: float, cost: float, status: str, cpu: float, reason: str) -> None:
+        """The plan record of a route planned now from the vehicle's waypoint."""
+        state.plans.append(PlanRecord(
+            index=len(state.plans), start=state.node, start_time=state.time,
+            budget=self.network.budget - state.time, route=route, route_time=route_time,
+            weight=weight, cost=cost, status=status, cpu_time=cpu, reason=reason,
+            wait_time=cpu if self.config.planning_time_in_clock else 0.0,
+        ))
+
     def _fall_back(
         self, state: MissionState, net: TimedNetwork, res: SolveResult | None
     ) -> tuple[int, ...]:
@@ -214,22 +211,9 @@ class MissionPlanner:
         travel_time, route = fastest(net, state.node, net0.end)
         remaining = net0.budget - state.time
         cpu = res.stats.cpu_time if res is not None else 0.0
-        state.plans.append(
-            PlanRecord(
-                index=len(state.plans),
-                start=state.node,
-                start_time=state.time,
-                budget=remaining,
-                route=route,
-                route_time=travel_time,
-                weight=0.0,
-                cost=math.nan,
-                status=res.status.value if res is not None else "not_run",
-                cpu_time=cpu,
-                reason="fallback",
-                wait_time=cpu if self.config.planning_time_in_clock else 0.0,
-            )
-        )
+        self._append_plan(state, route, travel_time, weight=0.0, cost=math.nan,
+                          status=res.status.value if res is not None else "not_run", cpu=cpu,
+                          reason="fallback")
         detail = {"route": list(route), "budget": remaining, "travel_time": travel_time}
         state.emit(Event(state.time, EventKind.FALLBACK, state.node, detail))
         return route

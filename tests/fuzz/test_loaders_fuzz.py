@@ -703,9 +703,9 @@ SET_ITEMS = st.one_of(
 @fuzz(N)
 @given(items=st.lists(SET_ITEMS, max_size=4))
 def test_cli_set_values(tally, items):
-    from armpa_opt.cli.common import parse_set
+    from armpa_opt.core.config import parse_assignments
 
-    parsed = outcome(tally, "cli.parse_set", lambda: parse_set(items))
+    parsed = outcome(tally, "core.parse_assignments", lambda: parse_assignments(items, "--set"))
     assert parsed is None or isinstance(parsed, dict)
 
 
