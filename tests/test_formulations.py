@@ -36,7 +36,7 @@ def check_armpa_ch7(cfg):
     assert (cfg.solvers.mission, cfg.solvers.motion) == ("de", "de")
     mission = cfg.solvers.mission_options
     motion = MOTION.get(cfg.solvers.motion)(**cfg.solvers.motion_options)
-    assert motion.config.pop_size == 120 and motion.config.iterations == 100
+    assert motion.config.engine.pop_size == 120 and motion.config.engine.iterations == 100
     from armpa_opt.mission.solvers import REGISTRY as MISSION
 
     engine = MISSION.get(cfg.solvers.mission)(**mission).config.engine

@@ -20,7 +20,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.rng import as_generator
 from armpa_opt.core.solver import SolverConfig, Timer
@@ -28,6 +27,7 @@ from armpa_opt.mission.decode import decode, encode
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, Routes, route_result
 from armpa_opt.optim import BBOConfig, DEConfig, EngineConfig, OptimResult, PSOConfig, minimize
+from armpa_opt.optim.adapter import EngineSolver
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -43,32 +43,13 @@ class MissionMetaheuristicConfig(SolverConfig):
     feasible_init: bool = True
 
 
-class _Metaheuristic(MissionSolver):
+class _Metaheuristic(EngineSolver, MissionSolver):
     """Shared driver; subclasses fix the engine configuration class."""
 
     exact: ClassVar[bool] = False
     stochastic: ClassVar[bool] = True
     supports_warm_start: ClassVar[bool] = True
-    engine_config: ClassVar[type[EngineConfig]] = DEConfig
     Config = MissionMetaheuristicConfig
-
-    @classmethod
-    def setting_names(cls) -> set[str]:
-        """The planner's settings and its engine's (``pop_size``, ``iterations``, ...)."""
-        return super().setting_names() | {f.name for f in dataclasses.fields(cls.engine_config)}
-
-    def __init__(self, config: MissionMetaheuristicConfig | None = None, **overrides: Any):
-        # engine fields (pop_size, iterations, cr, ...) may be given directly
-        engine_fields = {f.name for f in dataclasses.fields(self.engine_config)}
-        eng = {k: overrides.pop(k) for k in list(overrides) if k in engine_fields}
-        base = config or self.Config(engine=self.engine_config())
-        if not isinstance(base.engine, self.engine_config):
-            raise ConfigError("engine", f"{self.name!r} needs a {self.engine_config.__name__}")
-        try:
-            base = dataclasses.replace(base, engine=dataclasses.replace(base.engine, **eng))
-        except TypeError as exc:
-            raise ConfigError("engine", str(exc)) from None
-        super().__init__(base, **overrides)
 
     def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
                timer: Timer, warm_start: Routes = ()) -> SolveResult:

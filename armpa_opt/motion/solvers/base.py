@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -45,7 +45,7 @@ class MotionSolver(Solver):
         """A copy of this solver limited to ``budget`` iterations (``None``: unchanged)."""
         if budget is None:
             return self
-        return type(self)(replace(self.config, **{self.budget_field: int(budget)}))
+        return type(self)(self.config, **{self.budget_field: int(budget)})
 
     def prepare(self, problem: LegProblem) -> LegProblem:
         """The leg problem, checked to be one."""

@@ -61,6 +61,7 @@ import numpy as np
 
 from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.core.result import Status
+from armpa_opt.core.rng import SEED_LIMIT
 from armpa_opt.motion.cost import evaluate
 from armpa_opt.motion.metrics import path_metrics
 from armpa_opt.motion.problem import LegProblem
@@ -852,25 +853,28 @@ class HybridNLP(MotionSolver):
 
         cfg = self.config
         t_begin = time.perf_counter()
-        de = DEMotion(pop_size=cfg.de_pop_size, iterations=cfg.de_iterations)
-        de_out = de._solve(problem, rng, None if time_limit is None else 0.7 * time_limit, x0)
+        # DE runs through the solver contract, on a seed drawn from this run's generator
+        de = DEMotion(pop_size=cfg.de_pop_size, iterations=cfg.de_iterations).solve(
+            problem, seed=int(rng.integers(SEED_LIMIT)),
+            time_limit=None if time_limit is None else 0.7 * time_limit, warm_start=x0,
+        )
+        x_de = de.solution.x
         remaining = None if time_limit is None else time_limit - (time.perf_counter() - t_begin)
-        starts = [de_out.x, problem.straight()]
+        starts = [x_de, problem.straight()]
         starts += perturbed_starts(problem, rng, problem.straight(),
                                    max(cfg.n_starts - len(starts), 0), cfg.start_spread)
         starts = starts[: max(cfg.n_starts, 1)]
         nlp_out = multistart(problem, cfg, starts, remaining, rng)
         # keep the DE path if IPOPT made it worse or infeasible
-        c_de = evaluate(problem, de_out.x[None]).cost[0]
+        c_de = evaluate(problem, x_de[None]).cost[0]
         c_nlp = evaluate(problem, nlp_out.x[None]).cost[0]
         met_nlp = path_metrics(problem, nlp_out.x)
         use_nlp = met_nlp["feasible"] and c_nlp <= c_de
-        chosen = nlp_out if use_nlp else de_out
         return RunOutcome(
-            x=chosen.x,
-            evaluations=de_out.evaluations + nlp_out.evaluations,
-            iterations=de_out.iterations + nlp_out.iterations,
-            history=de_out.history,
+            x=nlp_out.x if use_nlp else x_de,
+            evaluations=de.stats.evaluations + nlp_out.evaluations,
+            iterations=de.stats.iterations + nlp_out.iterations,
+            history=de.stats.history,
             status=nlp_out.status if use_nlp else None,
             message=nlp_out.message + ("" if use_nlp else "; kept the DE path"),
             extra={**nlp_out.extra, "de_cost": float(c_de), "nlp_cost": float(c_nlp)},
