@@ -83,14 +83,7 @@ def read_toml(path: str | Path) -> dict[str, Any]:
     Raises:
         InputError: If the file is missing, unreadable, empty or not valid TOML.
     """
-    p = Path(path)
-    text = read_text(p, allow_empty=False)
-    try:
-        return tomllib.loads(text)
-    except ValueError as exc:  # TOMLDecodeError, or an integer past the digit limit
-        raise InputError(f"{p}: not valid TOML ({exc})") from None
-    except RecursionError:
-        raise InputError(f"{p}: not valid TOML (nested too deeply)") from None
+    return _parse(path, tomllib.loads, "TOML")
 
 
 def read_json(path: str | Path) -> Any:
@@ -99,11 +92,16 @@ def read_json(path: str | Path) -> Any:
     Raises:
         InputError: If the file is missing, unreadable, empty or not valid JSON.
     """
+    return _parse(path, json.loads, "JSON")
+
+
+def _parse(path: str | Path, loads: Any, kind: str) -> Any:
+    """``loads`` of a non-empty text file; a parse failure is an InputError naming ``kind``."""
     p = Path(path)
     text = read_text(p, allow_empty=False)
     try:
-        return json.loads(text)
-    except ValueError as exc:  # JSONDecodeError, or an integer past the digit limit
-        raise InputError(f"{p}: not valid JSON ({exc})") from None
+        return loads(text)
+    except ValueError as exc:  # the decoder's error, or an integer past the digit limit
+        raise InputError(f"{p}: not valid {kind} ({exc})") from None
     except RecursionError:
-        raise InputError(f"{p}: not valid JSON (nested too deeply)") from None
+        raise InputError(f"{p}: not valid {kind} (nested too deeply)") from None

@@ -21,12 +21,12 @@ snapshots instead, the old behaviour, kept for ablations.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
+from armpa_opt.core.checks import check_number
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.world.current import MAX_SAMPLES, CurrentField, ForecastCurrent
 
@@ -50,12 +50,10 @@ class Hadcp:
     noise: float = 0.02
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.range) and self.range > 0):
-            raise ConfigError("hadcp_range", f"must be > 0 m, got {self.range}")
-        if self.bins < 1:
-            raise ConfigError("hadcp_bins", f"must be >= 1, got {self.bins}")
-        if not (math.isfinite(self.noise) and self.noise >= 0):
-            raise ConfigError("hadcp_noise", f"must be >= 0 m/s, got {self.noise}")
+        check_number(self.range, "hadcp_range", strict=True, unit="m")
+        if not isinstance(self.bins, int) or isinstance(self.bins, bool) or self.bins < 1:
+            raise ConfigError("hadcp_bins", f"must be an integer >= 1, got {self.bins!r}")
+        check_number(self.noise, "hadcp_noise", unit="m/s")
 
     def sites(self, position: np.ndarray, heading: np.ndarray) -> np.ndarray:
         """Bin positions ``(bins, 3)`` along the unit ``heading`` from ``position``."""

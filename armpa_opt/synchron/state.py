@@ -130,11 +130,15 @@ class MissionState:
         self.time += seconds
         self.pending_wait += seconds
 
-    def complete(self, record: LegRecord, model_travel: float) -> None:
-        """Move the vehicle to the end of a flown leg, its task done."""
+    def _book(self, record: LegRecord) -> None:
+        """Log a leg and move the clock to its end (the wait before it is spent)."""
         self.legs.append(record)
         self.time = record.start_time + record.elapsed
         self.pending_wait = 0.0
+
+    def complete(self, record: LegRecord, model_travel: float) -> None:
+        """Move the vehicle to the end of a flown leg, its task done."""
+        self._book(record)
         self.traversed.append((record.i, record.j))
         self.node = record.j
         self.flown.append(record.j)
@@ -144,9 +148,7 @@ class MissionState:
 
     def abort(self, record: LegRecord, back: bool) -> None:
         """Book a failed leg: its edge is blocked; the vehicle is at ``i`` again if ``back``."""
-        self.legs.append(record)
-        self.time = record.start_time + record.elapsed
-        self.pending_wait = 0.0
+        self._book(record)
         self.blocked.append((record.i, record.j))
         if not back:
             self.route = None

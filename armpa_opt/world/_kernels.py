@@ -312,6 +312,20 @@ def vortex_layer_add(xs, ys, n, box, k, layer, cx, cy, g2pi, inv_ell2, wfac, acc
 
 
 # ---------------------------------------------------------------- obstacles
+@jit(inline="always")
+def _bracket(times, i, n, t):
+    """The ``j`` with ``times[i, j] <= t < times[i, j + 1]`` (bisection, ``t`` in the track)."""
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if times[i, mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
 def obstacle_tables(obstacles) -> tuple:
     """Padded trajectory arrays of an :class:`~armpa_opt.world.obstacles.ObstacleSet`.
 
@@ -393,14 +407,7 @@ def obstacle_distance_one(x, y, z, t, i, n, times, centres, slopes, radius, grow
         oy = centres[i, n - 1, 1]
         oz = centres[i, n - 1, 2]
     else:  # np.interp: slope·(t − t_j) + c_j on [t_j, t_{j+1})
-        lo = 0
-        hi = n - 1
-        while hi - lo > 1:
-            mid = (lo + hi) >> 1
-            if times[i, mid] <= t:
-                lo = mid
-            else:
-                hi = mid
+        lo = _bracket(times, i, n, t)
         s = t - times[i, lo]
         ox = slopes[i, lo, 0] * s + centres[i, lo, 0]
         oy = slopes[i, lo, 1] * s + centres[i, lo, 1]
@@ -439,14 +446,7 @@ def obstacle_clearance_point(x, y, z, t, n_times, times, centres, radius, growth
             oy = centres[i, n - 1, 1]
             oz = centres[i, n - 1, 2]
         else:  # np.interp: slope·(t − t_j) + c_j on [t_j, t_{j+1})
-            lo = 0
-            hi = n - 1
-            while hi - lo > 1:
-                mid = (lo + hi) >> 1
-                if times[i, mid] <= t:
-                    lo = mid
-                else:
-                    hi = mid
+            lo = _bracket(times, i, n, t)
             h = times[i, lo + 1] - times[i, lo]
             s = t - times[i, lo]
             ox = (centres[i, lo + 1, 0] - centres[i, lo, 0]) / h * s + centres[i, lo, 0]

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armpa_opt.core.checks import check_number
 from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.core.rng import as_generator
 from armpa_opt.world._validate import as_points, as_times
@@ -227,14 +228,10 @@ class Sonar:
     drift_uncertainty: float = 0.05
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.range_m) and self.range_m > 0):
-            raise ConfigError("range_m", f"must be > 0 m, got {self.range_m}")
-        if not (math.isfinite(self.noise_std) and self.noise_std >= 0):
-            raise ConfigError("noise_std", f"must be >= 0 m, got {self.noise_std}")
-        if not (math.isfinite(self.velocity_noise_std) and self.velocity_noise_std >= 0):
-            raise ConfigError("velocity_noise_std", "must be >= 0 m/s")
-        if not (math.isfinite(self.drift_uncertainty) and self.drift_uncertainty >= 0):
-            raise ConfigError("drift_uncertainty", "must be >= 0 m/s")
+        check_number(self.range_m, "range_m", strict=True, unit="m")
+        check_number(self.noise_std, "noise_std", unit="m")
+        check_number(self.velocity_noise_std, "velocity_noise_std", unit="m/s")
+        check_number(self.drift_uncertainty, "drift_uncertainty", unit="m/s")
 
     def sense(self, truth: ObstacleSet, position: object, t: float,
               rng: int | np.random.Generator | None = None) -> ObstacleSet:

@@ -63,7 +63,7 @@ from armpa_opt.mission.solvers.metaheuristics import (
     MissionMetaheuristicConfig,
     PSOSolver,
 )
-from armpa_opt.optim import Engine, OptimResult, minimize
+from armpa_opt.optim import Engine, OptimResult
 
 DENSE_DEGREE = 20
 """Mean node degree above which the local search keeps to its one-node moves."""
@@ -264,16 +264,7 @@ class _Memetic:
 
         started = time.perf_counter()
         deadline = None if time_limit is None else started + time_limit
-        res = minimize(
-            cfg.engine,
-            problem.fitness,
-            problem.lower,
-            problem.upper,
-            rng,
-            init=init,
-            time_limit=time_limit,
-            callback=learn,
-        )
+        res = self._run_engine(problem, rng, init, time_limit, callback=learn)
 
         def late() -> bool:  # past the time limit: the remaining stages are skipped
             return deadline is not None and time.perf_counter() > deadline

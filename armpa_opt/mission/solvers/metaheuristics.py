@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -26,7 +27,15 @@ from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.decode import decode, encode
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.base import REGISTRY, MissionSolver, Routes, route_result
-from armpa_opt.optim import BBOConfig, DEConfig, EngineConfig, OptimResult, PSOConfig, minimize
+from armpa_opt.optim import (
+    BBOConfig,
+    DEConfig,
+    Engine,
+    EngineConfig,
+    OptimResult,
+    PSOConfig,
+    minimize,
+)
 from armpa_opt.optim.adapter import EngineSolver
 
 
@@ -84,17 +93,15 @@ class _Metaheuristic(EngineSolver, MissionSolver):
         time_limit: float | None,
     ) -> tuple[OptimResult, list[int], dict[str, Any]]:
         """Run the engine; returns its result, the route to report and extra fields."""
-        cfg: MissionMetaheuristicConfig = self.config  # type: ignore[assignment]
-        res = minimize(
-            cfg.engine,
-            problem.fitness,
-            problem.lower,
-            problem.upper,
-            rng,
-            init=init,
-            time_limit=time_limit,
-        )
+        res = self._run_engine(problem, rng, init, time_limit)
         return res, decode(problem.network, res.x), {}
+
+    def _run_engine(self, problem: MissionProblem, rng: np.random.Generator,
+                    init: np.ndarray | None, time_limit: float | None,
+                    callback: Callable[[Engine], None] | None = None) -> OptimResult:
+        """The engine's run over the key box on the problem's fitness."""
+        return minimize(self.config.engine, problem.fitness, problem.lower, problem.upper,
+                        rng, init=init, time_limit=time_limit, callback=callback)
 
 
 def _objective_history(problem: MissionProblem, history: tuple[float, ...]) -> list[float]:
