@@ -793,15 +793,20 @@ def perturbed_starts(
     return out
 
 
-@REGISTRY.register("nlp-ipopt")
-class NLPIpopt(MotionSolver):
-    """Seeded IPOPT multistart over the control points."""
+class CasadiSolver(MotionSolver):
+    """Base of the planners that run IPOPT through CasADi."""
 
-    stochastic: ClassVar[bool] = True  # the multistart's perturbed starts are seeded
+    stochastic: ClassVar[bool] = True  # their multistarts' perturbed starts are seeded
     requires: ClassVar[tuple[str, ...]] = ("casadi",)
     # CasADi reports a failed function evaluation or solver set-up as RuntimeError
     backend_errors: ClassVar[tuple[type[Exception], ...]] = (RuntimeError,)
     budget_field: ClassVar[str] = "max_iter"
+
+
+@REGISTRY.register("nlp-ipopt")
+class NLPIpopt(CasadiSolver):
+    """Seeded IPOPT multistart over the control points."""
+
     Config = NLPConfig
 
     def _solve(self, problem, rng, time_limit, x0) -> RunOutcome:
@@ -839,12 +844,9 @@ class HybridConfig(NLPConfig):
 
 
 @REGISTRY.register("hybrid")
-class HybridNLP(MotionSolver):
+class HybridNLP(CasadiSolver):
     """``hybrid``: the book's DE result as warm start of the IPOPT planner."""
 
-    stochastic: ClassVar[bool] = True
-    requires: ClassVar[tuple[str, ...]] = ("casadi",)
-    backend_errors: ClassVar[tuple[type[Exception], ...]] = (RuntimeError,)
     budget_field: ClassVar[str] = "de_iterations"
     Config = HybridConfig
 

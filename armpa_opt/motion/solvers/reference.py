@@ -30,7 +30,8 @@ from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.motion.metrics import path_metrics
 from armpa_opt.motion.problem import LegProblem
-from armpa_opt.motion.solvers.base import REGISTRY, MotionSolver, MotionSolverConfig, RunOutcome
+from armpa_opt.motion.solvers.base import REGISTRY, MotionSolverConfig, RunOutcome
+from armpa_opt.motion.solvers.nlp import CasadiSolver
 from armpa_opt.optim.base import check_int, check_range
 
 RELAXED = ("depth (best current of the band's depths; obstacles block only where they "
@@ -71,16 +72,11 @@ class ReachabilityConfig(MotionSolverConfig):
 
 
 @REGISTRY.register("reachability")
-class Reachability(MotionSolver):
+class Reachability(CasadiSolver):
     """Time-optimal arrival front on a fine grid, its path fitted and polished by IPOPT."""
 
-    stochastic: ClassVar[bool] = True  # the polish's DE refinement is seeded
     objectives: ClassVar[tuple[str, ...]] = ("time",)
     supports_warm_start: ClassVar[bool] = False
-    requires: ClassVar[tuple[str, ...]] = ("casadi",)
-    # CasADi reports a failed function evaluation or solver set-up as RuntimeError
-    backend_errors: ClassVar[tuple[type[Exception], ...]] = (RuntimeError,)
-    budget_field: ClassVar[str] = "max_iter"
     Config = ReachabilityConfig
 
     def _solve(self, problem, rng, time_limit, x0) -> RunOutcome:
