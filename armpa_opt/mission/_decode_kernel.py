@@ -12,17 +12,30 @@ import numpy as np
 from armpa_opt.world._kernels import jit
 
 
+@jit(inline="always")
+def _walk_buffers(n, k, width):
+    """Node stacks ``(n, width)`` and depths (1) of ``n`` walks, visited flags of ``k`` nodes."""
+    stack = np.zeros((n, width), dtype=np.int64)
+    depth = np.ones(n, dtype=np.int64)
+    visited = np.zeros(k, dtype=np.bool_)
+    return stack, depth, visited
+
+
+@jit(inline="always")
+def _start_walk(visited, stack, i, start):
+    """Walk ``i`` stands at ``start``, the only node it has visited."""
+    visited[:] = False
+    visited[start] = True
+    stack[i, 0] = start
+
+
 @jit
 def decode_walks(adj, keys, s, d):
     """``(routes, lengths, ok)``; ``ok`` is False when a walk ran out of nodes."""
     n, k = keys.shape
-    stack = np.zeros((n, k), dtype=np.int64)
-    depth = np.ones(n, dtype=np.int64)
-    visited = np.zeros(k, dtype=np.bool_)
+    stack, depth, visited = _walk_buffers(n, k, k)
     for i in range(n):
-        visited[:] = False
-        visited[s] = True
-        stack[i, 0] = s
+        _start_walk(visited, stack, i, s)
         cur = s
         dep = 1
         for _ in range(2 * k + 1):
@@ -56,13 +69,9 @@ def decode_walks(adj, keys, s, d):
 def decode_tours(adj, keys, s, d):
     """Depot tours (``s == d``): the depot competes with its key (see ``decode``)."""
     n, k = keys.shape
-    stack = np.zeros((n, k + 1), dtype=np.int64)
-    depth = np.ones(n, dtype=np.int64)
-    visited = np.zeros(k, dtype=np.bool_)
+    stack, depth, visited = _walk_buffers(n, k, k + 1)
     for i in range(n):
-        visited[:] = False
-        visited[d] = True
-        stack[i, 0] = d
+        _start_walk(visited, stack, i, d)
         cur = d
         dep = 1
         for _ in range(2 * k + 2):

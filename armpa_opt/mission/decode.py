@@ -103,27 +103,14 @@ def _decode_batch_numpy(network: OperationNetwork, keys: np.ndarray
     n, k = keys.shape
     adj = network.adjacency
     s, d = network.start, network.end
-    visited = np.zeros((n, k), dtype=bool)
-    visited[:, s] = True
-    stack = np.zeros((n, k), dtype=np.int64)
-    stack[:, 0] = s
-    depth = np.ones(n, dtype=np.int64)
-    cur = np.full(n, s, dtype=np.int64)
+    visited, stack, depth, cur = _start_walks(n, k, s, k)
     active = np.arange(n)
     for _ in range(2 * k + 1):
         if active.size == 0:
             break
-        c = cur[active]
-        cand = adj[c] & ~visited[active]
-        score = np.where(cand, keys[active], -np.inf)
-        nxt = np.argmax(score, axis=1)
-        move = cand[np.arange(active.size), nxt]
+        _, _, nxt, move = _best_steps(adj, keys, visited, cur, active)
         # step forward to the highest-key unvisited neighbour
-        p, q = active[move], nxt[move]
-        stack[p, depth[p]] = q
-        depth[p] += 1
-        visited[p, q] = True
-        cur[p] = q
+        _step_forward(visited, stack, depth, cur, active[move], nxt[move])
         # dead end: backtrack one node
         b = active[~move]
         if b.size:
@@ -141,22 +128,13 @@ def _decode_tours_numpy(network: OperationNetwork, keys: np.ndarray
     n, k = keys.shape
     adj = network.adjacency
     d = network.start
-    visited = np.zeros((n, k), dtype=bool)
-    visited[:, d] = True
-    stack = np.zeros((n, k + 1), dtype=np.int64)
-    stack[:, 0] = d
-    depth = np.ones(n, dtype=np.int64)
-    cur = np.full(n, d, dtype=np.int64)
+    visited, stack, depth, cur = _start_walks(n, k, d, k + 1)
     done = np.zeros(n, dtype=bool)
     active = np.arange(n)
     for _ in range(2 * k + 2):
         if active.size == 0:
             break
-        c = cur[active]
-        cand = adj[c] & ~visited[active]
-        score = np.where(cand, keys[active], -np.inf)
-        nxt = np.argmax(score, axis=1)
-        move = cand[np.arange(active.size), nxt]
+        c, score, nxt, move = _best_steps(adj, keys, visited, cur, active)
         dep = depth[active]
         may_close = (dep == 1) | ((dep >= 3) & adj[c, d])
         close = may_close & (~move | (keys[active, d] > score[np.arange(active.size), nxt]))
@@ -166,16 +144,55 @@ def _decode_tours_numpy(network: OperationNetwork, keys: np.ndarray
         depth[p] += 1
         done[active[close]] = True
         go = move & ~close
-        p, q = active[go], nxt[go]
-        stack[p, depth[p]] = q
-        depth[p] += 1
-        visited[p, q] = True
-        cur[p] = q
+        _step_forward(visited, stack, depth, cur, active[go], nxt[go])
         b = active[~move & ~close]  # dead end: backtrack one node (never at the depot)
         depth[b] -= 1
         cur[b] = stack[b, depth[b] - 1]
         active = active[~done[active]]
     return stack, depth
+
+
+def _start_walks(n: int, k: int, start: int, width: int
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` walks of a ``k``-node network standing at ``start``, room for ``width`` nodes.
+
+    Returns:
+        ``(visited, stack, depth, cur)``: ``(n, k)`` visited flags, ``(n, width)``
+        node stacks, the stack depths and the current nodes (all at ``start``).
+    """
+    visited = np.zeros((n, k), dtype=bool)
+    visited[:, start] = True
+    stack = np.zeros((n, width), dtype=np.int64)
+    stack[:, 0] = start
+    depth = np.ones(n, dtype=np.int64)
+    cur = np.full(n, start, dtype=np.int64)
+    return visited, stack, depth, cur
+
+
+def _best_steps(adj: np.ndarray, keys: np.ndarray, visited: np.ndarray, cur: np.ndarray,
+                active: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The highest-key unvisited neighbour of each active walk's current node.
+
+    Returns:
+        ``(c, score, nxt, move)``: the current nodes, the keys of the unvisited
+        neighbours (``-inf`` elsewhere), the best of them (the first on ties) and
+        whether it is a neighbour at all (``False``: a dead end).
+    """
+    c = cur[active]
+    cand = adj[c] & ~visited[active]
+    score = np.where(cand, keys[active], -np.inf)
+    nxt = np.argmax(score, axis=1)
+    move = cand[np.arange(active.size), nxt]
+    return c, score, nxt, move
+
+
+def _step_forward(visited: np.ndarray, stack: np.ndarray, depth: np.ndarray, cur: np.ndarray,
+                  p: np.ndarray, q: np.ndarray) -> None:
+    """Walks ``p`` step to (and push) their nodes ``q``."""
+    stack[p, depth[p]] = q
+    depth[p] += 1
+    visited[p, q] = True
+    cur[p] = q
 
 
 def routes_from_batch(routes: np.ndarray, lengths: np.ndarray) -> list[tuple[int, ...]]:

@@ -219,26 +219,39 @@ def _numbers(lines: list[str], name: str, section: str) -> Iterator[float]:
             yield v
 
 
-def _int_field(spec: dict[str, str], key: str, name: str) -> int | None:
+def _number_field(spec: dict[str, str], key: str, name: str) -> float | None:
+    """The number a specification keyword gives, ``None`` if the keyword is absent.
+
+    Args:
+        spec: The specification part (keyword -> value text).
+        key: The keyword.
+        name: The instance's name, for messages.
+
+    Raises:
+        InputError: The value is not a number.
+    """
     if key not in spec:
         return None
     try:
-        v = float(spec[key])
+        return float(spec[key])
     except ValueError:
         raise InputError(f"{name}: {key}: expected a number, got {spec[key]!r}") from None
+
+
+def _int_field(spec: dict[str, str], key: str, name: str) -> int | None:
+    """A whole number >= 0 under ``key`` (``None`` if absent); see :func:`_number_field`."""
+    v = _number_field(spec, key, name)
+    if v is None:
+        return None
     if v != int(v) or v < 0:
         raise InputError(f"{name}: {key}: expected a whole number >= 0, got {spec[key]!r}")
     return int(v)
 
 
 def _float_field(spec: dict[str, str], key: str, name: str) -> float | None:
-    if key not in spec:
-        return None
-    try:
-        v = float(spec[key])
-    except ValueError:
-        raise InputError(f"{name}: {key}: expected a number, got {spec[key]!r}") from None
-    if not math.isfinite(v) or v < 0:
+    """A finite number >= 0 under ``key`` (``None`` if absent); see :func:`_number_field`."""
+    v = _number_field(spec, key, name)
+    if v is not None and (not math.isfinite(v) or v < 0):
         raise InputError(f"{name}: {key}: expected a finite number >= 0, got {spec[key]!r}")
     return v
 

@@ -15,6 +15,7 @@ from armpa_opt.core.solver import Solver, Timer
 from armpa_opt.mission.evaluate import check_structure, route_metrics
 from armpa_opt.mission.network import OperationNetwork
 from armpa_opt.mission.problem import MissionProblem
+from armpa_opt.mission.solvers.arcs import arc_data
 
 REGISTRY: Registry[type[MissionSolver]] = Registry("mission solver")
 """All mission solvers by name (``armpa mission solve --solver NAME``)."""
@@ -85,6 +86,64 @@ class MissionSolver(Solver):
     def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
                timer: Timer, warm_start: Routes = ()) -> SolveResult:
         raise NotImplementedError
+
+
+class ArcModelSolver(MissionSolver):
+    """Base of the deterministic orienteering models (W_R) built on the pruned arcs.
+
+    :meth:`_solve` builds the solver's model data (:meth:`model_data`, by default
+    the pruned arc view of :func:`~armpa_opt.mission.solvers.arcs.arc_data`);
+    when the fastest S-D route exceeds T_nabla it returns :func:`over_budget`,
+    else it hands the data to :meth:`_solve_model`, which subclasses implement.
+    """
+
+    stochastic: ClassVar[bool] = False
+    objectives: ClassVar[tuple[str, ...]] = ("orienteering",)
+
+    def model_data(self, problem: MissionProblem) -> Any:
+        """The data the model is built from, or ``None`` if no route fits the budget.
+
+        Args:
+            problem: The checked problem.
+
+        Returns:
+            The network's :class:`~armpa_opt.mission.solvers.arcs.ArcData`, ``None``
+            when its fastest S-D route exceeds the budget (not ``reachable``).
+        """
+        data = arc_data(problem.network)
+        return data if data.reachable else None
+
+    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
+               timer: Timer, warm_start: Routes = ()) -> SolveResult:
+        """The budget guard (:func:`over_budget`), then :meth:`_solve_model` on the data."""
+        data = self.model_data(problem)
+        if data is None:
+            return over_budget(self.name, problem)
+        return self._solve_model(problem, data, seed=seed, time_limit=time_limit, timer=timer,
+                                 warm_start=warm_start)
+
+    def _solve_model(self, problem: MissionProblem, data: Any, *, seed: int | None,
+                     time_limit: float | None, timer: Timer, warm_start: Routes) -> SolveResult:
+        """Build and solve the model of ``data`` (from :meth:`model_data`, never ``None``).
+
+        Args:
+            problem: The checked problem.
+            data: What :meth:`model_data` returned.
+            seed: The run's seed (``None``: the backend's default).
+            time_limit: Wall-clock seconds for the whole run, or ``None``.
+            timer: The run's timer (its elapsed time counts against ``time_limit``).
+            warm_start: Checked warm-start routes (empty without one).
+
+        Returns:
+            The run's result.
+        """
+        raise NotImplementedError
+
+
+class ExactMissionSolver(ArcModelSolver):
+    """Base of the exact orienteering models (MILPs, CP-SAT, branch-and-cut)."""
+
+    exact: ClassVar[bool] = True
 
 
 def as_problem(problem: MissionProblem | OperationNetwork) -> MissionProblem:

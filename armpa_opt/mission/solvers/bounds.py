@@ -27,14 +27,8 @@ from armpa_opt.core.rng import as_generator
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.decode import KEY_HIGH, KEY_LOW
 from armpa_opt.mission.problem import MissionProblem
-from armpa_opt.mission.solvers.arcs import arc_data
-from armpa_opt.mission.solvers.base import (
-    REGISTRY,
-    MissionSolver,
-    Routes,
-    over_budget,
-    route_result,
-)
+from armpa_opt.mission.solvers.arcs import ArcData, arc_data
+from armpa_opt.mission.solvers.base import REGISTRY, ArcModelSolver, Routes, route_result
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -57,12 +51,27 @@ def knapsack_bound(problem: MissionProblem, time_limit: float | None = None) -> 
 
     Returns ``-inf`` if even the fastest S-D route exceeds the budget.
     """
+    data = arc_data(problem.network)
+    if not data.reachable:
+        return -math.inf, "infeasible"
+    return _knapsack(problem, data, time_limit)
+
+
+def _knapsack(problem: MissionProblem, data: ArcData, time_limit: float | None
+              ) -> tuple[float, str]:
+    """The knapsack bound of :func:`knapsack_bound` over the arcs of ``data`` (reachable).
+
+    Args:
+        problem: The problem.
+        data: Its pruned arc view, whose fastest S-D route fits the budget.
+        time_limit: HiGHS's time limit in seconds, or ``None``.
+
+    Returns:
+        The bound and HiGHS's status message.
+    """
     from scipy.optimize import Bounds, LinearConstraint, milp
 
     net = problem.network
-    data = arc_data(net)
-    if not data.reachable:
-        return -math.inf, "infeasible"
     edges = np.unique(data.arc_edge)
     u, v = net.edges[edges].T
     if net.is_tour:
@@ -99,21 +108,16 @@ def knapsack_bound(problem: MissionProblem, time_limit: float | None = None) -> 
 
 
 @REGISTRY.register("knapsack-bound")
-class KnapsackBoundSolver(MissionSolver):
+class KnapsackBoundSolver(ArcModelSolver):
     """Upper bound by a 0/1 knapsack over edges (routing ignored), with a simple route."""
 
-    exact = False
-    stochastic = False
-    objectives = ("orienteering",)
     requires = ("scipy",)
     Config = KnapsackConfig
 
-    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
-               timer: Timer, warm_start: Routes = ()) -> SolveResult:
+    def _solve_model(self, problem: MissionProblem, data: ArcData, *, seed: int | None,
+                     time_limit: float | None, timer: Timer, warm_start: Routes) -> SolveResult:
         cfg: KnapsackConfig = self.config  # type: ignore[assignment]
-        bound, msg = knapsack_bound(problem, time_limit)
-        if not math.isfinite(bound):
-            return over_budget(self.name, problem)
+        bound, msg = _knapsack(problem, data, time_limit)
         import networkx as nx
 
         net = problem.network

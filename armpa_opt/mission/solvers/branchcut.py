@@ -47,13 +47,7 @@ from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import budget_distances
-from armpa_opt.mission.solvers.base import (
-    REGISTRY,
-    MissionSolver,
-    Routes,
-    over_budget,
-    route_result,
-)
+from armpa_opt.mission.solvers.base import REGISTRY, ExactMissionSolver, Routes, route_result
 
 logger = logging.getLogger(__name__)
 
@@ -134,25 +128,35 @@ def _sparsify(net) -> tuple[np.ndarray, np.ndarray]:
 
 
 @REGISTRY.register("milp-bc")
-class BranchCutSolver(MissionSolver):
+class BranchCutSolver(ExactMissionSolver):
     """Branch-and-cut on SCIP: exact separation of subtour cuts by max-flow (proves optimality)."""
 
-    exact = True
-    stochastic = False
     supports_warm_start = True
-    objectives = ("orienteering",)
     requires = ("pyscipopt",)
     Config = BranchCutConfig
 
-    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
-               timer: Timer, warm_start: Routes = ()) -> SolveResult:
+    def model_data(self, problem: MissionProblem) -> tuple[np.ndarray, np.ndarray] | None:
+        """Kept node ids and edge rows (:func:`_sparsify`), ``None`` if the budget is too short.
+
+        Args:
+            problem: The checked problem.
+
+        Returns:
+            ``(nodes, edge_rows)``, or ``None`` when the fastest S-D path exceeds T_nabla.
+        """
+        net = problem.network
+        if not net.is_tour and net.shortest_time() > net.budget * (1 + 1e-12):
+            return None
+        return _sparsify(net)
+
+    def _solve_model(self, problem: MissionProblem, data: tuple[np.ndarray, np.ndarray], *,
+                     seed: int | None, time_limit: float | None, timer: Timer,
+                     warm_start: Routes) -> SolveResult:
         from pyscipopt import Model
 
         cfg: BranchCutConfig = self.config  # type: ignore[assignment]
         net = problem.network
-        if not net.is_tour and net.shortest_time() > net.budget * (1 + 1e-12):
-            return over_budget(self.name, problem)
-        nodes, erows = _sparsify(net)
+        nodes, erows = data
         scip = Model("orienteering")
         scip.hideOutput(not cfg.log)
         scip.setParam("randomization/randomseedshift", 0 if seed is None else int(seed) % 2**20)

@@ -34,14 +34,8 @@ from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.evaluate import route_time
 from armpa_opt.mission.problem import MissionProblem
-from armpa_opt.mission.solvers.arcs import ArcData, arc_data, integer_scale, route_from_arcs
-from armpa_opt.mission.solvers.base import (
-    REGISTRY,
-    MissionSolver,
-    Routes,
-    over_budget,
-    route_result,
-)
+from armpa_opt.mission.solvers.arcs import ArcData, integer_scale, route_from_arcs
+from armpa_opt.mission.solvers.base import REGISTRY, ExactMissionSolver, Routes, route_result
 
 logger = logging.getLogger(__name__)
 
@@ -83,22 +77,16 @@ def _status_map() -> dict[int, Status]:
 
 
 @REGISTRY.register("milp-cpsat")
-class CPSATSolver(MissionSolver):
+class CPSATSolver(ExactMissionSolver):
     """OR-Tools CP-SAT with ``AddCircuit`` and optional nodes (proves optimality)."""
 
-    exact = True
-    stochastic = False
     supports_warm_start = True
-    objectives = ("orienteering",)
     requires = ("ortools",)
     Config = CPSATConfig
 
-    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
-               timer: Timer, warm_start: Routes = ()) -> SolveResult:
+    def _solve_model(self, problem: MissionProblem, data: ArcData, *, seed: int | None,
+                     time_limit: float | None, timer: Timer, warm_start: Routes) -> SolveResult:
         cfg: CPSATConfig = self.config  # type: ignore[assignment]
-        data = arc_data(problem.network)
-        if not data.reachable:
-            return over_budget(self.name, problem)
         values = np.concatenate([data.arc_weight, data.node_score])
         w_scale = integer_scale(values, cfg.weight_resolution)
         t_scale = cfg.time_resolution / data.budget

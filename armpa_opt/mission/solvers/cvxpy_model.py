@@ -23,14 +23,8 @@ from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
-from armpa_opt.mission.solvers.arcs import arc_data, route_from_arcs
-from armpa_opt.mission.solvers.base import (
-    REGISTRY,
-    MissionSolver,
-    Routes,
-    over_budget,
-    route_result,
-)
+from armpa_opt.mission.solvers.arcs import ArcData, route_from_arcs
+from armpa_opt.mission.solvers.base import REGISTRY, ExactMissionSolver, Routes, route_result
 
 logger = logging.getLogger(__name__)
 
@@ -94,23 +88,17 @@ def _quiet_stdout() -> Iterator[None]:
 
 
 @REGISTRY.register("milp-cvxpy")
-class CvxpySolver(MissionSolver):
+class CvxpySolver(ExactMissionSolver):
     """Single-commodity-flow MILP written in cvxpy (HiGHS or SciPy backend)."""
 
-    exact = True
-    stochastic = False
-    objectives = ("orienteering",)
     requires = ("cvxpy",)
     Config = CvxpyConfig
 
-    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
-               timer: Timer, warm_start: Routes = ()) -> SolveResult:
+    def _solve_model(self, problem: MissionProblem, data: ArcData, *, seed: int | None,
+                     time_limit: float | None, timer: Timer, warm_start: Routes) -> SolveResult:
         import cvxpy as cp
 
         cfg: CvxpyConfig = self.config  # type: ignore[assignment]
-        data = arc_data(problem.network)
-        if not data.reachable:
-            return over_budget(self.name, problem)
         backend = cfg.backend
         if backend == "auto":
             backend = "HIGHS" if "HIGHS" in cp.installed_solvers() else "SCIPY"

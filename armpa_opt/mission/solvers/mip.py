@@ -17,14 +17,8 @@ from armpa_opt.core.errors import ConfigError, SolverUnavailableError
 from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
 from armpa_opt.mission.problem import MissionProblem
-from armpa_opt.mission.solvers.arcs import ArcData, arc_data, route_from_arcs
-from armpa_opt.mission.solvers.base import (
-    REGISTRY,
-    MissionSolver,
-    Routes,
-    over_budget,
-    route_result,
-)
+from armpa_opt.mission.solvers.arcs import ArcData, route_from_arcs
+from armpa_opt.mission.solvers.base import REGISTRY, ExactMissionSolver, Routes, route_result
 
 logger = logging.getLogger(__name__)
 
@@ -195,21 +189,15 @@ def _status(code: int, route: list | None, limited: bool) -> Status:
 
 
 @REGISTRY.register("milp-mip")
-class MIPSolver(MissionSolver):
+class MIPSolver(ExactMissionSolver):
     """MIP with MTZ subtour elimination via OR-Tools ``pywraplp`` (SCIP/HiGHS/CBC)."""
 
-    exact = True
-    stochastic = False
-    objectives = ("orienteering",)
     requires = ("ortools",)
     Config = MIPConfig
 
-    def _solve(self, problem: MissionProblem, *, seed: int | None, time_limit: float | None,
-               timer: Timer, warm_start: Routes = ()) -> SolveResult:
+    def _solve_model(self, problem: MissionProblem, data: ArcData, *, seed: int | None,
+                     time_limit: float | None, timer: Timer, warm_start: Routes) -> SolveResult:
         cfg: MIPConfig = self.config  # type: ignore[assignment]
-        data = arc_data(problem.network)
-        if not data.reachable:
-            return over_budget(self.name, problem)
         solver = _new_solver(cfg.backend)
         model = _variables(solver, data)
         _add_routing(solver, data, model)
