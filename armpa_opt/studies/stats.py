@@ -155,44 +155,48 @@ def vargha_delaney(a: np.ndarray, b: np.ndarray) -> float:
     return float((greater + 0.5 * equal) / (len(a) * len(b)))
 
 
-def _bootstrap(x: np.ndarray, statistic: Any, resamples: int, seed: int) -> Any:
-    """Scipy's percentile bootstrap 95 % interval, from a seeded generator."""
+def _bootstrap(x: np.ndarray, statistic: Any, resamples: int,
+               seed: int) -> tuple[float, float, float]:
+    """``statistic`` of ``x`` and scipy's percentile bootstrap 95 % interval, seeded.
+
+    Args:
+        x: The sample (any array-like of numbers).
+        statistic: A numpy reduction (``np.median``, ``np.mean``).
+        resamples: Bootstrap resamples.
+        seed: Seed of the resampling generator.
+
+    Returns:
+        ``(estimate, low, high)``: all NaN for an empty sample, all the estimate for
+        a sample of one value or of equal values.
+    """
     import inspect
 
     from scipy import stats
 
+    x = np.asarray(x, dtype=float)
+    if len(x) == 0:
+        return math.nan, math.nan, math.nan
+    estimate = float(statistic(x))
+    if len(x) < 2 or np.ptp(x) == 0:
+        return estimate, estimate, estimate
     rng = np.random.default_rng(seed)
     # scipy >= 1.15 names the generator ``rng``; older releases ``random_state``
     key = "rng" if "rng" in inspect.signature(stats.bootstrap).parameters else "random_state"
     res = stats.bootstrap((x,), statistic, confidence_level=0.95, n_resamples=resamples,
                           method="percentile", **{key: rng})
-    return res.confidence_interval
+    return estimate, float(res.confidence_interval.low), float(res.confidence_interval.high)
 
 
 def bootstrap_median(d: np.ndarray, *, resamples: int = BOOTSTRAP,
                      seed: int = BOOTSTRAP_SEED) -> tuple[float, float, float]:
     """The median of ``d`` and its percentile-bootstrap 95 % interval (scipy.stats.bootstrap)."""
-    d = np.asarray(d, dtype=float)
-    if len(d) == 0:
-        return math.nan, math.nan, math.nan
-    med = float(np.median(d))
-    if len(d) < 2 or np.ptp(d) == 0:
-        return med, med, med
-    ci = _bootstrap(d, np.median, resamples, seed)
-    return med, float(ci.low), float(ci.high)
+    return _bootstrap(d, np.median, resamples, seed)
 
 
 def bootstrap_mean(x: np.ndarray, *, resamples: int = BOOTSTRAP,
                    seed: int = BOOTSTRAP_SEED) -> tuple[float, float, float]:
     """The mean of ``x`` and its percentile-bootstrap 95 % interval."""
-    x = np.asarray(x, dtype=float)
-    if len(x) == 0:
-        return math.nan, math.nan, math.nan
-    mean = float(np.mean(x))
-    if len(x) < 2 or np.ptp(x) == 0:
-        return mean, mean, mean
-    ci = _bootstrap(x, np.mean, resamples, seed)
-    return mean, float(ci.low), float(ci.high)
+    return _bootstrap(x, np.mean, resamples, seed)
 
 
 def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:

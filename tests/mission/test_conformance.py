@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from armpa_opt.core.errors import ConfigError, InputError
@@ -111,6 +112,17 @@ def test_tour_without_room_for_a_triangle_is_the_empty_tour(name):
     assert res.solution == (d,)
     assert res.objective == pytest.approx(net.scores[d])
     assert res.status is (Status.OPTIMAL if REGISTRY.get(name).exact else res.status)
+    assert res.status.has_solution
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_tour_whose_budget_fits_no_edge_is_the_depot_alone(name):
+    """Not one arc within T_nabla (the models have no arc variable): the depot, its score."""
+    net = TOURS[-1]
+    tight = net.replace(budget=0.5 * float(np.min(net.times)))
+    res = solver(name).solve(MissionProblem(tight), seed=0)
+    assert res.solution == (net.start,)
+    assert res.objective == pytest.approx(net.scores[net.start])
     assert res.status.has_solution
 
 

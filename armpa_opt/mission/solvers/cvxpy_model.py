@@ -102,6 +102,10 @@ class CvxpySolver(ExactMissionSolver):
         backend = cfg.backend
         if backend == "auto":
             backend = "HIGHS" if "HIGHS" in cp.installed_solvers() else "SCIPY"
+        if not len(data.arcs):  # a depot tour with no arc in the budget: the depot alone
+            return route_result(self.name, problem, route_from_arcs(data, []),
+                                status=Status.OPTIMAL, bound=float(data.node_score[0]),
+                                message="no arc fits the budget")
         idx = {node: i for i, node in enumerate(data.nodes)}
         n, m = len(data.nodes), len(data.arcs)
         # incidence: out_mat[i, a] = 1 if arc a leaves node i, in_mat likewise

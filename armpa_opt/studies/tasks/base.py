@@ -9,8 +9,13 @@ from typing import Any, ClassVar
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.registry import Registry
 
-__all__ = ["TASKS", "CellInput", "StudyTask", "check_solver_settings", "solver_name",
-           "solver_settings"]
+__all__ = ["TASKS", "CellInput", "StudyTask", "check_choices", "check_levels",
+           "check_solver_settings", "check_solver_task", "expand_level", "solve_cell",
+           "solver_factors", "solver_name", "solver_settings"]
+
+
+Expander = Callable[[dict[str, Any]], list[dict[str, Any]]]
+"""A task's ``f(factors) -> list[factors]`` turning one factor combination into several."""
 
 
 @dataclass(frozen=True)
@@ -70,7 +75,7 @@ class StudyTask:
         """Checks at run start (e.g. an optional module); raise ConfigError."""
 
     @classmethod
-    def expander(cls, spec: Any) -> Callable[[dict[str, Any]], list[dict[str, Any]]] | None:
+    def expander(cls, spec: Any) -> Expander | None:
         """An optional function turning one factor combination into several."""
         return None
 
@@ -101,10 +106,76 @@ class StudyTask:
 TASKS: Registry[type[StudyTask]] = Registry("study task")
 
 
-def solver_settings(cell: CellInput, solver: str, base: dict[str, Any] | None = None,
-                    key: str | None = None) -> dict[str, Any]:
+def solver_settings(cell: CellInput, solver: str,
+                    base: dict[str, Any] | None = None) -> dict[str, Any]:
     """Settings of ``solver`` in a cell: formulation's, then the spec's, then swept ones."""
-    return {**(base or {}), **cell.settings.get(key or solver, {}), **cell.swept_settings()}
+    return {**(base or {}), **cell.settings.get(solver, {}), **cell.swept_settings()}
+
+
+def solver_factors(layer: str, *, variants: bool = False) -> dict[str, str]:
+    """The ``solver`` and ``time_limit`` factors of a task solving with one solver a cell.
+
+    Args:
+        layer: ``mission`` or ``motion``.
+        variants: The ``solver`` levels may be ``NAME@LABEL`` variants.
+
+    Returns:
+        Factor name -> what it means, to merge into a task's ``factors``.
+    """
+    variant = " (NAME@LABEL: a variant with its own [settings])" if variants else ""
+    return {"solver": f"{layer} solver{variant}", "time_limit": "wall-clock limit per solve, s"}
+
+
+def solve_cell(cell: CellInput, registry: Any, solver: str, problem: Any, *, layer: str,
+               instance: str, seed: int, time_limit: float | None,
+               base: dict[str, Any] | None = None,
+               problem_facts: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+    """Solve ``problem`` with a solver level of the cell, under the cell's settings.
+
+    Args:
+        cell: The cell (its ``[settings]`` and swept ``set.KEY`` factors).
+        registry: The layer's solver registry.
+        solver: The solver level (``NAME`` or ``NAME@LABEL``).
+        problem: What to solve.
+        layer: ``mission`` or ``motion``, the row's ``layer``.
+        instance: The row's ``instance``.
+        seed: The solver's seed.
+        time_limit: Wall-clock limit of the solve, s (``None``: none).
+        base: Settings under the spec's (the formulation's options for the solver).
+        problem_facts: The problem's facts the row carries (e.g. its ``objective``).
+
+    Returns:
+        ``(result, row)``: the solve result and its ``--json`` row (:func:`solve_row`).
+    """
+    from armpa_opt.core.result import solve_row
+
+    solver_cls = registry.get(solver_name(solver))
+    inst = solver_cls(**solver_settings(cell, solver, base))
+    solver_cls.check_available()
+    result = inst.solve(problem, seed=seed, time_limit=time_limit)
+    return result, solve_row(result, layer=layer, instance=instance, seed=seed,
+                             settings=inst.config, problem=problem_facts)
+
+
+def expand_level(factor: str, marker: Any, values: Callable[[dict[str, Any]], Any]) -> Expander:
+    """A task's expander turning the level ``marker`` of ``factor`` into several levels.
+
+    Args:
+        factor: The factor (e.g. ``instance``).
+        marker: The level that stands for several (e.g. ``'all'``).
+        values: The levels it stands for, from the cell's factors.
+
+    Returns:
+        ``f(factors) -> list[factors]``: the combination itself when ``factor`` is not
+        ``marker``, else one combination a level of ``values``.
+    """
+
+    def expand(factors: dict[str, Any]) -> list[dict[str, Any]]:
+        if factors.get(factor) != marker:
+            return [factors]
+        return [{**factors, factor: value} for value in values(factors)]
+
+    return expand
 
 
 def levels(spec: Any, name: str) -> list[Any]:
@@ -159,6 +230,52 @@ def check_options(spec: Any, task: type[StudyTask]) -> None:
         if name not in task.factors:
             raise ConfigError(f"options.{name}", f"not an option of task {task.name!r}; known: "
                               f"{', '.join(sorted(task.factors))}")
+
+
+def check_levels(spec: Any, factor: str, ok: Callable[[Any], bool],
+                 message: Callable[[Any], str]) -> None:
+    """Every level of ``factor`` passes ``ok``.
+
+    Args:
+        spec: The study spec.
+        factor: A factor (or option) name.
+        ok: Whether a level is allowed.
+        message: The error text of a refused level.
+
+    Raises:
+        ConfigError: At ``factors.FACTOR[i]`` of the first refused level.
+    """
+    for i, value in enumerate(levels(spec, factor)):
+        if not ok(value):
+            raise ConfigError(f"factors.{factor}[{i}]", message(value))
+
+
+def check_choices(spec: Any, factor: str, choices: tuple[str, ...]) -> None:
+    """Every level of ``factor`` is one of ``choices`` (else ``must be one of ..., got X``)."""
+    check_levels(spec, factor, lambda value: value in choices,
+                 lambda value: f"must be one of {', '.join(choices)}, got {value!r}")
+
+
+def check_solver_task(spec: Any, task: type[StudyTask], registry: Any, *,
+                      loader: Callable[[Any], Any] | None = None, variants: bool = False) -> None:
+    """The checks of a task that runs one solver of ``registry`` a cell.
+
+    Args:
+        spec: The study spec.
+        task: The task (its options).
+        registry: The solvers the ``solver`` factor and the ``[settings]`` tables name.
+        loader: Reads the spec's (optional) formulation; ``None``: the task takes none.
+        variants: ``NAME@LABEL`` levels of ``solver`` are allowed.
+
+    Raises:
+        ConfigError: Naming the field of an unknown option, solver or setting or of a
+            formulation that does not load.
+    """
+    check_options(spec, task)
+    if loader is not None:
+        check_formulation(spec, loader, required=False)
+    check_solver_names(spec, "solver", registry, variants=variants)
+    check_solver_settings(spec, registry)
 
 
 def check_formulation(spec: Any, loader: Callable[[Any], Any], required: bool) -> Any:

@@ -10,6 +10,7 @@ from armpa_opt.studies.tasks.base import (
     CellInput,
     StudyTask,
     check_formulation,
+    check_levels,
     check_options,
     check_solver_names,
     levels,
@@ -62,7 +63,6 @@ class MissionRun(StudyTask):
     over the formulation's options for that solver.
     """
 
-    name = "mission_run"
     factors = {
         "pair": "'MISSION:MOTION' solver pair, e.g. 'de:de'",
         "mission_solver": "mission solver (instead of pair)",
@@ -115,11 +115,7 @@ class MissionRun(StudyTask):
             if registry is None or solver not in registry:
                 raise ConfigError(f"settings.{key}", "must be 'mission:NAME' or 'motion:NAME' "
                                   "with a registered solver")
-            try:
-                registry.get(solver)(**table)
-            except ConfigError as exc:
-                raise ConfigError(f"settings.{key}.{exc.field}",
-                                  str(exc).removeprefix(f"{exc.field}: ")) from None
+            registry.build(solver, table, where=f"settings.{key}")
 
     @classmethod
     def run(cls, cell: CellInput) -> dict[str, Any]:
@@ -177,7 +173,6 @@ class Perf(StudyTask):
     ``list_cases() -> list[str]``.
     """
 
-    name = "perf"
     factors = {"case": "benchmark case name (perf_cases.list_cases())"}
     required = ("case",)
     metrics = None
@@ -186,10 +181,8 @@ class Perf(StudyTask):
     def check(cls, spec: Any) -> None:
         check_options(spec, cls)
         known = _perf_module().list_cases()
-        for i, case in enumerate(levels(spec, "case")):
-            if case not in known:
-                raise ConfigError(f"factors.case[{i}]", f"unknown perf case {case!r}; "
-                                  f"known: {', '.join(known)}")
+        check_levels(spec, "case", lambda case: case in known,
+                     lambda case: f"unknown perf case {case!r}; known: {', '.join(known)}")
 
     @classmethod
     def run(cls, cell: CellInput) -> dict[str, Any]:

@@ -6,20 +6,21 @@ import math
 from dataclasses import fields, replace
 from typing import Any
 
-from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.rng import derive_seed
 from armpa_opt.studies.tasks.base import (
     TASKS,
     CellInput,
+    Expander,
     StudyTask,
-    check_formulation,
-    check_options,
+    check_levels,
     check_solver_names,
-    check_solver_settings,
+    check_solver_task,
+    expand_level,
     levels,
     metric_row,
+    solve_cell,
+    solver_factors,
     solver_name,
-    solver_settings,
 )
 
 SOLVE_METRICS = {
@@ -53,20 +54,29 @@ def _mission_problem(network: Any, objective: str, phi: Any = None) -> Any:
     return MissionProblem(network, objective=objective, phi=phi)
 
 
-def _solve(cell: CellInput, solver: str, problem: Any, seed: int, base: dict[str, Any],
-           instance: str, time_limit: float | None, key: str | None = None) -> dict[str, Any]:
-    """One mission solve as its ``--json`` row (:func:`solve_row`)."""
-    from armpa_opt.core.result import solve_row
+def _solve(cell: CellInput, form: Any, solver: str, problem: Any, seed: int, instance: str,
+           time_limit: float | None) -> dict[str, Any]:
+    """One mission solve as its ``--json`` row (:func:`solve_row`), with its route.
+
+    Args:
+        cell: The cell.
+        form: The cell's mission formulation (its options for the solver).
+        solver: The solver level (``NAME`` or ``NAME@LABEL``).
+        problem: The mission problem.
+        seed: The solver's seed.
+        instance: The row's ``instance``.
+        time_limit: Wall-clock limit of the solve, s.
+
+    Returns:
+        The row, with ``route``, ``history`` and, of a multi-objective solver, ``pareto``.
+    """
     from armpa_opt.mission.solvers import REGISTRY
 
-    cls = REGISTRY.get(solver_name(solver))
-    settings = solver_settings(cell, solver, base, key=key)
-    inst = cls(**settings)
-    cls.check_available()
-    result = inst.solve(problem, seed=seed, time_limit=time_limit)
-    row = solve_row(result, layer="mission", instance=instance, seed=seed, settings=inst.config,
-                    problem={"objective": problem.objective,
-                             "budget": problem.network.budget})
+    result, row = solve_cell(cell, REGISTRY, solver, problem, layer="mission",
+                             instance=instance, seed=seed, time_limit=time_limit,
+                             base=form.solvers.get(solver_name(solver), {}),
+                             problem_facts={"objective": problem.objective,
+                                            "budget": problem.network.budget})
     row["route"] = list(result.solution) if result.solution is not None else None
     row["history"] = list(result.stats.history)
     if "pareto" in result.extra:  # the multi-objective solvers' final non-dominated routes
@@ -101,15 +111,26 @@ def _formulation_of(cell: CellInput) -> Any:
 def _check_common(spec: Any, task: type[StudyTask]) -> None:
     from armpa_opt.mission.solvers import REGISTRY
 
-    check_options(spec, task)
-    check_formulation(spec, _formulation, required=False)
-    check_solver_names(spec, "solver", REGISTRY, variants=True)
+    check_solver_task(spec, task, REGISTRY, loader=_formulation, variants=True)
     check_solver_names(spec, "reference", REGISTRY)
-    check_solver_settings(spec, REGISTRY)
-    for i, objective in enumerate(levels(spec, "objective")):
-        if objective not in ("orienteering", "book"):
-            raise ConfigError(f"factors.objective[{i}]",
-                              f"must be 'orienteering' or 'book', got {objective!r}")
+    check_levels(spec, "objective", lambda objective: objective in ("orienteering", "book"),
+                 lambda objective: f"must be 'orienteering' or 'book', got {objective!r}")
+
+
+def _solve_orienteering(cell: CellInput, network: Any, instance: str) -> dict[str, Any]:
+    """The cell's ``solver`` on a given orienteering network (a built-in set, corpus or OPLib).
+
+    Args:
+        cell: The cell.
+        network: The network to plan on.
+        instance: The row's ``instance``.
+
+    Returns:
+        The solve's row (:func:`_solve`), its seed derived from the cell's.
+    """
+    problem = _mission_problem(network, "orienteering")
+    return _solve(cell, _formulation_of(cell), cell.param("solver"), problem,
+                  derive_seed(cell.seed), instance, cell.param("time_limit"))
 
 
 @TASKS.register("mission_solve")
@@ -120,15 +141,13 @@ class MissionSolve(StudyTask):
     network in the same cell and ``gap_to_reference`` is the solver's shortfall.
     """
 
-    name = "mission_solve"
     factors = {
-        "solver": "mission solver",
+        **solver_factors("mission"),
         "n_nodes": "waypoints k",
         "budget": "T_nabla, s",
         "n_tasks": "task pool size",
         "objective": "orienteering (max W_R) or book (min C_R)",
         "reference": "a solver run on the same network for gap_to_reference",
-        "time_limit": "wall-clock limit per solve, s",
         "reference_time_limit": "wall-clock limit of the reference solve, s",
     }
     required = ("solver",)
@@ -162,15 +181,13 @@ class MissionSolve(StudyTask):
         objective = cell.param("objective", form.objective)
         problem = _mission_problem(network, objective, form.phi)
         instance = f"generated:k={network.n_nodes},seed={net_seed}"
-        solver = cell.param("solver")
-        row = _solve(cell, solver, problem, solver_seed,
-                     form.solvers.get(solver_name(solver), {}), instance,
+        row = _solve(cell, form, cell.param("solver"), problem, solver_seed, instance,
                      cell.param("time_limit"))
         row.update(network_nodes=network.n_nodes, network_edges=network.n_edges)
         reference = cell.param("reference")
         if reference and reference != "none":
-            ref = _solve(cell, reference, problem, solver_seed, form.solvers.get(reference, {}),
-                         instance, cell.param("reference_time_limit"), key=reference)
+            ref = _solve(cell, form, reference, problem, solver_seed, instance,
+                         cell.param("reference_time_limit"))
             row.update(
                 reference_objective=ref["objective_value"],
                 reference_status=ref["status"],
@@ -181,6 +198,12 @@ class MissionSolve(StudyTask):
         return metric_row(row)
 
 
+def _budget_level(b: Any) -> bool:
+    """Whether ``b`` is a budget level: ``'optima'`` or a finite number of seconds > 0."""
+    return b == "optima" or (isinstance(b, int | float) and not isinstance(b, bool)
+                             and math.isfinite(b) and b > 0)
+
+
 @TASKS.register("orienteering")
 class Orienteering(StudyTask):
     """A built-in orienteering set (Tsiligirides, Chao) at one budget, one solver.
@@ -188,12 +211,10 @@ class Orienteering(StudyTask):
     ``budget = ["optima"]`` expands to every budget with a published optimum.
     """
 
-    name = "orienteering"
     factors = {
         "instance": "built-in set name (armpa_opt.mission.io.list_builtin_orienteering)",
         "budget": "Tmax, or 'optima' for every budget with a known optimum",
-        "solver": "mission solver",
-        "time_limit": "wall-clock limit per solve, s",
+        **solver_factors("mission"),
     }
     required = ("instance", "solver")
     metrics = {
@@ -209,41 +230,28 @@ class Orienteering(StudyTask):
 
         _check_common(spec, cls)
         known = list_builtin_orienteering()
-        for i, name in enumerate(levels(spec, "instance")):
-            if name not in known:
-                raise ConfigError(f"factors.instance[{i}]", f"unknown built-in orienteering set "
-                                  f"{name!r}; built-in: {', '.join(known)}")
-        for i, b in enumerate(levels(spec, "budget")):
-            if not (b == "optima" or (isinstance(b, int | float) and not isinstance(b, bool)
-                                      and math.isfinite(b) and b > 0)):
-                raise ConfigError(f"factors.budget[{i}]",
-                                  f"must be a number of seconds > 0 or 'optima', got {b!r}")
+        check_levels(spec, "instance", lambda name: name in known,
+                     lambda name: f"unknown built-in orienteering set {name!r}; built-in: "
+                                  f"{', '.join(known)}")
+        check_levels(spec, "budget", _budget_level,
+                     lambda b: f"must be a number of seconds > 0 or 'optima', got {b!r}")
 
     @classmethod
-    def expander(cls, spec: Any):
+    def expander(cls, spec: Any) -> Expander:
         from armpa_opt.mission.io import builtin_optima
 
-        def expand(factors: dict[str, Any]) -> list[dict[str, Any]]:
-            if factors.get("budget") != "optima":
-                return [factors]
-            return [{**factors, "budget": b} for b in sorted(builtin_optima(factors["instance"]))]
-
-        return expand
+        return expand_level("budget", "optima",
+                            lambda factors: sorted(builtin_optima(factors["instance"])))
 
     @classmethod
     def run(cls, cell: CellInput) -> dict[str, Any]:
         from armpa_opt.mission.io import builtin_optima, builtin_orienteering, load_orienteering
 
-        form = _formulation_of(cell)
         name = cell.param("instance")
         budget = cell.param("budget")
         budget = None if budget is None else float(budget)
         network = load_orienteering(builtin_orienteering(name), budget=budget)
-        problem = _mission_problem(network, "orienteering")
-        solver = cell.param("solver")
-        seed = derive_seed(cell.seed)
-        row = _solve(cell, solver, problem, seed, form.solvers.get(solver_name(solver), {}),
-                     f"orienteering:{name}", cell.param("time_limit"))
+        row = _solve_orienteering(cell, network, f"orienteering:{name}")
         optimum = builtin_optima(name).get(network.budget)
         score = row["objective_value"]
         row.update(score=score, optimum=optimum,
@@ -261,12 +269,10 @@ class MissionCorpus(StudyTask):
     ``(optimum - W_R) / optimum`` (a solve without a route collects 0).
     """
 
-    name = "mission_corpus"
     factors = {
         "corpus": "bundled corpus: binding (default), fresh or holdout",
         "instance": "corpus instance name (k<nodes>-b<group>), or 'all'",
-        "solver": "mission solver (NAME@LABEL: a variant with its own [settings])",
-        "time_limit": "wall-clock limit per solve, s",
+        **solver_factors("mission", variants=True),
     }
     required = ("instance", "solver")
     metrics = {
@@ -282,41 +288,28 @@ class MissionCorpus(StudyTask):
         from armpa_opt.mission.corpus import CORPORA, corpus_path, load_corpus
 
         _check_common(spec, cls)
+        check_levels(spec, "corpus", lambda name: name in CORPORA,
+                     lambda name: f"unknown corpus {name!r}; bundled: {', '.join(CORPORA)}")
         corpora = levels(spec, "corpus") or ["binding"]
-        for i, name in enumerate(corpora):
-            if name not in CORPORA:
-                raise ConfigError(f"factors.corpus[{i}]", f"unknown corpus {name!r}; "
-                                  f"bundled: {', '.join(CORPORA)}")
         known = sorted({c.name for name in corpora for c in load_corpus(corpus_path(name))})
-        for i, name in enumerate(levels(spec, "instance")):
-            if name != "all" and name not in known:
-                raise ConfigError(f"factors.instance[{i}]", f"unknown corpus instance {name!r}; "
-                                  f"'all' or one of {', '.join(known)}")
+        check_levels(spec, "instance", lambda name: name == "all" or name in known,
+                     lambda name: f"unknown corpus instance {name!r}; 'all' or one of "
+                                  f"{', '.join(known)}")
 
     @classmethod
-    def expander(cls, spec: Any):
+    def expander(cls, spec: Any) -> Expander:
         from armpa_opt.mission.corpus import corpus_path, load_corpus
 
-        def expand(factors: dict[str, Any]) -> list[dict[str, Any]]:
-            if factors.get("instance") != "all":
-                return [factors]
-            path = corpus_path(factors.get("corpus", "binding"))
-            return [{**factors, "instance": c.name} for c in load_corpus(path)]
-
-        return expand
+        return expand_level("instance", "all", lambda factors: [
+            c.name for c in load_corpus(corpus_path(factors.get("corpus", "binding")))])
 
     @classmethod
     def run(cls, cell: CellInput) -> dict[str, Any]:
         from armpa_opt.mission.corpus import corpus_path, load_corpus
 
-        form = _formulation_of(cell)
         corpus = load_corpus(corpus_path(cell.param("corpus") or "binding"))
         inst = {c.name: c for c in corpus}[cell.param("instance")]
-        problem = _mission_problem(inst.network(), "orienteering")
-        solver = cell.param("solver")
-        seed = derive_seed(cell.seed)
-        row = _solve(cell, solver, problem, seed, form.solvers.get(solver_name(solver), {}),
-                     f"corpus:{inst.name}", cell.param("time_limit"))
+        row = _solve_orienteering(cell, inst.network(), f"corpus:{inst.name}")
         weight = row["objective_value"] if row.get("route") else 0.0
         weight = weight if isinstance(weight, int | float) and math.isfinite(weight) else 0.0
         row.update(group=inst.group, n_nodes=inst.n_nodes, optimum=inst.optimum,
@@ -335,11 +328,9 @@ class OPLib(StudyTask):
     ``ratio_to_ea4op`` is the solver's score over it.
     """
 
-    name = "oplib"
     factors = {
         "instance": "OPLib instance name (e.g. kroA150-gen3), or 'all'",
-        "solver": "mission solver (NAME@LABEL: a variant with its own [settings])",
-        "time_limit": "wall-clock limit per solve, s",
+        **solver_factors("mission", variants=True),
         "max_nodes": "with instance 'all': only instances of at most this many nodes",
     }
     required = ("instance", "solver")
@@ -360,39 +351,30 @@ class OPLib(StudyTask):
 
         _check_common(spec, cls)
         known = set(oplib_instances())
-        for i, name in enumerate(levels(spec, "instance")):
-            if name != "all" and name not in known:
-                raise ConfigError(f"factors.instance[{i}]", f"unknown OPLib instance {name!r}; "
-                                  f"'all' or a bundled name such as kroA150-gen3")
-        for i, n in enumerate(levels(spec, "max_nodes")):
-            if isinstance(n, bool) or not isinstance(n, int) or n < 3:
-                raise ConfigError(f"factors.max_nodes[{i}]", f"must be an integer >= 3, got {n!r}")
+        check_levels(spec, "instance", lambda name: name == "all" or name in known,
+                     lambda name: f"unknown OPLib instance {name!r}; 'all' or a bundled name "
+                                  f"such as kroA150-gen3")
+        check_levels(spec, "max_nodes",
+                     lambda n: isinstance(n, int) and not isinstance(n, bool) and n >= 3,
+                     lambda n: f"must be an integer >= 3, got {n!r}")
 
     @classmethod
-    def expander(cls, spec: Any):
+    def expander(cls, spec: Any) -> Expander:
         from armpa_opt.mission.tsplib import oplib_instances, oplib_size
 
-        def expand(factors: dict[str, Any]) -> list[dict[str, Any]]:
-            if factors.get("instance") != "all":
-                return [factors]
+        def names(factors: dict[str, Any]) -> list[str]:
             top = factors.get("max_nodes")
-            names = [n for n in oplib_instances() if top is None or oplib_size(n) <= top]
-            return [{**factors, "instance": n} for n in names]
+            return [n for n in oplib_instances() if top is None or oplib_size(n) <= top]
 
-        return expand
+        return expand_level("instance", "all", names)
 
     @classmethod
     def run(cls, cell: CellInput) -> dict[str, Any]:
         from armpa_opt.mission.tsplib import check_tour, load_oplib, oplib_path, oplib_reference
 
-        form = _formulation_of(cell)
         name = cell.param("instance")
         network = load_oplib(oplib_path(name))
-        problem = _mission_problem(network, "orienteering")
-        solver = cell.param("solver")
-        seed = derive_seed(cell.seed)
-        row = _solve(cell, solver, problem, seed, form.solvers.get(solver_name(solver), {}),
-                     f"oplib:{name}", cell.param("time_limit"))
+        row = _solve_orienteering(cell, network, f"oplib:{name}")
         ref = check_tour(network, oplib_reference(name).route).score
         score = row["objective_value"] if row["route"] is not None else 0.0
         bound = row.get("bound")

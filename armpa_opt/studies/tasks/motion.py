@@ -4,18 +4,15 @@ from __future__ import annotations
 
 from typing import Any
 
-from armpa_opt.core.errors import ConfigError
 from armpa_opt.studies.tasks.base import (
     TASKS,
     CellInput,
     StudyTask,
-    check_formulation,
-    check_options,
-    check_solver_names,
-    check_solver_settings,
-    levels,
+    check_choices,
+    check_solver_task,
     metric_row,
-    solver_settings,
+    solve_cell,
+    solver_factors,
 )
 from armpa_opt.studies.tasks.motion_legs import (
     SCENARIO_KINDS,
@@ -30,11 +27,9 @@ from armpa_opt.studies.tasks.motion_legs import (
 class MotionLeg(StudyTask):
     """Plan one leg with a motion solver: a seeded book scenario or a Zermelo leg."""
 
-    name = "motion_leg"
     factors = {
         "scenario": "ch6-s1, ch6-s2 (drawn from the cell seed) or zermelo (closed form)",
-        "solver": "motion solver",
-        "time_limit": "wall-clock limit per solve, s",
+        **solver_factors("motion"),
         **{k: f"scenario override: {k}" for k in SCENARIO_OVERRIDES},
         "noise": "the current's random-walk noise (noise_min = noise_max)",
         "k": "Zermelo shear rate, 1/s",
@@ -82,18 +77,11 @@ class MotionLeg(StudyTask):
     def check(cls, spec: Any) -> None:
         from armpa_opt.motion.solvers import REGISTRY
 
-        check_options(spec, cls)
-        check_formulation(spec, _load_motion_formulation, required=False)
-        check_solver_names(spec, "solver", REGISTRY)
-        check_solver_settings(spec, REGISTRY)
-        for i, name in enumerate(levels(spec, "scenario")):
-            if name not in SCENARIO_KINDS:
-                raise ConfigError(f"factors.scenario[{i}]", f"must be one of "
-                                  f"{', '.join(SCENARIO_KINDS)}, got {name!r}")
+        check_solver_task(spec, cls, REGISTRY, loader=_load_motion_formulation)
+        check_choices(spec, "scenario", SCENARIO_KINDS)
 
     @classmethod
     def run(cls, cell: CellInput) -> dict[str, Any]:
-        from armpa_opt.core.result import solve_row
         from armpa_opt.core.rng import spawn_seeds
         from armpa_opt.motion.solvers import REGISTRY
 
@@ -103,13 +91,10 @@ class MotionLeg(StudyTask):
             problem, instance, facts = zermelo_problem(cell)
         else:
             problem, instance, facts = scenario_problem(cell, name, leg_seed)
-        solver = cell.param("solver")
-        solver_cls = REGISTRY.get(solver)
-        inst = solver_cls(**solver_settings(cell, solver))
-        solver_cls.check_available()
-        result = inst.solve(problem, seed=solver_seed, time_limit=cell.param("time_limit"))
-        row = solve_row(result, layer="motion", instance=instance, seed=solver_seed,
-                        settings=inst.config, problem={"objective": problem.objective})
+        result, row = solve_cell(cell, REGISTRY, cell.param("solver"), problem, layer="motion",
+                                 instance=instance, seed=solver_seed,
+                                 time_limit=cell.param("time_limit"),
+                                 problem_facts={"objective": problem.objective})
         row.update(facts)
         row["history"] = list(result.stats.history)
         t = row.get("path_time")

@@ -52,12 +52,12 @@ from armpa_opt.studies.tasks.base import (
     TASKS,
     CellInput,
     StudyTask,
-    check_options,
-    check_solver_names,
-    check_solver_settings,
-    levels,
+    check_choices,
+    check_levels,
+    check_solver_task,
     metric_row,
-    solver_settings,
+    solve_cell,
+    solver_factors,
 )
 
 __all__ = ["CURRENTS", "KINDS", "MultimodalLeg", "VortexLeg", "build_field", "passing_side"]
@@ -415,14 +415,12 @@ def field_facts(f: Field, problem: Any) -> dict[str, Any]:
 class MultimodalLeg(StudyTask):
     """Plan a leg with two locally optimal routes; which side did the solver take?"""
 
-    name = "motion_multimodal"
     factors = {
         "kind": f"field kind: {', '.join(KINDS)}",
         "current": "steady or drifting vortex",
         "field": "field index within its kind and current",
-        "solver": "motion solver",
+        **solver_factors("motion"),
         "field_seed": "root seed of the field designs (fixed for a study)",
-        "time_limit": "wall-clock limit per solve, s",
     }
     required = ("kind", "current", "field", "solver")
     metrics = {
@@ -455,22 +453,14 @@ class MultimodalLeg(StudyTask):
     def check(cls, spec: Any) -> None:
         from armpa_opt.motion.solvers import REGISTRY
 
-        check_options(spec, cls)
-        check_solver_names(spec, "solver", REGISTRY)
-        check_solver_settings(spec, REGISTRY)
-        for name, allowed in (("kind", tuple(KINDS)), ("current", CURRENTS)):
-            for i, value in enumerate(levels(spec, name)):
-                if value not in allowed:
-                    raise ConfigError(f"factors.{name}[{i}]", f"must be one of "
-                                      f"{', '.join(allowed)}, got {value!r}")
-        for i, value in enumerate(levels(spec, "field")):
-            if not isinstance(value, int) or value < 0:
-                raise ConfigError(f"factors.field[{i}]", f"must be an integer >= 0, got "
-                                  f"{value!r}")
+        check_solver_task(spec, cls, REGISTRY)
+        check_choices(spec, "kind", tuple(KINDS))
+        check_choices(spec, "current", CURRENTS)
+        check_levels(spec, "field", lambda value: isinstance(value, int) and value >= 0,
+                     lambda value: f"must be an integer >= 0, got {value!r}")
 
     @classmethod
     def run(cls, cell: CellInput) -> dict[str, Any]:
-        from armpa_opt.core.result import solve_row
         from armpa_opt.core.rng import spawn_seeds
         from armpa_opt.motion.metrics import dense_evaluation
         from armpa_opt.motion.solvers import REGISTRY
@@ -479,13 +469,9 @@ class MultimodalLeg(StudyTask):
                         int(cell.param("field_seed", 0)))
         problem = f.leg.problem()
         (solver_seed,) = spawn_seeds(cell.seed, 1)
-        solver = cell.param("solver")
-        solver_cls = REGISTRY.get(solver)
-        solver_cls.check_available()
-        inst = solver_cls(**solver_settings(cell, solver))
-        result = inst.solve(problem, seed=solver_seed, time_limit=cell.param("time_limit"))
-        row = solve_row(result, layer="motion", instance=f"multimodal:{f.name}",
-                        seed=solver_seed, settings=inst.config)
+        result, row = solve_cell(cell, REGISTRY, cell.param("solver"), problem, layer="motion",
+                                 instance=f"multimodal:{f.name}", seed=solver_seed,
+                                 time_limit=cell.param("time_limit"))
         row.update(field_facts(f, problem))
         path = result.solution
         if path is None:

@@ -97,6 +97,27 @@ def _leg(seed: int):
     return build_scenario("ch6-s2", seed=seed).problem()
 
 
+def _random_paths(p, seed: int, pop: int) -> np.ndarray:
+    """``pop`` decision vectors of leg ``p`` drawn uniformly within its bounds.
+
+    Args:
+        p: The motion problem (its ``lower``, ``upper`` and ``n_var``).
+        seed: Seed of the draw.
+        pop: How many vectors.
+
+    Returns:
+        A ``(pop, p.n_var)`` array.
+    """
+    rng = np.random.default_rng(seed)
+    return p.lower + rng.random((pop, p.n_var)) * (p.upper - p.lower)
+
+
+def _max_rel_diff(ca: np.ndarray, cb: np.ndarray) -> float:
+    """The largest ``|ca - cb| / |cb|`` over the entries where the reference ``cb`` is finite."""
+    fin = np.isfinite(cb)
+    return float(np.max(np.abs(ca[fin] - cb[fin]) / np.abs(cb[fin])))
+
+
 # ---------------------------------------------------------------- motion layer
 def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[dict]:
     """µs per path evaluation on ch6-s2 legs: compiled kernel vs the numpy reference.
@@ -113,17 +134,14 @@ def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[di
     fast, ref, ratio, err = [], [], [], []
     for seed in seeds:
         p = _leg(seed)
-        rng = np.random.default_rng(seed)
-        X = p.lower + rng.random((pop, p.n_var)) * (p.upper - p.lower)
+        X = _random_paths(p, seed, pop)
         p.cost(X)  # compile / load
         fa, fb = _side_by_side(lambda p=p, X=X: p.cost(X), reps,
                                lambda p=p, X=X: numpy_cost(p, X), max(reps // 10, 1), pop)
         fast.append(fa)
         ref.append(fb)
         ratio.append(fb / fa)
-        ca, cb = p.cost(X), numpy_cost(p, X)
-        fin = np.isfinite(cb)
-        err.append(float(np.max(np.abs(ca[fin] - cb[fin]) / np.abs(cb[fin]))))
+        err.append(_max_rel_diff(p.cost(X), numpy_cost(p, X)))
     return [
         _row("path cost", "compiled", "µs/path", fast, "≤ 20 µs/path, ≥ 10× today"),
         _row("path cost", "numpy reference", "µs/path", ref),
@@ -166,17 +184,14 @@ def bench_gridded_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list
     grid_us, vortex_us, ratio, err = [], [], [], []
     for seed in seeds:
         p, pg = gridded_leg(seed)
-        rng = np.random.default_rng(seed)
-        X = p.lower + rng.random((pop, p.n_var)) * (p.upper - p.lower)
+        X = _random_paths(p, seed, pop)
         p.cost(X), pg.cost(X)  # compile / load
         fa, fb = _side_by_side(lambda X=X, pg=pg: pg.cost(X), reps,
                                lambda X=X, p=p: p.cost(X), reps, pop)
         grid_us.append(fa)
         vortex_us.append(fb)
         ratio.append(fa / fb)
-        ca, cb = pg.cost(X), reference_cost(pg, X)
-        fin = np.isfinite(cb)
-        err.append(float(np.max(np.abs(ca[fin] - cb[fin]) / np.abs(cb[fin]))))
+        err.append(_max_rel_diff(pg.cost(X), reference_cost(pg, X)))
     return [
         _row("path cost, gridded current", "compiled", "µs/path", grid_us),
         _row("path cost, gridded current", "analytic vortex field (same leg)", "µs/path",

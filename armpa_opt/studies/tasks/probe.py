@@ -22,7 +22,6 @@ from armpa_opt.studies.tasks.base import TASKS, CellInput, StudyTask, check_opti
 class Probe(StudyTask):
     """Runner test cell: deterministic numbers from the seed; raise, sleep or die on demand."""
 
-    name = "probe"
     factors = {
         "solver": "any label",
         "x": "a number added to the value",
