@@ -26,25 +26,28 @@ from typing import Any, ClassVar
 from armpa_opt.core.errors import ConfigError, SolverUnavailableError
 from armpa_opt.core.result import SolveResult, SolverStats, Status
 from armpa_opt.core.rng import check_seed
+from armpa_opt.core.threads import offloaded_cpu
 
 
 class Timer:
     """Wall time and CPU time of the calling thread over a block (``with Timer() as t``).
 
     Thread CPU time (not process time) keeps two planners running side by side
-    in one process — the concurrent Synchron mode — from charging each other.
-    A backend that computes in threads of its own (CP-SAT with several
-    workers) is charged only for the calling thread; its wall time is exact.
+    in one process — the concurrent Synchron mode — from charging each other;
+    the CPU time our own helper threads spend for the calling thread
+    (:func:`armpa_opt.core.threads.run_chunks`) is added. A backend that
+    computes in threads of its own (CP-SAT with several workers) is charged
+    only for the calling thread; its wall time is exact.
     """
 
     def __enter__(self) -> Timer:
-        self._w0, self._c0 = time.perf_counter(), time.thread_time()
+        self._w0, self._c0 = time.perf_counter(), time.thread_time() + offloaded_cpu()
         self.wall = self.cpu = 0.0
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.wall = time.perf_counter() - self._w0
-        self.cpu = time.thread_time() - self._c0
+        self.cpu = time.thread_time() + offloaded_cpu() - self._c0
 
     def elapsed(self) -> float:
         """Wall seconds since entering (usable inside the block)."""

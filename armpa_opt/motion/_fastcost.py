@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from armpa_opt.core.threads import run_chunks
 from armpa_opt.motion._marchkernel import _ground_speed, _split_vortex
 from armpa_opt.motion.kinematics import MIN_GROUND_FRACTION
 from armpa_opt.motion.penalty import VIOLATION_KINDS
@@ -169,14 +170,18 @@ def path_costs(problem: CostedLeg, X: np.ndarray) -> np.ndarray:
         cpre = K.frozen(problem.current.velocity(mid, problem.t0))
     else:
         cpre = _NO_CPRE
-    return _cost_kernel(
-        X, basis_t, start, goal, float(problem.t0), float(problem.speed),
-        problem.kinematics == "crab",
-        MIN_GROUND_FRACTION * problem.speed, mode, cpre, *vortex, *forecast, *grid_cur, *obs,
-        has_grid,
-        *grid,
-        limits, weights, float(problem.reference), problem.objective == "time",
-    )
+    scalars = (float(problem.t0), float(problem.speed), problem.kinematics == "crab",
+               MIN_GROUND_FRACTION * problem.speed, mode)
+    tail = (*vortex, *forecast, *grid_cur, *obs, has_grid, *grid, limits, weights,
+            float(problem.reference), problem.objective == "time")
+
+    def rows(a: int, b: int) -> np.ndarray:  # each path alone: any split, the same costs
+        whole = a == 0 and b == len(X)
+        return _cost_kernel(X if whole else K.frozen(X[a:b]), basis_t, start, goal, *scalars,
+                            cpre if mode != _STEADY or whole else K.frozen(cpre[a:b]), *tail)
+
+    parts = run_chunks(rows, len(X))
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 
 @K.jit

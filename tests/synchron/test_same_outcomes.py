@@ -34,3 +34,20 @@ def test_a_mission_out_of_the_clock_flies_as_pinned(seed):
     assert result.route == route
     assert result.route_time == pytest.approx(route_time, rel=1e-9)
     assert len(result.events) == n_events
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_a_mission_flies_the_same_to_the_last_digit_on_two_threads(seed):
+    """The population's paths costed on helper threads: the same decisions, bit for bit."""
+    from armpa_opt.core.threads import set_compute_threads
+
+    wide = {**SMALL, "solvers": {**SMALL["solvers"],  # populations the threads split
+                                 "motion_options": {"pop_size": 32, "iterations": 8}}}
+    one = run_mission(wide, seed=seed)
+    set_compute_threads(2)
+    try:
+        two = run_mission(wide, seed=seed)
+    finally:
+        set_compute_threads(None)
+    assert (two.route, two.route_time, len(two.events)) == (
+        one.route, one.route_time, len(one.events))
