@@ -24,3 +24,28 @@ def test_a_refusal_names_its_field(name, settings, field, text):
         MISSION.build(name, settings, where="solvers.de", name_field="solvers.mission")
     assert info.value.field == field
     assert text in str(info.value)
+
+
+def test_the_solver_catalogue_matches_the_registries():
+    """catalog.json (read by listings and help without importing solvers) is not stale.
+
+    After adding or changing a solver, regenerate it: ``python -m armpa_opt.core.catalog``.
+    """
+    from armpa_opt.core import catalog
+
+    catalog.catalog.cache_clear()
+    live = catalog.from_registries()
+    assert {layer: catalog.catalog(layer) for layer in live} == live
+
+
+def test_the_catalogue_is_read_without_importing_a_solver():
+    import subprocess
+    import sys
+
+    code = ("import sys; from armpa_opt.core.catalog import catalog; "
+            "names = sorted(catalog('mission')) + sorted(catalog('motion')); "
+            "heavy = [m for m in ('numpy', 'numba', 'armpa_opt.mission.solvers', "
+            "'armpa_opt.motion.solvers') if m in sys.modules]; print(len(names), heavy)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split(maxsplit=1)
+    assert int(out[0]) >= 20 and out[1].strip() == "[]"
