@@ -28,6 +28,17 @@ def test_one_blas_thread_by_default():
     assert threads == [1]
 
 
+def test_set_before_numpy_loads_the_libraries_read_it_when_they_load():
+    code = ("from armpa_opt.core.threads import single_threaded_blas as f; import sys, json; "
+            "set_ = f(); loaded = 'numpy' in sys.modules; import numpy, scipy.linalg; "
+            "from threadpoolctl import threadpool_info as i; print(json.dumps([set_, loaded, "
+            "sorted({x['num_threads'] for x in i() if x['user_api'] == 'blas'})]))")
+    full = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    out = subprocess.run([sys.executable, "-c", code], env=full, capture_output=True,
+                         text=True, check=True)
+    assert json.loads(out.stdout) == [True, False, [1]]
+
+
 def test_a_users_thread_count_is_left_alone():
     set_, _, threads = _probe({"OPENBLAS_NUM_THREADS": "2"})
     assert set_ is False

@@ -25,6 +25,7 @@ work with or without them.
 from __future__ import annotations
 
 import os
+import sys
 import threading
 import time
 from collections import defaultdict
@@ -37,6 +38,7 @@ from armpa_opt.core.errors import ConfigError
 T = TypeVar("T")
 
 _ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
+_BLAS_ENV = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
 _done = False
 
 
@@ -51,6 +53,10 @@ def single_threaded_blas() -> bool:
     _done = True
     if any(os.environ.get(name) for name in _ENV):
         return False
+    if "numpy" not in sys.modules:  # not loaded yet: the libraries read it when they load
+        for name in _BLAS_ENV:
+            os.environ[name] = "1"
+        return True
     import numpy  # noqa: F401  (a limit applies to the libraries loaded when it is set)
     import scipy.linalg  # noqa: F401
     from threadpoolctl import threadpool_limits
