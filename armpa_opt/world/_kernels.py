@@ -26,11 +26,16 @@ False) to run the numpy reference code everywhere.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import weakref
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
+
+T = TypeVar("T")
 
 try:  # numba is optional at import time; without it the numpy code runs
     import numba as _numba
@@ -87,6 +92,20 @@ def jit(fn=None, *, inline="never"):
     return _numba.njit(cache=True, nogil=True, error_model="numpy", inline=inline)(fn)
 
 
+def per_object(fn: Callable[[Any], T]) -> Callable[[Any], T]:
+    """``fn(obj)`` computed once per object, forgotten with the object (weakly keyed)."""
+    memo: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+    @functools.wraps(fn)
+    def cached(obj: Any) -> T:
+        value = memo.get(obj)
+        if value is None:
+            value = memo[obj] = fn(obj)
+        return value
+
+    return cached
+
+
 # ---------------------------------------------------------------- vortex current
 def vortex_tables(current) -> tuple:
     """Per-vortex constants of a :class:`~armpa_opt.world.current.VortexCurrent`.
@@ -108,15 +127,8 @@ def vortex_tables(current) -> tuple:
     )
 
 
-_VORTEX_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def cached_vortex_tables(current) -> tuple:
-    """:func:`vortex_tables`, computed once per field object."""
-    tab = _VORTEX_TABLES.get(current)
-    if tab is None:
-        tab = _VORTEX_TABLES[current] = vortex_tables(current)
-    return tab
+cached_vortex_tables = per_object(vortex_tables)
+"""(function) :func:`vortex_tables`, computed once per field object."""
 
 
 @jit
@@ -354,15 +366,8 @@ def obstacle_tables(obstacles) -> tuple:
             frozen(growth), frozen(t0))
 
 
-_OBSTACLE_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def cached_obstacle_tables(obstacles) -> tuple:
-    """:func:`obstacle_tables`, computed once per obstacle-set object."""
-    tab = _OBSTACLE_TABLES.get(obstacles)
-    if tab is None:
-        tab = _OBSTACLE_TABLES[obstacles] = obstacle_tables(obstacles)
-    return tab
+cached_obstacle_tables = per_object(obstacle_tables)
+"""(function) :func:`obstacle_tables`, computed once per obstacle-set object."""
 
 
 def obstacle_slopes(n_times, times, centres) -> np.ndarray:

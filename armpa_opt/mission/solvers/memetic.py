@@ -233,13 +233,8 @@ class _Memetic:
     Config = MemeticConfig
     config: MemeticConfig
 
-    def _search(
-        self,
-        problem: MissionProblem,
-        rng: np.random.Generator,
-        init: np.ndarray | None,
-        time_limit: float | None,
-    ) -> tuple[OptimResult, list[int], dict[str, Any]]:
+    def _search(self, problem: MissionProblem, rng: np.random.Generator, init: np.ndarray | None,
+                time_limit: float | None) -> tuple[OptimResult, list[int], dict[str, Any]]:
         cfg = self.config
         imp = _Improver(problem, cfg)
         fitness = functools.partial(_route_fitness, problem)

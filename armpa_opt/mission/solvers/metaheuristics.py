@@ -85,13 +85,8 @@ class _Metaheuristic(EngineSolver, MissionSolver):
             result = dataclasses.replace(result, status=Status.TIME_LIMIT)
         return result
 
-    def _search(
-        self,
-        problem: MissionProblem,
-        rng: np.random.Generator,
-        init: np.ndarray | None,
-        time_limit: float | None,
-    ) -> tuple[OptimResult, list[int], dict[str, Any]]:
+    def _search(self, problem: MissionProblem, rng: np.random.Generator, init: np.ndarray | None,
+                time_limit: float | None) -> tuple[OptimResult, list[int], dict[str, Any]]:
         """Run the engine; returns its result, the route to report and extra fields."""
         res = self._run_engine(problem, rng, init, time_limit)
         return res, decode(problem.network, res.x), {}
