@@ -20,12 +20,18 @@ from typing import Any
 from armpa_opt.core.version import __version__
 
 __all__ = [
+    "CurrentExport",
+    "PreparedLeg",
     "PreparedMission",
     "__version__",
+    "cluster_map_image",
+    "export_current",
+    "extract_map",
     "generate_network",
     "load_config",
     "load_network",
     "load_world",
+    "prepare_leg",
     "prepare_mission",
     "run_mission",
     "solve_leg",

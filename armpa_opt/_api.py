@@ -1,15 +1,20 @@
 """The top-level functions of :mod:`armpa_opt`: thin wrappers over the layers' registries.
 
-``generate_network`` and ``solve_mission`` for the mission layer, ``solve_leg``
-for the motion layer, ``load_world`` for the operating field and
+``generate_network`` and ``solve_mission`` for the mission layer, ``prepare_leg``
+and ``solve_leg`` for the motion layer, ``load_world``, ``extract_map``,
+``cluster_map_image`` and ``export_current`` for the operating field, and
 ``run_mission`` for the closed ARMPA loop. Solver settings are keyword
 arguments validated by the solver's own configuration, so a misspelt setting
 is a :class:`~armpa_opt.core.errors.ConfigError` that names it.
+
+The ``armpa`` command is a shell over these functions: it parses its options,
+calls them and prints. Where an error names an argument, ``names`` (if the
+function takes it) says what to call it instead, e.g. ``{"start": "--start"}``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -27,14 +32,23 @@ if TYPE_CHECKING:
     from armpa_opt.synchron.events import Event
     from armpa_opt.synchron.harness import Synchron
     from armpa_opt.synchron.result import MissionResult
+    from armpa_opt.world.config import CurrentConfig
     from armpa_opt.world.current import CurrentField
     from armpa_opt.world.grid import GridMap
     from armpa_opt.world.obstacles import ObstacleSet
     from armpa_opt.world.vehicle import Vehicle
     from armpa_opt.world.world import World
 
-__all__ = ["PreparedMission", "generate_network", "load_config", "load_network", "load_world",
-           "prepare_mission", "run_mission", "solve_leg", "solve_mission"]
+__all__ = ["CurrentExport", "PreparedLeg", "PreparedMission", "cluster_map_image",
+           "export_current", "extract_map", "generate_network", "load_config", "load_network",
+           "load_world", "prepare_leg", "prepare_mission", "run_mission", "solve_leg",
+           "solve_mission"]
+
+
+def _namer(names: Mapping[str, str] | None, **defaults: str) -> Callable[[str], str]:
+    """What error messages call an argument: ``names[arg]``, ``defaults[arg]`` or ``arg``."""
+    words = {**defaults, **(names or {})}
+    return lambda argument: words.get(argument, argument)
 
 
 def generate_network(
@@ -233,7 +247,7 @@ def _solver_instance(registry: Any, base: type, solver: Any, settings: dict[str,
 
 
 def solve_leg(
-    problem_or_start: LegProblem | Any,
+    problem_or_start: LegProblem | PreparedLeg | Any,
     goal: Any = None,
     *,
     solver: str | MotionSolver = "de",
@@ -250,11 +264,12 @@ def solve_leg(
 ) -> SolveResult:
     """Plan one leg (a B-spline path from start to goal) with a registered motion solver.
 
-    Give either a ready :class:`~armpa_opt.motion.LegProblem`, or a start and a goal
-    ``(x, y, z)`` in metres (x east, y north, z depth) and the field to cross.
+    Give either a ready :class:`~armpa_opt.motion.LegProblem` (or a :class:`PreparedLeg`
+    from :func:`prepare_leg`), or a start and a goal ``(x, y, z)`` in metres (x east,
+    y north, z depth) and the field to cross.
 
     Args:
-        problem_or_start: A leg problem, or the start point.
+        problem_or_start: A leg problem or prepared leg, or the start point.
         goal: The goal point (only with a start point).
         solver: Registry name: ``de``, ``pso``, ``bbo``, ``nlp-ipopt``, ``hybrid``,
             ``scipy-de``, ``pymoo-de``, ``pymoo-pso`` (``armpa motion solvers``), or a
@@ -296,44 +311,24 @@ def solve_leg(
     from armpa_opt.motion.solvers.base import MotionSolver
 
     instance = _solver_instance(REGISTRY, MotionSolver, solver, settings)
-    problem = _leg_problem(
-        problem_or_start,
-        goal,
-        world=world,
-        current=current,
-        grid=grid,
-        vehicle=vehicle,
-        obstacles=obstacles,
-        kinematics=kinematics,
-        t0=t0,
-    )
+    problem = _leg_problem(problem_or_start, goal, world, kinematics=kinematics, t0=t0,
+                           current=current, grid=grid, vehicle=vehicle, obstacles=obstacles)
     return instance.solve(problem, seed=seed, time_limit=time_limit)
 
 
-def _leg_problem(
-    problem_or_start: LegProblem | Any,
-    goal: Any,
-    *,
-    world: World | None,
-    current: CurrentField | None,
-    grid: GridMap | None,
-    vehicle: Vehicle | None,
-    obstacles: ObstacleSet | None,
-    kinematics: str,
-    t0: float,
-) -> LegProblem:
-    """The leg problem of :func:`solve_leg`'s arguments (a given one, or one built)."""
+def _leg_problem(problem_or_start: LegProblem | PreparedLeg | Any, goal: Any,
+                 world: World | None, *, kinematics: str, t0: float, **field: Any
+                 ) -> LegProblem:
+    """The leg problem of :func:`solve_leg`'s arguments (a given one, or one built).
+
+    ``field``: the ``current``, ``grid``, ``vehicle`` and ``obstacles`` given (or None).
+    """
     from armpa_opt.motion.problem import LegProblem, make_leg_problem
 
+    if isinstance(problem_or_start, PreparedLeg):
+        problem_or_start = problem_or_start.problem
     if isinstance(problem_or_start, LegProblem):
-        given = {
-            "goal": goal,
-            "world": world,
-            "current": current,
-            "grid": grid,
-            "vehicle": vehicle,
-            "obstacles": obstacles,
-        }
+        given = {"goal": goal, "world": world, **field}
         extra = [k for k, v in given.items() if v is not None]
         if extra:
             raise InputError(
@@ -344,19 +339,263 @@ def _leg_problem(
     if goal is None:
         raise InputError("solve_leg: give a goal (x, y, z) with the start, or a LegProblem")
     if world is not None:
-        grid = world.grid if grid is None else grid
-        current = world.current if current is None else current
-        vehicle = world.vehicle if vehicle is None else vehicle
-    return make_leg_problem(
-        problem_or_start,
-        goal,
-        t0=t0,
-        grid=grid,
-        current=current,
-        obstacles=obstacles,
-        vehicle=vehicle,
-        kinematics=kinematics,
+        for key in ("grid", "current", "vehicle"):
+            if field[key] is None:
+                field[key] = getattr(world, key)
+    return make_leg_problem(problem_or_start, goal, t0=t0, kinematics=kinematics, **field)
+
+
+COORDINATE_LIMIT = 1e7
+"""Largest |x| or |y| of a leg end, metres: a quarter of the Earth's circumference."""
+
+
+@dataclass(frozen=True)
+class PreparedLeg:
+    """A leg ready to plan: its problem, the map to draw it on, and a label of its inputs.
+
+    Attributes:
+        problem: The :class:`~armpa_opt.motion.LegProblem` (:func:`solve_leg` takes it, or
+            this prepared leg).
+        grid: The whole map the leg lies in (with a dataset current's land merged in), or
+            None for open water; for figures.
+        instance: A label of what the leg was built from, e.g.
+            ``scenario:ch6-s1,seed=0`` or ``leg:0,0,30->900,0,30,current=none,map=none``.
+    """
+
+    problem: LegProblem
+    grid: GridMap | None
+    instance: str
+
+    def plot(self, result: SolveResult, path: str | Path, *, three_d: bool = False) -> None:
+        """Draw ``result``'s path over the map, current and obstacles (PNG) to ``path``."""
+        from armpa_opt.motion.plot import save_leg_figure
+
+        save_leg_figure(self.problem, {result.solver: result}, path, three_d=three_d,
+                        grid=self.grid)
+
+
+def prepare_leg(
+    start: str | Sequence[float] | None = None,
+    goal: str | Sequence[float] | None = None,
+    *,
+    scenario: str | None = None,
+    scenario_seed: int = 0,
+    current: str | CurrentConfig | Mapping[str, Any] | None = None,
+    map_: str | Path | GridMap | None = "default",
+    vehicle: str | Vehicle = "remus-100",
+    speed: float | None = None,
+    vehicle_settings: Mapping[str, Any] | None = None,
+    kinematics: str = "crab",
+    names: Mapping[str, str] | None = None,
+) -> PreparedLeg:
+    """One leg as ``armpa motion solve`` builds it: a book scenario, or a start and a goal.
+
+    A start and a goal are checked against the map, and the leg's window cut from it,
+    before the current is read: a dataset current is read for that window only (in
+    the Whitsunday frame on the default map, else in the data's own), must cover
+    the leg, and its land becomes land of the window. No current may exceed
+    :data:`~armpa_opt.world.world.MAX_CURRENT_SPEED` over the window. A scenario
+    brings its own map and current (``current`` and ``map_`` are not used).
+
+    Args:
+        start: Leg start ``(x, y, z)`` in metres, or the text ``"x,y,z"``.
+        goal: Leg goal, likewise.
+        scenario: A book scenario of section 6.4 (``ch6-s1``, ``ch6-s2``) instead of a
+            start and a goal.
+        scenario_seed: Seed of the scenario's instance.
+        current: The ocean current: a text as ``--current`` takes it (``none``,
+            ``uniform:u=0.3``, ``vortices:count=3``, ``FILE.nc``, ...; a vortex field
+            without ``seed=`` has seed 0), a :class:`~armpa_opt.world.config.CurrentConfig`
+            or a dict of its keys (default: still water).
+        map_: ``"default"`` (the Whitsunday map), ``"none"`` or None (open water), a map
+            file (``.npz``, or an image clustered as :func:`cluster_map_image` does) or a
+            :class:`~armpa_opt.world.GridMap`.
+        vehicle: ``"remus-100"`` (the book's limits, or the scenario's vehicle),
+            ``"none"`` (a point vehicle without surge, sway and yaw-rate limits) or a
+            :class:`~armpa_opt.world.Vehicle`.
+        speed: Water-referenced speed in m/s (default: the vehicle's).
+        vehicle_settings: Further :class:`~armpa_opt.world.Vehicle` fields
+            (``{"sway_max": 0.8}``).
+        kinematics: ``"crab"`` (heading into the current) or ``"book"``.
+        names: What errors call the arguments (default: their names; ``map_`` is
+            ``map``), e.g. the CLI's ``{"start": "--start", "map": "--map", ...}``.
+
+    Returns:
+        The :class:`PreparedLeg`; :func:`solve_leg` plans it.
+
+    Raises:
+        ConfigError: For a malformed point, an unknown scenario, kinematics or vehicle, a
+            bad speed, vehicle setting or current, or a current too fast over the window.
+        InputError: For both a scenario and a start/goal, or neither; a start or goal on
+            land, outside the map or the depth range; a missing or unreadable map or
+            dataset.
+
+    Examples:
+        >>> from armpa_opt import prepare_leg, solve_leg
+        >>> leg = prepare_leg("0,0,30", (900, 0, 30), map_="none", current="uniform:u=0.3")
+        >>> leg.instance, leg.problem.bounds == prepare_leg((0, 0, 30), "900,0,30",
+        ...                                                 map_=None).problem.bounds
+        ('leg:0,0,30->900,0,30,current=uniform:u=0.3,map=none', True)
+        >>> solve_leg(leg, seed=0, pop_size=8, iterations=3).status.value
+        'feasible'
+        >>> prepare_leg("0,0", (900, 0, 30))
+        Traceback (most recent call last):
+            ...
+        armpa_opt.core.errors.ConfigError: start: expected three finite numbers x,y,z, got '0,0'
+    """
+    from armpa_opt.core.rng import check_seed
+    from armpa_opt.motion.problem import make_leg_problem
+    from armpa_opt.world import REMUS_100
+
+    n = _namer(names)
+    if kinematics not in ("crab", "book"):
+        raise ConfigError(n("kinematics"), f"must be crab or book, got {kinematics!r}")
+    if vehicle_settings is not None and not isinstance(vehicle_settings, Mapping):
+        raise ConfigError(n("vehicle_settings"), "must be a mapping of vehicle fields, got "
+                          f"{type(vehicle_settings).__name__}")
+    if scenario is not None:
+        from armpa_opt.motion.scenarios import build_scenario
+
+        if start is not None or goal is not None:
+            raise InputError(f"give either {n('scenario')} or {n('start')}/{n('goal')}, "
+                             "not both")
+        sc = build_scenario(scenario, check_seed(scenario_seed, n("scenario_seed")))
+        veh = _leg_vehicle(sc.world.vehicle, vehicle, speed, vehicle_settings, n)
+        return PreparedLeg(sc.problem(kinematics=kinematics, vehicle=veh), sc.world.grid,
+                           f"scenario:{scenario},seed={scenario_seed}")
+    if start is None or goal is None:
+        raise InputError(f"give {n('start')} and {n('goal')} (x,y,z in m), or {n('scenario')}")
+    a, b = _leg_point(start, n("start")), _leg_point(goal, n("goal"))
+    grid = _leg_map(map_, n("map"))
+    extent = grid.extent if grid is not None else (
+        min(a[0], b[0]) - 2000, max(a[0], b[0]) + 2000,
+        min(a[1], b[1]) - 2000, max(a[1], b[1]) + 2000)
+    veh = _leg_vehicle(REMUS_100, vehicle, speed, vehicle_settings, n)
+    # the leg's ends checked against the map, and its window, before any current is read
+    bounds = make_leg_problem(a, b, grid=grid, vehicle=veh, kinematics=kinematics).bounds
+    field = _leg_current(current, a, b, bounds, anchored=isinstance(map_, str)
+                         and map_ == "default", vortex_extent=extent, option=n("current"))
+    problem = make_leg_problem(a, b, grid=grid, current=field, vehicle=veh,
+                               kinematics=kinematics)
+    if grid is not None and field.has_land:
+        grid = field.merge_land(grid)  # the figure shows the current's land as the planner did
+    return PreparedLeg(problem, grid, f"leg:{_label(start)}->{_label(goal)},current="
+                       f"{_label(current)},map={_label(map_)}")
+
+
+def _label(value: Any) -> str:
+    """A leg input as the instance label shows it: a text as written, else compactly."""
+    from armpa_opt.world.grid import GridMap
+
+    if isinstance(value, str | Path):
+        return str(value)
+    if value is None:
+        return "none"
+    if isinstance(value, GridMap):
+        return "grid"
+    if isinstance(value, Mapping) or hasattr(value, "model_dump"):
+        table = dict(value) if isinstance(value, Mapping) else value.model_dump(
+            exclude_unset=True)
+        kind = table.pop("kind", "vortices")
+        return f"{kind}:" + ",".join(f"{k}={v}" for k, v in table.items()) if table else kind
+    return ",".join(f"{float(v):g}" for v in value)
+
+
+def _leg_point(value: str | Sequence[float], name: str) -> Any:
+    """``"x,y,z"`` or ``(x, y, z)`` → array, with a clear error naming ``name``."""
+    import numpy as np
+
+    try:
+        vals = [float(v) for v in (value.split(",") if isinstance(value, str) else value)]
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"expected x,y,z in metres, got {value!r}") from None
+    if len(vals) != 3 or not np.all(np.isfinite(vals)):
+        raise ConfigError(name, f"expected three finite numbers x,y,z, got {value!r}")
+    if max(abs(vals[0]), abs(vals[1])) > COORDINATE_LIMIT:
+        # past this a local east/north frame means nothing, and lengths overflow
+        raise ConfigError(name, f"x and y must be within ±{COORDINATE_LIMIT:g} m of the "
+                          f"map's origin, got {value!r}")
+    return np.array(vals)
+
+
+def _leg_map(spec: str | Path | GridMap | None, option: str) -> GridMap | None:
+    """The map of a leg: ``default`` (Whitsunday), ``none``, a map file or a GridMap."""
+    from armpa_opt.world import GridMap, map_from_image, whitsunday_map
+
+    if spec is None or isinstance(spec, GridMap):
+        return spec
+    if spec == "none":
+        return None
+    if spec == "default":
+        return whitsunday_map()
+    p = Path(spec)
+    if not p.exists():
+        raise InputError(f"{option} {spec}: file does not exist (or give 'default' or 'none')")
+    if not p.is_file():
+        raise InputError(f"{option} {spec}: is a folder; give a map file")
+    if p.suffix == ".npz":
+        return GridMap.load(p)
+    return map_from_image(p)
+
+
+def _leg_current(current: str | CurrentConfig | Mapping[str, Any] | None, a: Any, b: Any,
+                 bounds: tuple, *, anchored: bool, vortex_extent: tuple, option: str
+                 ) -> CurrentField:
+    """The current of a leg, read for (and its speed checked over) the window ``bounds``.
+
+    An analytic field is built over ``vortex_extent`` (a vortex field's seed is 0 unless
+    given); a dataset is read for ``bounds`` in the Whitsunday frame when ``anchored``,
+    else in the data's own.
+    """
+    from armpa_opt.core.config import validate
+    from armpa_opt.world.config import CurrentConfig
+    from armpa_opt.world.current_text import current_config
+    from armpa_opt.world.world import (
+        build_current,
+        check_current_speed,
+        open_dataset_current,
+        whitsunday_window,
     )
+
+    if current is None or isinstance(current, str):
+        cc = current_config("none" if current is None else current, option, vortex_seed=0)
+    else:
+        cc = current if isinstance(current, CurrentConfig) else validate(
+            CurrentConfig, dict(current), option)
+    depths = (float(min(a[2], b[2])), float(max(a[2], b[2])))
+    if cc.kind == "netcdf":
+        field = open_dataset_current(cc.path, cc, frame=whitsunday_window() if anchored else None,
+                                     bounds=bounds, depths=depths, settings=option)
+    else:
+        field = build_current(cc, extent=vortex_extent, seed=0 if cc.seed is None else cc.seed)
+    check_current_speed(field, bounds, depths, kind=cc.kind, field=option,
+                        what="the leg window")
+    return field
+
+
+def _leg_vehicle(base: Vehicle, kind: str | Vehicle, speed: float | None,
+                 settings: Mapping[str, Any] | None, n: Callable[[str], str]) -> Vehicle:
+    """The vehicle of a leg: a base model (or ``kind`` itself), ``speed`` and settings."""
+    import math
+
+    from armpa_opt.core.config import validate
+    from armpa_opt.world import Vehicle
+
+    if speed is not None and not (math.isfinite(speed) and speed > 0):
+        raise ConfigError(n("speed"), f"must be a finite speed > 0 m/s, got {speed}")
+    if isinstance(kind, Vehicle):
+        base = kind
+    elif kind == "none":
+        base = Vehicle.point(base.speed, base.depth_min, base.depth_max)
+    elif kind != "remus-100":
+        raise ConfigError(n("vehicle"), f"must be remus-100, none or a Vehicle, got {kind!r}")
+    values = base.model_dump()
+    if speed is not None:
+        values["speed"] = speed
+        if "u_max" not in (settings or {}) and math.isfinite(values["u_max"]):
+            values["u_max"] = max(values["u_max"], speed)
+    values.update(settings or {})
+    return validate(Vehicle, values, "vehicle")
 
 
 def load_world(
@@ -414,6 +653,222 @@ def load_world(
                              else validate(CurrentConfig, current, "current"))
     return _world.build_world(cfg.model_copy(update=update) if update else cfg,
                               base_dir=base_dir)
+
+
+def extract_map(
+    west: float = 148.86,
+    south: float = -20.32,
+    *,
+    width_km: float = 10.0,
+    height_km: float = 10.0,
+    resolution: float = 10.0,
+    shallow_band: float = 40.0,
+) -> GridMap:
+    """Rasterise the GSHHG coastline of a lon/lat window into a map (needs the maps extra).
+
+    The default window is the book's Whitsunday map. Cells are water (0), the shallow,
+    uncertain band along the coast (0.5) and land (1).
+
+    Args:
+        west: The window's west edge, °E (from -180 to below 180).
+        south: The window's south edge, °N.
+        width_km: The window's east-west extent in km (> 0).
+        height_km: Its north-south extent in km (> 0).
+        resolution: Side of a cell in metres (> 0).
+        shallow_band: How far from land the shallow band reaches, metres (>= 0).
+
+    Returns:
+        The map, a :class:`~armpa_opt.world.GridMap` (its ``save`` writes an ``.npz``).
+
+    Raises:
+        ConfigError: Naming the argument: a window that is empty or outside the valid
+            longitudes and latitudes, or a resolution or band out of range.
+        MapDataUnavailableError: If the ``maps`` extra is not installed.
+    """
+    from armpa_opt.world.coastline import extract_gshhg
+
+    return extract_gshhg(west, south, width_km, height_km, resolution, shallow_band)
+
+
+def cluster_map_image(image: str | Path, *, resolution: float = 10.0, seed: int = 0
+                      ) -> GridMap:
+    """A map from a colour image: k-means clusters its pixels into coast, uncertain, water.
+
+    One pixel becomes one cell (book 6.1.1); the darkest-blue cluster is water, the
+    one between is the uncertain band (0.5), the rest coast (1).
+
+    Args:
+        image: A PNG or JPEG file (anything Pillow reads).
+        resolution: Metres per pixel.
+        seed: Seed of the clustering.
+
+    Returns:
+        The map, a :class:`~armpa_opt.world.GridMap` (its ``save`` writes an ``.npz``).
+
+    Raises:
+        InputError: If the file is missing, a folder or not a readable image.
+        ConfigError: If ``resolution`` is not a number > 0 or ``seed`` not in [0, 2^32).
+    """
+    from armpa_opt.core.rng import check_seed
+    from armpa_opt.world.imagemap import map_from_image
+
+    return map_from_image(image, resolution=resolution, seed=check_seed(seed))
+
+
+EXPORT_FORMATS = ("netcdf",)
+"""Formats :func:`export_current` writes."""
+
+MAX_EXPORT_NODES = 50_000_000
+"""Largest number of grid nodes (x · y · depth · time) :func:`export_current` writes."""
+
+MAX_EXPORT_TIMES = 100_000
+"""Largest number of times :func:`export_current` writes."""
+
+
+@dataclass(frozen=True)
+class CurrentExport:
+    """The grid :func:`export_current` wrote.
+
+    Attributes:
+        coordinates: ``"lon/lat"`` or ``"x/y metres"``.
+        depths: Its depths, metres.
+        times: Its times, seconds of mission time.
+        nodes: Its size, x · y · depth · time.
+    """
+
+    coordinates: str
+    depths: tuple[float, ...]
+    times: tuple[float, ...]
+    nodes: int
+
+
+def export_current(
+    world: World,
+    path: str | Path,
+    *,
+    format: str = "netcdf",
+    spacing: float = 100.0,
+    depths: str | Sequence[float] | None = None,
+    times: str | Sequence[float] | None = None,
+    horizon: float | None = None,
+    step: float | None = None,
+    lonlat: bool | None = None,
+    names: Mapping[str, str] | None = None,
+) -> CurrentExport:
+    """Write a world's current on a regular grid over its map as a CF NetCDF file (SPEC 6.2).
+
+    The file reads back as a ``netcdf`` current (``--current FILE.nc``).
+
+    Args:
+        world: The world (see :func:`load_world`).
+        path: The file to write (its folder must exist).
+        format: The file format, one of :data:`EXPORT_FORMATS` (only ``"netcdf"`` for now).
+        spacing: Horizontal grid spacing, metres, in [1, 100000].
+        depths: Strictly increasing depths in [0, 11000] m, or their text ``"0,50,100"``
+            (default: a vortex field's layers, else the vehicle's depth range).
+        times: Strictly increasing times in [0, 1e9] s, or their text (not with
+            ``horizon``/``step``).
+        horizon: The last time, s: times are ``0, step, ..., horizon`` (default: a vortex
+            field's horizon, else 0).
+        step: The time step, s (default: a vortex field's update period).
+        lonlat: Coordinates in lon/lat (needs a map with a geographic anchor: the
+            Whitsunday map) or, False, x/y metres (default: lon/lat where the map has one).
+        names: What errors call the arguments (default: their names).
+
+    Returns:
+        A :class:`CurrentExport`: the grid's coordinates, depths, times and size.
+
+    Raises:
+        ConfigError: Naming the argument of a value out of range, or a grid of more than
+            :data:`MAX_EXPORT_NODES` nodes.
+        InputError: For both ``times`` and ``horizon``/``step``.
+    """
+    import math
+
+    from armpa_opt.world import VortexCurrent
+    from armpa_opt.world.gridded import export_netcdf
+    from armpa_opt.world.world import map_frame
+
+    n = _namer(names, metres="lonlat=False")
+    if format.lower() not in EXPORT_FORMATS:
+        raise ConfigError(n("format"), f"must be one of {', '.join(EXPORT_FORMATS)} (the only "
+                          f"format written for now), got {format!r}")
+    if not (math.isfinite(spacing) and 1.0 <= spacing <= 100_000.0):
+        raise ConfigError(n("spacing"), f"must be a number of metres in [1, 100000], "
+                          f"got {spacing}")
+    frame = map_frame(world.config.map)
+    if lonlat and frame is None:
+        raise ConfigError(n("lonlat"), f"the {world.config.map.source} map has no geographic "
+                          f"anchor (only the Whitsunday map has one); use {n('metres')}")
+    if lonlat is False:
+        frame = None
+    field = world.current
+    if depths is not None:
+        zs = _increasing(depths, n("depths"), 0.0, 11_000.0)
+    elif isinstance(field, VortexCurrent):
+        zs = tuple(float(z) for z in field.depths)
+    else:
+        zs = (world.vehicle.depth_min, world.vehicle.depth_max)
+    ts = _export_times(field, times, horizon, step, n)
+    xmin, xmax, ymin, ymax = world.grid.extent
+    nodes = (math.floor((xmax - xmin) / spacing) + 1) * (math.floor((ymax - ymin) / spacing)
+                                                         + 1) * len(zs) * len(ts)
+    if nodes > MAX_EXPORT_NODES:
+        raise ConfigError(n("spacing"), f"the grid would have {nodes:,} nodes (x · y · depth · "
+                          f"time); at most {MAX_EXPORT_NODES:,}: widen {n('spacing')} or "
+                          f"{n('step')}")
+    export_netcdf(field, Path(path), bounds=world.grid.extent, spacing=spacing, depths=zs,
+                  times=ts, frame=frame)
+    return CurrentExport("lon/lat" if frame is not None else "x/y metres", zs, ts, nodes)
+
+
+def _increasing(values: str | Sequence[float], name: str, lo: float, hi: float
+                ) -> tuple[float, ...]:
+    """Strictly increasing finite numbers in ``[lo, hi]``: ``values``, or their text."""
+    import numpy as np
+
+    try:
+        out = tuple(float(v) for v in (values.split(",") if isinstance(values, str)
+                                       else values))
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"expected comma-separated numbers, got {values!r}") from None
+    arr = np.array(out)
+    if not (arr.size and np.all(np.isfinite(arr)) and np.all((lo <= arr) & (arr <= hi))):
+        raise ConfigError(name, f"every value must be a finite number in [{lo:g}, {hi:g}], "
+                          f"got {values!r}")
+    if np.any(np.diff(arr) <= 0):
+        raise ConfigError(name, f"values must be strictly increasing, got {values!r}")
+    return out
+
+
+def _export_times(field: CurrentField, times: str | Sequence[float] | None,
+                  horizon: float | None, step: float | None, n: Callable[[str], str]
+                  ) -> tuple[float, ...]:
+    """The export's times: ``times``, or ``0, step, …, horizon`` (default: the field's)."""
+    import math
+
+    from armpa_opt.world import VortexCurrent
+
+    if times is not None:
+        if horizon is not None or step is not None:
+            raise InputError(f"give either {n('times')} or {n('horizon')}/{n('step')}, "
+                             "not both")
+        return _increasing(times, n("times"), 0.0, 1e9)
+    vortex = isinstance(field, VortexCurrent)
+    if horizon is None:
+        horizon = field.horizon if vortex else 0.0
+    if step is None:
+        step = field.update_period if vortex else max(horizon, 1.0)
+    if not (math.isfinite(horizon) and 0 <= horizon <= 1e9):
+        raise ConfigError(n("horizon"), f"must be a number of seconds in [0, 1e9], "
+                          f"got {horizon}")
+    if not (math.isfinite(step) and step > 0):
+        raise ConfigError(n("step"), f"must be a number of seconds > 0, got {step}")
+    count = math.floor(horizon / step + 1e-9) + 1
+    if count > MAX_EXPORT_TIMES:
+        raise ConfigError(n("step"), f"{n('horizon')} / {n('step')} makes {count:,} times; at "
+                          f"most {MAX_EXPORT_TIMES:,}")
+    return tuple(k * step for k in range(count))
 
 
 def load_config(config: ArmpaConfig | Mapping[str, Any] | str | Path | None = None
@@ -524,30 +979,26 @@ def prepare_mission(
 def run_mission(
     config: ArmpaConfig | Mapping[str, Any] | str | Path | None = None,
     *,
-    mission_solver: str | None = None,
-    motion_solver: str | None = None,
-    seed: int | None = None,
-    concurrent: bool | None = None,
     figure: str | Path | None = None,
     on_event: Callable[[Event], None] | None = None,
+    **options: Any,
 ) -> MissionResult:
     """Run one closed-loop ARMPA mission in simulation (book chapter 7).
 
     The mission planner routes through the operation network, the motion planner
     flies each leg through the current and the sensed obstacles, and the Synchron
-    loop re-plans when legs run late or obstacles appear.
+    loop re-plans when legs run late or obstacles appear. The mission is built by
+    :func:`prepare_mission`, flown once, and drawn if asked.
 
     Args:
         config: An ARMPA TOML file or a built-in formulation's name (``armpa_ch7``,
             ``armpa_quick``), a dict of the same tables (``world``, ``network``,
             ``loop``, ``solvers``), an :class:`~armpa_opt.synchron.ArmpaConfig`, or
             ``None`` for chapter 7.
-        mission_solver: Mission solver name (default: the config's).
-        motion_solver: Motion solver name (default: the config's).
-        seed: Root seed of the world, network and run (default: the config's).
-        concurrent: Plan the next leg while flying the current one (default: config).
         figure: Also draw the Fig 7.8 picture (map, plans, flown paths) to this file.
         on_event: Called with each timeline event as it happens.
+        **options: :func:`prepare_mission`'s ``mission_solver``, ``motion_solver``,
+            ``seed``, ``concurrent`` and ``base_dir`` (default: the config's).
 
     Returns:
         The mission's :class:`~armpa_opt.synchron.MissionResult` (plans, legs, events,
@@ -571,8 +1022,7 @@ def run_mission(
         >>> len(result.legs) == len(result.route) - 1
         True
     """
-    mission = prepare_mission(config, mission_solver=mission_solver,
-                              motion_solver=motion_solver, seed=seed, concurrent=concurrent)
+    mission = prepare_mission(config, **options)
     result = mission.run(on_event)
     if figure is not None:
         mission.plot(result, figure)

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import enum
 import logging
+import math
 import sys
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 from pydantic import ValidationError
@@ -154,6 +155,29 @@ def choice_enum(name: str, values: Iterable[str]) -> type[enum.Enum]:
 def value_of(choice: Any) -> Any:
     """The plain value of an enumeration member (or the argument itself)."""
     return choice.value if isinstance(choice, enum.Enum) else choice
+
+
+# ---------------------------------------------------------------- options of several commands
+
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+SolverSeedOpt = Annotated[
+    int, typer.Option("--seed", help="Seed of the solver's random choices.")
+]
+TimeLimitOpt = Annotated[
+    float | None, typer.Option("--time-limit", help="Wall-clock limit in s.")
+]
+ThreeDOpt = Annotated[bool, typer.Option("--3d", help="Add a 3-D view to the figure.")]
+
+
+def option_names(*arguments: str) -> dict[str, str]:
+    """The options of API arguments, for an API function's ``names`` (``a_b`` → ``--a-b``)."""
+    return {a: "--" + a.replace("_", "-") for a in arguments}
+
+
+def check_seconds(value: float | None, option: str) -> None:
+    """Refuse a duration (``--time-limit``, ``--budget``) that is not a finite number > 0."""
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise ConfigError(option, f"must be a finite number of seconds > 0, got {value}")
 
 
 # ---------------------------------------------------------------- settings

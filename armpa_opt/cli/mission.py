@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from armpa_opt.cli.common import (
+    JsonOpt,
+    SolverSeedOpt,
+    TimeLimitOpt,
+    check_seconds,
     choice_enum,
     command_group,
     make_solver,
@@ -35,6 +38,33 @@ NetworkSeedOpt = Annotated[
 BudgetOpt = Annotated[
     float | None, typer.Option("--budget", help="Available time T_nabla in s (overrides).")
 ]
+SolverOpt = Annotated[MissionSolverName, typer.Option("--solver", "-s", help="Mission solver.")]
+NetworkOpt = Annotated[
+    Path | None,
+    typer.Option("--network", help="Network JSON (from 'mission generate'), or an "
+                 "OPLib/TSPLIB orienteering file (.oplib, .tsp: a depot tour)."),
+]
+OrienteeringOpt = Annotated[
+    str | None,
+    typer.Option("--orienteering",
+                 help="Orienteering instance: a built-in name (tsiligirides_1, "
+                      "chao_diamond_64, ..., or a bundled OPLib instance such as "
+                      "kroA150-gen3) or a file (Tmax P / x y score)."),
+]
+ObjectiveOpt = Annotated[
+    Objective, typer.Option("--objective", help="orienteering: max W_R; book: min C_R (5-5).")
+]
+EndpointsOpt = Annotated[
+    Endpoints | None,
+    typer.Option("--endpoints", help="Start/end points of an orienteering instance "
+                 "(Tsiligirides: first-last, Chao: first-second)."),
+]
+ConfigOpt = Annotated[Path | None, typer.Option("--config", help="TOML file of solver settings.")]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Solver setting KEY=VALUE (TOML value); repeatable."),
+]
+PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Draw the route to this image file.")]
 
 
 def _network(
@@ -53,8 +83,7 @@ def _network(
     given = [o for o in (network, orienteering, nodes) if o is not None]
     if len(given) > 1:
         raise InputError("give only one of --network, --orienteering and --nodes")
-    if budget is not None and not (math.isfinite(budget) and budget > 0):
-        raise ConfigError("--budget", f"must be a finite number of seconds > 0, got {budget}")
+    check_seconds(budget, "--budget")
     if network is not None:
         if not network.is_file():
             raise InputError(f"--network {network}: "
@@ -84,48 +113,20 @@ def _instance_id(network: Path | None, orienteering: str | None, nodes: int | No
 
 @app.command()
 def solve(
-    solver: Annotated[
-        MissionSolverName, typer.Option("--solver", "-s", help="Mission solver.")
-    ] = "de",  # type: ignore[assignment]
-    network: Annotated[
-        Path | None,
-        typer.Option("--network", help="Network JSON (from 'mission generate'), or an "
-                     "OPLib/TSPLIB orienteering file (.oplib, .tsp: a depot tour)."),
-    ] = None,
-    orienteering: Annotated[
-        str | None,
-        typer.Option("--orienteering",
-                     help="Orienteering instance: a built-in name (tsiligirides_1, "
-                          "chao_diamond_64, ..., or a bundled OPLib instance such as "
-                          "kroA150-gen3) or a file (Tmax P / x y score)."),
-    ] = None,
+    solver: SolverOpt = "de",  # type: ignore[assignment]
+    network: NetworkOpt = None,
+    orienteering: OrienteeringOpt = None,
     budget: BudgetOpt = None,
     nodes: NodesOpt = None,
     network_seed: NetworkSeedOpt = 0,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the solver's random choices.")] = 0,
-    objective: Annotated[
-        Objective,
-        typer.Option("--objective", help="orienteering: max W_R; book: min C_R (5-5)."),
-    ] = "orienteering",  # type: ignore[assignment]
-    endpoints: Annotated[
-        Endpoints | None,
-        typer.Option("--endpoints", help="Start/end points of an orienteering instance "
-                     "(Tsiligirides: first-last, Chao: first-second)."),
-    ] = None,
-    time_limit: Annotated[
-        float | None, typer.Option("--time-limit", help="Wall-clock limit in s.")
-    ] = None,
-    config: Annotated[
-        Path | None, typer.Option("--config", help="TOML file of solver settings.")
-    ] = None,
-    sets: Annotated[
-        list[str] | None,
-        typer.Option("--set", help="Solver setting KEY=VALUE (TOML value); repeatable."),
-    ] = None,
-    json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
-    plot: Annotated[
-        Path | None, typer.Option("--plot", help="Draw the route to this image file.")
-    ] = None,
+    seed: SolverSeedOpt = 0,
+    objective: ObjectiveOpt = "orienteering",  # type: ignore[assignment]
+    endpoints: EndpointsOpt = None,
+    time_limit: TimeLimitOpt = None,
+    config: ConfigOpt = None,
+    sets: SetOpt = None,
+    json: JsonOpt = False,
+    plot: PlotOpt = None,
 ) -> None:
     """Plan a route with one solver and report its metrics."""
     from armpa_opt._api import solve_mission
@@ -136,9 +137,7 @@ def solve(
     settings = solver_settings(config, sets)
     instance = make_solver(cls, settings)
     check_seed(seed, "--seed")
-    if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
-        raise ConfigError("--time-limit", f"must be a finite number of seconds > 0, "
-                          f"got {time_limit}")
+    check_seconds(time_limit, "--time-limit")
     if plot is not None:
         check_out_path(plot, "--plot")
     net, map_ = _network(network, orienteering, nodes, network_seed, budget,
@@ -196,7 +195,7 @@ def generate(
     keep_land_edges: Annotated[
         bool, typer.Option("--keep-land-edges", help="Keep edges that cross land.")
     ] = False,
-    json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
+    json: JsonOpt = False,
 ) -> None:
     """Draw a seeded operation network on the Whitsunday map and save it as JSON."""
     from armpa_opt._api import generate_network
@@ -204,8 +203,7 @@ def generate(
     from armpa_opt.mission import save_network
 
     check_seed(network_seed, "--network-seed")
-    if budget is not None and not (math.isfinite(budget) and budget > 0):
-        raise ConfigError("--budget", f"must be a finite number of seconds > 0, got {budget}")
+    check_seconds(budget, "--budget")
     check_out_path(out)
     extra: dict = {"keep_land_edges": keep_land_edges}
     if budget is not None:
@@ -246,9 +244,7 @@ def corpus(
         raise ConfigError("--map", f"must be one of {', '.join(MAPS)}, got {map_name!r}")
     if endpoints not in ("random", "farthest"):
         raise ConfigError("--endpoints", f"must be random or farthest, got {endpoints!r}")
-    if not (math.isfinite(time_limit) and time_limit > 0):
-        raise ConfigError("--time-limit", f"must be a finite number of seconds > 0, "
-                          f"got {time_limit}")
+    check_seconds(time_limit, "--time-limit")
     try:
         ks = tuple(int(k) for k in sizes.split(","))
     except ValueError:
@@ -263,9 +259,7 @@ def corpus(
 
 
 @app.command("solvers")
-def list_solvers(
-    json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
-) -> None:
+def list_solvers(json: JsonOpt = False) -> None:
     """List the registered mission solvers and their capabilities."""
     from armpa_opt.cli.common import solver_table
 

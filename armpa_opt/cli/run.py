@@ -7,13 +7,10 @@ from typing import Annotated
 
 import typer
 
-from armpa_opt.cli.common import choice_enum, err_console, is_terminal, print_json, value_of
-from armpa_opt.cli.currents import CURRENT_HELP, named_by_options
-from armpa_opt.mission.solvers import REGISTRY as MISSION_REGISTRY
-from armpa_opt.motion.solvers import REGISTRY as MOTION_REGISTRY
-
-MissionSolverName = choice_enum("MissionSolverName", list(MISSION_REGISTRY))
-MotionSolverName = choice_enum("MotionSolverName", list(MOTION_REGISTRY))
+from armpa_opt.cli.common import JsonOpt, ThreeDOpt, err_console, is_terminal, print_json, value_of
+from armpa_opt.cli.mission import MissionSolverName
+from armpa_opt.cli.motion import MotionSolverName
+from armpa_opt.world.current_text import CURRENT_HELP, named_by_options
 
 
 class _Progress:
@@ -71,7 +68,6 @@ ConcurrentOpt = Annotated[
     typer.Option("--concurrent/--sequential", help="Plan the next leg while flying the "
                  "current one."),
 ]
-JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
 CurrentOpt = Annotated[
     str | None,
     typer.Option("--current", help="Replace the world's current (the truth the vehicle "
@@ -83,7 +79,6 @@ ForecastOpt = Annotated[
                  "the world flies --current (same variable names)."),
 ]
 PlotOpt = Annotated[bool, typer.Option("--plot/--no-plot", help="Write the Fig 7.8 picture.")]
-ThreeDOpt = Annotated[bool, typer.Option("--3d", help="Add a 3-D view to the figure.")]
 
 
 def run(
@@ -140,7 +135,7 @@ def run(
 
 def _with_currents(cfg, current: str | None, forecast: str | None):
     """``cfg`` with its world's current replaced (``--current``) and a forecast added."""
-    from armpa_opt.cli.currents import current_config, with_forecast
+    from armpa_opt.world.current_text import current_config, with_forecast
 
     if current is None and forecast is None:
         return cfg

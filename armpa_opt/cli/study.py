@@ -8,7 +8,14 @@ from typing import Annotated
 
 import typer
 
-from armpa_opt.cli.common import choice_enum, command_group, is_terminal, print_json, value_of
+from armpa_opt.cli.common import (
+    JsonOpt,
+    choice_enum,
+    command_group,
+    is_terminal,
+    print_json,
+    value_of,
+)
 from armpa_opt.core.errors import ConfigError
 
 app = command_group("Comparison studies: run a spec into a SQLite store, report, export.")
@@ -19,6 +26,15 @@ ExportFormat = choice_enum("ExportFormat", ["csv", "parquet"])
 SpecArg = Annotated[str, typer.Argument(help="Study spec: studies/NAME.toml or NAME.")]
 QuickOpt = Annotated[
     bool, typer.Option("--quick", help="The spec's small [quick] version (tests, quick looks).")
+]
+StoreOpt = Annotated[Path, typer.Option("--store", help="SQLite store.")]
+AllowMixedOpt = Annotated[
+    bool, typer.Option("--allow-mixed", help="Report cells computed by different code versions "
+                       "together (the page says so).")
+]
+StrictOpt = Annotated[
+    bool, typer.Option("--strict", help="Fail on a claim of the book a store does not "
+                       "reproduce and its spec does not explain.")
 ]
 
 
@@ -110,7 +126,7 @@ def run(
                      "(repeatable); the rows are those of a full run."),
     ] = None,
     quick: QuickOpt = False,
-    json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
+    json: JsonOpt = False,
 ) -> None:
     """Run a study's missing cells; each row is committed as its cell finishes."""
     from armpa_opt.studies import load_spec, run_study
@@ -144,12 +160,12 @@ def run(
 
 @app.command()
 def status(
-    store: Annotated[Path, typer.Option("--store", help="SQLite store.")],
+    store: StoreOpt,
     spec_file: Annotated[
         str | None, typer.Option("--spec", help="Count the cells still missing for this spec.")
     ] = None,
     quick: QuickOpt = False,
-    json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
+    json: JsonOpt = False,
 ) -> None:
     """Show a store's study, its cells done and failed, and its runs."""
     from armpa_opt.studies import Store, load_spec, plan_cells
@@ -194,12 +210,12 @@ def status(
 
 @app.command()
 def export(
-    store: Annotated[Path, typer.Option("--store", help="SQLite store.")],
+    store: StoreOpt,
     out: Annotated[Path, typer.Option("--out", "-o", help="File to write.")],
     format: Annotated[
         ExportFormat, typer.Option("--format", help="csv, or parquet (needs pyarrow).")
     ] = "csv",  # type: ignore[assignment]
-    json: Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")] = False,
+    json: JsonOpt = False,
 ) -> None:
     """Write every stored cell (factors, seed, status, metrics, times) as a table."""
     from armpa_opt.cli.common import check_out_path
@@ -216,20 +232,14 @@ def export(
 @app.command()
 def report(
     spec_file: SpecArg,
-    store: Annotated[Path, typer.Option("--store", help="SQLite store.")],
+    store: StoreOpt,
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Markdown page (default: "
                                   "docs/studies/NAME.md); figures go to NAME/ beside it.")
     ] = None,
     quick: QuickOpt = False,
-    allow_mixed: Annotated[
-        bool, typer.Option("--allow-mixed", help="Report cells computed by different code "
-                           "versions together (the page says so).")
-    ] = False,
-    strict: Annotated[
-        bool, typer.Option("--strict", help="Fail on a claim of the book the store does not "
-                           "reproduce and the spec does not explain.")
-    ] = False,
+    allow_mixed: AllowMixedOpt = False,
+    strict: StrictOpt = False,
 ) -> None:
     """Write the study's Markdown tables and figures from a store."""
     from armpa_opt.cli.common import check_out_path
@@ -251,14 +261,8 @@ def docs_build(
     root: Annotated[
         Path, typer.Option("--root", help="Project folder holding studies/ and docs/.")
     ] = Path("."),
-    strict: Annotated[
-        bool, typer.Option("--strict", help="Fail on a claim of the book a store does not "
-                           "reproduce and its spec does not explain.")
-    ] = False,
-    allow_mixed: Annotated[
-        bool, typer.Option("--allow-mixed", help="Report stores whose cells come from "
-                           "different code versions (the pages say so).")
-    ] = False,
+    strict: StrictOpt = False,
+    allow_mixed: AllowMixedOpt = False,
 ) -> None:
     """Regenerate every study page from the stores under docs/results/."""
     from armpa_opt.core.errors import InputError

@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
-from armpa_opt.cli.common import check_out_path, command_group, print_json
-from armpa_opt.cli.currents import CURRENT_HELP
-from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.cli.common import (
+    JsonOpt,
+    check_out_path,
+    command_group,
+    option_names,
+    print_json,
+)
+from armpa_opt.core.errors import InputError
+from armpa_opt.world.current_text import CURRENT_HELP
 
 app = command_group("Maps, currents, obstacles and the vehicle.")
 
@@ -19,7 +26,7 @@ ConfigOpt = Annotated[
                  "a TOML file; default: the built-in Whitsunday world."),
 ]
 SeedOpt = Annotated[int | None, typer.Option("--seed", help="Root seed (overrides the file).")]
-JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+MapOutOpt = Annotated[Path, typer.Option("--out", "-o", help="Map file (.npz) to write.")]
 
 
 CurrentOpt = Annotated[
@@ -31,9 +38,9 @@ CurrentOpt = Annotated[
 def _world(config: str | None, seed: int | None, current: str | None = None):
     """The world of ``--config`` (default: Whitsunday), ``--seed`` and ``--current``."""
     from armpa_opt._api import load_world
-    from armpa_opt.cli.currents import current_config, named_by_options
     from armpa_opt.core.resources import formulation_path
     from armpa_opt.core.rng import check_seed
+    from armpa_opt.world.current_text import current_config, named_by_options
 
     check_seed(seed, "--seed", optional=True)
     path = formulation_path(config) if config is not None else None
@@ -47,6 +54,17 @@ def _wrote(path: Path, as_json: bool, text: str = "", **facts) -> None:
         print_json({"out": str(path), **facts})
     else:
         typer.echo(f"wrote {path}{': ' + text if text else ''}")
+
+
+def _write_map(out: Path, as_json: bool, band: str, build: Callable[[], Any]) -> None:
+    """Check ``out``, ``build`` the map, save it there and say so (size, land, ``band``)."""
+    path = _out_path(out)
+    grid = build()
+    grid.save(path)
+    _wrote(path, as_json, f"{grid.shape[0]}×{grid.shape[1]} cells, land "
+           f"{grid.land_fraction:.1%}, {band} {grid.uncertain_fraction:.1%}",
+           shape=list(grid.shape), land_fraction=grid.land_fraction,
+           uncertain_fraction=grid.uncertain_fraction)
 
 
 _out_path = check_out_path
@@ -112,21 +130,15 @@ def extract(
     height_km: Annotated[float, typer.Option("--height-km", help="North-south size, km.")] = 10.0,
     resolution: Annotated[float, typer.Option(help="Cell size, metres.")] = 10.0,
     shallow_band: Annotated[float, typer.Option(help="Shallow band width, metres.")] = 40.0,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Map file (.npz) to write.")] = Path(
-        "armpa-out/map.npz"
-    ),
+    out: MapOutOpt = Path("armpa-out/map.npz"),
     json: JsonOpt = False,
 ) -> None:
     """Rasterise the GSHHG coastline of a lon/lat window (needs the maps extra)."""
-    from armpa_opt.world.coastline import extract_gshhg
+    from armpa_opt._api import extract_map
 
-    path = _out_path(out)
-    grid = extract_gshhg(west, south, width_km, height_km, resolution, shallow_band)
-    grid.save(path)
-    _wrote(path, json, f"{grid.shape[0]}×{grid.shape[1]} cells, land "
-           f"{grid.land_fraction:.1%}, shallow {grid.uncertain_fraction:.1%}",
-           shape=list(grid.shape), land_fraction=grid.land_fraction,
-           uncertain_fraction=grid.uncertain_fraction)
+    _write_map(out, json, "shallow", lambda: extract_map(
+        west, south, width_km=width_km, height_km=height_km, resolution=resolution,
+        shallow_band=shallow_band))
 
 
 @app.command("render-image")
@@ -157,21 +169,14 @@ def from_image(
     image: Annotated[Path, typer.Argument(help="PNG/JPEG map; one pixel per cell.")],
     resolution: Annotated[float, typer.Option(help="Metres per pixel.")] = 10.0,
     seed: Annotated[int, typer.Option(help="k-means seed.")] = 0,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Map file (.npz) to write.")] = Path(
-        "armpa-out/map.npz"
-    ),
+    out: MapOutOpt = Path("armpa-out/map.npz"),
     json: JsonOpt = False,
 ) -> None:
     """Cluster a map image into coast / uncertain / water with k-means (book 6.1.1)."""
-    from armpa_opt.world.imagemap import map_from_image
+    from armpa_opt._api import cluster_map_image
 
-    path = _out_path(out)
-    grid = map_from_image(image, resolution=resolution, seed=seed)
-    grid.save(path)
-    _wrote(path, json, f"{grid.shape[0]}×{grid.shape[1]} cells, land "
-           f"{grid.land_fraction:.1%}, uncertain {grid.uncertain_fraction:.1%}",
-           shape=list(grid.shape), land_fraction=grid.land_fraction,
-           uncertain_fraction=grid.uncertain_fraction)
+    _write_map(out, json, "uncertain",
+               lambda: cluster_map_image(image, resolution=resolution, seed=seed))
 
 
 # ---------------------------------------------------------------- world current
@@ -179,54 +184,9 @@ def from_image(
 current_app = command_group("The world's ocean current as a dataset.")
 app.add_typer(current_app, name="current")
 
-EXPORT_FORMATS = ("netcdf",)
-"""Formats ``world current export`` writes."""
-
-MAX_EXPORT_VALUES = 50_000_000
-"""Largest number of grid nodes (x · y · depth · time) an export may have."""
-
-
-def _numbers(text: str, option: str, lo: float, hi: float) -> tuple[float, ...]:
-    """``"0,50,100"`` → strictly increasing finite numbers in ``[lo, hi]``."""
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        raise ConfigError(option, f"expected comma-separated numbers, got {text!r}") from None
-    import numpy as np
-
-    arr = np.array(values)
-    if not (np.all(np.isfinite(arr)) and np.all((lo <= arr) & (arr <= hi))):
-        raise ConfigError(option, f"every value must be a finite number in [{lo:g}, {hi:g}], "
-                          f"got {text!r}")
-    if np.any(np.diff(arr) <= 0):
-        raise ConfigError(option, f"values must be strictly increasing, got {text!r}")
-    return values
-
-
-def _export_times(field, times: str | None, horizon: float | None, step: float | None
-                  ) -> tuple[float, ...]:
-    """The export's times: ``--times``, or ``0, step, …, horizon`` (default: the field's)."""
-    import math
-
-    from armpa_opt.world import VortexCurrent
-
-    if times is not None:
-        if horizon is not None or step is not None:
-            raise InputError("give either --times or --horizon/--step, not both")
-        return _numbers(times, "--times", 0.0, 1e9)
-    vortex = isinstance(field, VortexCurrent)
-    if horizon is None:
-        horizon = field.horizon if vortex else 0.0
-    if step is None:
-        step = field.update_period if vortex else max(horizon, 1.0)
-    if not (math.isfinite(horizon) and 0 <= horizon <= 1e9):
-        raise ConfigError("--horizon", f"must be a number of seconds in [0, 1e9], got {horizon}")
-    if not (math.isfinite(step) and step > 0):
-        raise ConfigError("--step", f"must be a number of seconds > 0, got {step}")
-    n = math.floor(horizon / step + 1e-9) + 1
-    if n > 100_000:
-        raise ConfigError("--step", f"--horizon / --step makes {n:,} times; at most 100,000")
-    return tuple(k * step for k in range(n))
+EXPORT_OPTIONS = option_names("format", "spacing", "depths", "times", "horizon", "step",
+                              "lonlat", "metres")
+"""What :func:`armpa_opt.export_current`'s errors call its arguments here: the options."""
 
 
 @current_app.command("export")
@@ -262,43 +222,13 @@ def export_current(
     json: JsonOpt = False,
 ) -> None:
     """Write the world's current on a regular grid as a CF NetCDF file (SPEC 6.2)."""
-    import math
+    from armpa_opt import _api
 
-    from armpa_opt.world import VortexCurrent
-    from armpa_opt.world.gridded import export_netcdf
-    from armpa_opt.world.world import map_frame
-
-    if fmt.lower() not in EXPORT_FORMATS:
-        raise ConfigError("--format", f"must be one of {', '.join(EXPORT_FORMATS)} (the only "
-                          f"format written for now), got {fmt!r}")
-    if not (math.isfinite(spacing) and 1.0 <= spacing <= 100_000.0):
-        raise ConfigError("--spacing", f"must be a number of metres in [1, 100000], "
-                          f"got {spacing}")
     path = _out_path(out, "OUT")
     world = _world(config, seed, current)
-    frame = map_frame(world.config.map)
-    if lonlat and frame is None:
-        raise ConfigError("--lonlat", f"the {world.config.map.source} map has no geographic "
-                          "anchor (only the Whitsunday map has one); use --metres")
-    if lonlat is False:
-        frame = None
-    field = world.current
-    if depths is not None:
-        zs = _numbers(depths, "--depths", 0.0, 11_000.0)
-    elif isinstance(field, VortexCurrent):
-        zs = tuple(float(z) for z in field.depths)
-    else:
-        zs = (world.vehicle.depth_min, world.vehicle.depth_max)
-    ts = _export_times(field, times, horizon, step)
-    xmin, xmax, ymin, ymax = world.grid.extent
-    nodes = (math.floor((xmax - xmin) / spacing) + 1) * (math.floor((ymax - ymin) / spacing)
-                                                         + 1) * len(zs) * len(ts)
-    if nodes > MAX_EXPORT_VALUES:
-        raise ConfigError("--spacing", f"the grid would have {nodes:,} nodes (x · y · depth · "
-                          f"time); at most {MAX_EXPORT_VALUES:,}: widen --spacing or --step")
-    export_netcdf(field, path, bounds=world.grid.extent, spacing=spacing, depths=zs, times=ts,
-                  frame=frame)
-    coords = "lon/lat" if frame is not None else "x/y metres"
-    _wrote(path, json, f"{world.config.current.kind} current, {coords}, {len(zs)} depths, "
-           f"{len(ts)} times", coordinates=coords, depths=list(zs), times=list(ts),
-           spacing=spacing, nodes=nodes)
+    done = _api.export_current(world, path, format=fmt, spacing=spacing, depths=depths,
+                               times=times, horizon=horizon, step=step, lonlat=lonlat,
+                               names=EXPORT_OPTIONS)
+    _wrote(path, json, f"{world.config.current.kind} current, {done.coordinates}, "
+           f"{len(done.depths)} depths, {len(done.times)} times", coordinates=done.coordinates,
+           depths=list(done.depths), times=list(done.times), spacing=spacing, nodes=done.nodes)

@@ -296,7 +296,7 @@ def test_world_info_reports_the_dataset(files):
 
 
 def test_current_values_parse(tmp_path):
-    from armpa_opt.cli.currents import current_table
+    from armpa_opt.world.current_text import current_table
 
     f = tmp_path / "a:b.nc"
     f.write_bytes(b"")

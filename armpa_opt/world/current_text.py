@@ -1,13 +1,15 @@
-"""The ``--current`` option shared by ``motion solve``, ``world info``/``show`` and ``run``.
+"""A current written as one line of text: the ``--current`` option and :func:`prepare_leg`.
 
-A value is an analytic field, ``none``, ``uniform:u=..,v=..[,w=..]``,
-``shear:k=..`` or ``vortices:seed=..,count=..,speed=..``, or an ocean-model
-dataset, ``PATH`` or ``PATH:u=NAME,v=NAME,depth=NAME,...,extrapolate=hold,
-start=ISO-DATETIME``. A path is recognised as an existing file or by its suffix
-(``.nc``, ``.nc4``, ``.cdf``). Every value becomes the ``[current]`` table of
-a formulation (:class:`~armpa_opt.world.config.CurrentConfig`) and is
-validated by it, so the option and the TOML key accept the same fields within
-the same bounds, and a bad value is one error naming ``--current``.
+The command line's ``motion solve``, ``world info``/``show`` and ``run`` and the
+public API read the same text. A value is an analytic field, ``none``,
+``uniform:u=..,v=..[,w=..]``, ``shear:k=..`` or
+``vortices:seed=..,count=..,speed=..``, or an ocean-model dataset, ``PATH`` or
+``PATH:u=NAME,v=NAME,depth=NAME,...,extrapolate=hold,start=ISO-DATETIME``. A
+path is recognised as an existing file or by its suffix (``.nc``, ``.nc4``,
+``.cdf``). Every value becomes the ``[current]`` table of a formulation
+(:class:`~armpa_opt.world.config.CurrentConfig`) and is validated by it, so the
+option and the TOML key accept the same fields within the same bounds, and a
+bad value is one error naming ``--current``.
 """
 
 from __future__ import annotations
