@@ -370,11 +370,17 @@ cached_obstacle_tables = per_object(obstacle_tables)
 """(function) :func:`obstacle_tables`, computed once per obstacle-set object."""
 
 
+@per_object
+def cached_obstacle_slopes(obstacles) -> np.ndarray:
+    """:func:`obstacle_slopes` of an obstacle set's tables, once per object."""
+    return obstacle_slopes(*cached_obstacle_tables(obstacles)[:3])
+
+
 def obstacle_slopes(n_times, times, centres) -> np.ndarray:
     """``(n_obs, max(T−1, 1), 3)`` velocity of every track segment, ``Δc / Δt``.
 
-    The same divisions as :func:`obstacle_clearance_point` makes, done once (0 for a
-    fixed obstacle and past a track's last sample).
+    The divisions of the tracks' interpolation, done once (0 for a fixed obstacle
+    and past a track's last sample).
     """
     n_obs, t_max = times.shape[:2]
     out = np.zeros((n_obs, max(t_max - 1, 1), 3))
@@ -390,8 +396,8 @@ def obstacle_slopes(n_times, times, centres) -> np.ndarray:
 def obstacle_distance_one(x, y, z, t, i, n, times, centres, slopes, radius, growth, t0):
     """Signed distance to obstacle ``i`` (track of ``n`` samples) at time ``t``.
 
-    The value of :func:`obstacle_clearance_point` for this obstacle, with the
-    track's slopes taken from :func:`obstacle_slopes`.
+    The track is interpolated as ``np.interp`` does and extrapolated at constant
+    velocity before and after it; its slopes are :func:`obstacle_slopes`'.
     """
     if n == 1:
         ox = centres[i, 0, 0]
@@ -425,55 +431,21 @@ def obstacle_distance_one(x, y, z, t, i, n, times, centres, slopes, radius, grow
 
 
 @jit
-def obstacle_clearance_point(x, y, z, t, n_times, times, centres, radius, growth, t0):
-    """(6-4, 6-5) signed distance to the nearest obstacle boundary at time ``t`` (+inf: none)."""
-    best = np.inf
-    for i in range(n_times.shape[0]):
-        n = n_times[i]
-        if n == 1:
-            ox = centres[i, 0, 0]
-            oy = centres[i, 0, 1]
-            oz = centres[i, 0, 2]
-        elif t < times[i, 0]:  # constant-velocity extrapolation before the track
-            h = times[i, 1] - times[i, 0]
-            s = t - times[i, 0]
-            ox = centres[i, 0, 0] + s * ((centres[i, 1, 0] - centres[i, 0, 0]) / h)
-            oy = centres[i, 0, 1] + s * ((centres[i, 1, 1] - centres[i, 0, 1]) / h)
-            oz = centres[i, 0, 2] + s * ((centres[i, 1, 2] - centres[i, 0, 2]) / h)
-        elif t > times[i, n - 1]:  # ... and after it
-            h = times[i, n - 1] - times[i, n - 2]
-            s = t - times[i, n - 1]
-            ox = centres[i, n - 1, 0] + s * ((centres[i, n - 1, 0] - centres[i, n - 2, 0]) / h)
-            oy = centres[i, n - 1, 1] + s * ((centres[i, n - 1, 1] - centres[i, n - 2, 1]) / h)
-            oz = centres[i, n - 1, 2] + s * ((centres[i, n - 1, 2] - centres[i, n - 2, 2]) / h)
-        elif t == times[i, n - 1]:
-            ox = centres[i, n - 1, 0]
-            oy = centres[i, n - 1, 1]
-            oz = centres[i, n - 1, 2]
-        else:  # np.interp: slope·(t − t_j) + c_j on [t_j, t_{j+1})
-            lo = _bracket(times, i, n, t)
-            h = times[i, lo + 1] - times[i, lo]
-            s = t - times[i, lo]
-            ox = (centres[i, lo + 1, 0] - centres[i, lo, 0]) / h * s + centres[i, lo, 0]
-            oy = (centres[i, lo + 1, 1] - centres[i, lo, 1]) / h * s + centres[i, lo, 1]
-            oz = (centres[i, lo + 1, 2] - centres[i, lo, 2]) / h * s + centres[i, lo, 2]
-        dx = x - ox
-        dy = y - oy
-        dz = z - oz
-        r = radius[i] + growth[i] * max(t - t0[i], 0.0)
-        d = math.sqrt(dx * dx + dy * dy + dz * dz) - r
-        if d < best:
-            best = d
-    return best
+def obstacle_clearance(pts, tt, n_times, times, centres, radius, growth, t0, slopes):
+    """(6-4, 6-5) clearance ``(N,)`` of points ``(N, 3)`` reached at times ``(N,)``.
 
-
-@jit
-def obstacle_clearance(pts, tt, n_times, times, centres, radius, growth, t0):
-    """Clearance ``(N,)`` of points ``(N, 3)`` reached at times ``(N,)``."""
+    The signed distance to the nearest obstacle boundary (+inf: no obstacle),
+    with the tracks' ``slopes`` of :func:`obstacle_slopes`.
+    """
     out = np.empty(pts.shape[0])
-    for i in range(pts.shape[0]):
-        out[i] = obstacle_clearance_point(pts[i, 0], pts[i, 1], pts[i, 2], tt[i], n_times,
-                                          times, centres, radius, growth, t0)
+    for p in range(pts.shape[0]):
+        best = np.inf
+        for i in range(n_times.shape[0]):
+            d = obstacle_distance_one(pts[p, 0], pts[p, 1], pts[p, 2], tt[p], i, n_times[i],
+                                      times, centres, slopes, radius[i], growth[i], t0[i])
+            if d < best:
+                best = d
+        out[p] = best
     return out
 
 

@@ -205,7 +205,8 @@ class ObstacleSet(Sequence[Obstacle]):
             tab = _kernels.cached_obstacle_tables(self)
             flat = _kernels.frozen(pts.reshape(-1, 3))
             tt = _kernels.frozen(np.broadcast_to(times, pts.shape[:-1]).reshape(-1))
-            return _kernels.obstacle_clearance(flat, tt, *tab).reshape(pts.shape[:-1])
+            return _kernels.obstacle_clearance(
+                flat, tt, *tab, _kernels.cached_obstacle_slopes(self)).reshape(pts.shape[:-1])
         return self.distances(pts, t).min(axis=0)
 
 
