@@ -144,12 +144,5 @@ class KnapsackBoundSolver(ArcModelSolver):
         status = best.status
         if status is Status.FEASIBLE and best.objective >= bound - 1e-9 * max(1.0, abs(bound)):
             status = Status.OPTIMAL
-        return route_result(
-            self.name,
-            problem,
-            best.solution,
-            status=status,
-            bound=bound,
-            evaluations=evaluations,
-            message=f"knapsack: {msg}",
-        )
+        return route_result(self.name, problem, best.solution, status=status, bound=bound,
+                            evaluations=evaluations, message=f"knapsack: {msg}")
