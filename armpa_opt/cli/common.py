@@ -8,14 +8,15 @@ import math
 import sys
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from pydantic import ValidationError
 from rich.console import Console
 
-from armpa_opt.core.config import parse_assignments
 from armpa_opt.core.errors import ArmpaError, ConfigError, InputError
+
+if TYPE_CHECKING:  # pydantic is loaded by the commands that read configuration
+    from pydantic import ValidationError
 
 err_console = Console(stderr=True)
 
@@ -30,6 +31,14 @@ class CLIState:
 STATE = CLIState()
 
 
+CURRENT_HELP = (
+    "none | uniform:u=..,v=..[,w=..] | shear:k=.. | vortices:seed=..,count=..,speed=.. | "
+    "FILE.nc[:u=NAME,v=NAME,depth=NAME,time=NAME,lon=NAME,lat=NAME,extrapolate=hold,"
+    "start=ISO-TIME,time_varying=true|false] (an ocean-model dataset)."
+)
+"""What ``--current`` accepts (read by :mod:`armpa_opt.world.current_text`)."""
+
+
 def command_group(help: str, **kwargs: Any) -> typer.Typer:
     """A ``typer.Typer`` group as every ``armpa`` group is made.
 
@@ -39,6 +48,17 @@ def command_group(help: str, **kwargs: Any) -> typer.Typer:
     """
     kwargs.setdefault("no_args_is_help", True)
     return typer.Typer(help=help, rich_markup_mode=None, **kwargs)
+
+
+def _is_validation_error(exc: BaseException) -> bool:
+    """A pydantic ValidationError (pydantic is only loaded if a command read a config)."""
+    pydantic = sys.modules.get("pydantic")
+    return pydantic is not None and isinstance(exc, pydantic.ValidationError)
+
+
+def _is_user_error(exc: BaseException) -> bool:
+    """An error a user causes through values, files or settings (one line, exit 2)."""
+    return isinstance(exc, ArmpaError | OSError) or _is_validation_error(exc)
 
 
 def format_validation_error(exc: ValidationError) -> str:
@@ -102,10 +122,10 @@ def run_guarded(app: typer.Typer, args: list[str] | None = None) -> int:
     except typer.Abort:
         error("aborted")
         return 1
-    except (ArmpaError, ValidationError, OSError) as exc:
-        if STATE.debug:
+    except Exception as exc:
+        if not _is_user_error(exc) or STATE.debug:
             raise
-        if isinstance(exc, ValidationError):
+        if _is_validation_error(exc):
             error(format_validation_error(exc))
         elif isinstance(exc, OSError) and not isinstance(exc, ArmpaError):
             error(_os_error_text(exc))
@@ -207,6 +227,8 @@ def merge_settings(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any
 def solver_settings(config: Path | None, sets: list[str] | None) -> dict[str, Any]:
     """Settings from ``--config FILE`` then ``--set KEY=VALUE`` (later wins)."""
     data = read_settings_file(config) if config is not None else {}
+    from armpa_opt.core.config import parse_assignments
+
     return merge_settings(data, parse_assignments(sets or [], "--set"))
 
 
@@ -267,26 +289,23 @@ def is_terminal() -> bool:
     return sys.stdout.isatty()
 
 
-def solver_table(registry: Any, as_json: bool) -> None:
-    """Print a registry's solvers with their capabilities (or one JSON object)."""
-    rows = {}
-    for name in registry:
-        cls = registry.get(name)
-        rows[name] = {
-            "layer": cls.layer,
-            "exact": cls.exact,
-            "stochastic": cls.stochastic,
-            "objectives": list(cls.objectives),
-            "requires": list(cls.requires),
-            "doc": (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else "",
-        }
+def solver_table(layer: str, as_json: bool) -> None:
+    """Print a layer's solvers with their capabilities (or one JSON object).
+
+    Read from :mod:`armpa_opt.core.catalog`: listing imports no solver.
+    """
+    from armpa_opt.core.catalog import catalog
+
+    keys = ("layer", "exact", "stochastic", "objectives", "requires", "doc")
+    entries = catalog(layer)
+    rows = {name: {k: entries[name][k] for k in keys} for name in sorted(entries)}
     if as_json:
         print_json(rows)
         return
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title=f"{registry.kind}s")
+    table = Table(title=f"{layer} solvers")
     for col in ("name", "kind", "objectives", "description"):
         table.add_column(col)
     for name, r in rows.items():

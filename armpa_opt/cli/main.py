@@ -56,12 +56,14 @@ def root(
     ] = False,
 ) -> None:
     """ARMPA mission-motion planning for autonomous underwater vehicles."""
-    import matplotlib
+    import os
 
     from armpa_opt.core.threads import single_threaded_blas
 
-    # the command line only ever writes image files
-    matplotlib.use("Agg")
+    # the command line only ever writes image files (read when matplotlib is imported)
+    os.environ["MPLBACKEND"] = "Agg"
+    if "matplotlib" in sys.modules:  # already loaded (the CLI run inside a Python session)
+        sys.modules["matplotlib"].use("Agg")
     single_threaded_blas()  # small arrays: BLAS threads would only spin
     STATE.debug = debug
     STATE.verbose = verbose

@@ -19,13 +19,13 @@ from armpa_opt.cli.common import (
     solver_settings,
     value_of,
 )
+from armpa_opt.core.catalog import catalog
 from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.core.rng import check_seed
-from armpa_opt.mission.solvers import REGISTRY
 
 app = command_group("Mission planning on operation networks (book ch. 5).")
 
-MissionSolverName = choice_enum("MissionSolverName", list(REGISTRY))
+MissionSolverName = choice_enum("MissionSolverName", sorted(catalog("mission")))
 Objective = choice_enum("Objective", ["orienteering", "book"])
 Endpoints = choice_enum("Endpoints", ["first-last", "first-second"])
 
@@ -132,6 +132,7 @@ def solve(
     from armpa_opt._api import solve_mission
     from armpa_opt.cli.common import check_out_path
     from armpa_opt.core.result import solve_row
+    from armpa_opt.mission.solvers import REGISTRY
 
     cls = REGISTRY.get(value_of(solver))
     settings = solver_settings(config, sets)
@@ -263,4 +264,4 @@ def list_solvers(json: JsonOpt = False) -> None:
     """List the registered mission solvers and their capabilities."""
     from armpa_opt.cli.common import solver_table
 
-    solver_table(REGISTRY, json)
+    solver_table("mission", json)

@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from armpa_opt.cli.common import (
+    CURRENT_HELP,
     JsonOpt,
     SolverSeedOpt,
     ThreeDOpt,
@@ -21,16 +22,14 @@ from armpa_opt.cli.common import (
     solver_settings,
     value_of,
 )
+from armpa_opt.core.catalog import catalog
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.rng import check_seed
-from armpa_opt.motion.scenarios import SCENARIOS
-from armpa_opt.motion.solvers import REGISTRY
-from armpa_opt.world.current_text import CURRENT_HELP
 
 app = command_group("Motion planning of one leg (book ch. 6).")
 
-MotionSolverName = choice_enum("MotionSolverName", list(REGISTRY))
-ScenarioName = choice_enum("ScenarioName", list(SCENARIOS))
+MotionSolverName = choice_enum("MotionSolverName", sorted(catalog("motion")))
+ScenarioName = choice_enum("ScenarioName", catalog("scenarios"))
 Kinematics = choice_enum("Kinematics", ["crab", "book"])
 VehicleKind = choice_enum("VehicleKind", ["remus-100", "none"])
 
@@ -44,7 +43,7 @@ def list_solvers(json: JsonOpt = False) -> None:
     """List the registered motion solvers and their capabilities."""
     from armpa_opt.cli.common import solver_table
 
-    solver_table(REGISTRY, json)
+    solver_table("motion", json)
 
 
 SolverOpt = Annotated[MotionSolverName, typer.Option("--solver", "-s", help="Motion solver.")]
@@ -109,6 +108,7 @@ def solve(
     from armpa_opt.cli.common import check_out_path
     from armpa_opt.core.result import solve_row
     from armpa_opt.motion.metrics import violations_of
+    from armpa_opt.motion.solvers import REGISTRY
 
     cls = REGISTRY.get(value_of(solver))
     cls.check_available()

@@ -7,10 +7,17 @@ from typing import Annotated
 
 import typer
 
-from armpa_opt.cli.common import JsonOpt, ThreeDOpt, err_console, is_terminal, print_json, value_of
+from armpa_opt.cli.common import (
+    CURRENT_HELP,
+    JsonOpt,
+    ThreeDOpt,
+    err_console,
+    is_terminal,
+    print_json,
+    value_of,
+)
 from armpa_opt.cli.mission import MissionSolverName
 from armpa_opt.cli.motion import MotionSolverName
-from armpa_opt.world.current_text import CURRENT_HELP, named_by_options
 
 
 class _Progress:
@@ -107,6 +114,8 @@ def run(
     check_seed(seed, "--seed", optional=True)
     cfg = _with_currents(load_config(path), current, forecast_current)
     check_out_dir(out)
+    from armpa_opt.world.current_text import named_by_options
+
     with named_by_options(current, forecast_current):
         mission = prepare_mission(
             cfg, seed=seed, mission_solver=value_of(mission_solver),

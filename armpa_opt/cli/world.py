@@ -9,6 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from armpa_opt.cli.common import (
+    CURRENT_HELP,
     JsonOpt,
     check_out_path,
     command_group,
@@ -16,7 +17,6 @@ from armpa_opt.cli.common import (
     print_json,
 )
 from armpa_opt.core.errors import InputError
-from armpa_opt.world.current_text import CURRENT_HELP
 
 app = command_group("Maps, currents, obstacles and the vehicle.")
 

@@ -1,7 +1,7 @@
 """What the solver registries hold, known without importing one solver.
 
-Listing the solvers, checking a solver's name and printing help need names
-and capabilities only, while the solver modules bring numpy, the compiled
+Listing the solvers, checking a solver's or a built-in scenario's name and
+printing help need names and capabilities only, while the solver modules bring numpy, the compiled
 kernels and their backends. ``catalog.json`` beside this module holds, per
 layer, each registered solver's capabilities and module. It is generated
 from the registries themselves::
@@ -26,11 +26,13 @@ _FILE = Path(__file__).with_name("catalog.json")
 
 
 @cache
-def catalog(layer: str) -> dict[str, dict[str, Any]]:
+def catalog(layer: str) -> Any:
     """The layer's solvers by name: ``exact``, ``stochastic``, ``objectives``, ``requires``, ...
 
+    ``catalog("scenarios")`` is the list of the built-in motion scenarios.
+
     Raises:
-        KeyError: ``layer`` is neither ``mission`` nor ``motion``.
+        KeyError: ``layer`` is not ``mission``, ``motion`` or ``scenarios``.
     """
     return json.loads(_FILE.read_text(encoding="utf-8"))[layer]
 
@@ -50,7 +52,7 @@ def describe(cls: type) -> dict[str, Any]:
     }
 
 
-def from_registries() -> dict[str, dict[str, dict[str, Any]]]:
+def from_registries() -> dict[str, Any]:
     """The catalogue as the registries say it (imports every solver module)."""
     import importlib
 
@@ -58,6 +60,7 @@ def from_registries() -> dict[str, dict[str, dict[str, Any]]]:
     for layer, package in PACKAGES.items():
         registry = importlib.import_module(package).REGISTRY
         out[layer] = {name: describe(registry.get(name)) for name in registry}
+    out["scenarios"] = list(importlib.import_module("armpa_opt.motion.scenarios").SCENARIOS)
     return out
 
 

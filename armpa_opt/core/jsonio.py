@@ -9,11 +9,10 @@ from __future__ import annotations
 import enum
 import json
 import math
+import sys
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
-
-import numpy as np
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -28,9 +27,10 @@ def to_jsonable(obj: Any) -> Any:
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple | set | frozenset):
         return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
+    np = sys.modules.get("numpy")  # a numpy value exists only if numpy is loaded
+    if np is not None and isinstance(obj, np.ndarray):
         return to_jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
+    if np is not None and isinstance(obj, np.generic):
         return to_jsonable(obj.item())
     if isinstance(obj, enum.Enum):
         return to_jsonable(obj.value)

@@ -8,11 +8,14 @@ run, a replicate or a leg can be repeated alone from its root and key.
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Sequence
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from armpa_opt.core.errors import ConfigError
+
+if TYPE_CHECKING:  # numpy is imported where a generator is made, not to check a seed
+    import numpy as np
 
 SEED_LIMIT = 2**32
 """Seeds are integers in ``[0, SEED_LIMIT)`` (what a uint32 seed of numpy holds)."""
@@ -26,7 +29,7 @@ def check_seed(seed: object, field: str = "seed", *, optional: bool = False) -> 
     """
     if seed is None and optional:
         return None
-    if (isinstance(seed, int | np.integer) and not isinstance(seed, bool)
+    if (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)
             and 0 <= seed < SEED_LIMIT):
         return int(seed)
     allowed = "an integer in [0, 2^32)" + (" or None" if optional else "")
@@ -35,7 +38,9 @@ def check_seed(seed: object, field: str = "seed", *, optional: bool = False) -> 
 
 def derive_seed(root: int | None, key: int | Sequence[int] = ()) -> int:
     """The 32-bit seed ``SeedSequence(root, spawn_key=key)`` (``key=()``: the root's own)."""
-    spawn_key = (int(key),) if isinstance(key, int | np.integer) else tuple(int(k) for k in key)
+    import numpy as np
+
+    spawn_key = (int(key),) if isinstance(key, numbers.Integral) else tuple(int(k) for k in key)
     ss = np.random.SeedSequence(root, spawn_key=spawn_key)
     return int(ss.generate_state(1, dtype=np.uint32)[0])
 
@@ -44,6 +49,8 @@ def as_generator(
     seed: int | np.random.Generator | np.random.SeedSequence | None,
 ) -> np.random.Generator:
     """Return a generator for ``seed`` (an existing generator is passed through)."""
+    import numpy as np
+
     if isinstance(seed, np.random.Generator):
         return seed
     return np.random.default_rng(seed)
@@ -55,5 +62,7 @@ def spawn_seeds(root: int | None, n: int) -> list[int]:
     Run ``i`` can be repeated alone with ``spawn_seeds(root, n)[i]``. The children of
     ``spawn`` are the keys ``(0,) … (n-1,)``, so this is ``derive_seed(root, i)``.
     """
+    import numpy as np
+
     children = np.random.SeedSequence(root).spawn(n)
     return [int(c.generate_state(1, dtype=np.uint32)[0]) for c in children]

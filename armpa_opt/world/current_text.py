@@ -39,11 +39,6 @@ ANALYTIC = {
 DATASET_OPTIONS = (*DATASET_NAMES, "extrapolate", "start", "time_varying")
 """Options after a dataset path: variable/coordinate names, ``extrapolate``, ``start``."""
 
-CURRENT_HELP = (
-    "none | uniform:u=..,v=..[,w=..] | shear:k=.. | vortices:seed=..,count=..,speed=.. | "
-    "FILE.nc[:u=NAME,v=NAME,depth=NAME,time=NAME,lon=NAME,lat=NAME,extrapolate=hold,"
-    "start=ISO-TIME,time_varying=true|false] (an ocean-model dataset)."
-)
 
 
 def _is_dataset(text: str) -> bool:
