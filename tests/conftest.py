@@ -15,3 +15,12 @@ def _restore_toolkit_logger():
     saved = (log.handlers[:], log.level, log.propagate)
     yield
     log.handlers[:], log.level, log.propagate = saved
+
+
+@pytest.fixture(autouse=True)
+def _restore_compute_threads():
+    """A CLI command run in-process sets the helper-thread count; the next test starts at 1."""
+    yield
+    from armpa_opt.core.threads import set_compute_threads
+
+    set_compute_threads(None)

@@ -16,6 +16,7 @@ import typer
 from armpa_opt.cli import mission, motion, study, world
 from armpa_opt.cli.common import STATE, command_group, configure_logging, run_guarded
 from armpa_opt.cli.run import run
+from armpa_opt.core.errors import ConfigError
 
 app = command_group(
     "ARMPA mission-motion planning for autonomous underwater vehicles.",
@@ -54,16 +55,27 @@ def root(
     debug: Annotated[
         bool, typer.Option("--debug", help="Show the traceback of an error.")
     ] = False,
+    threads: Annotated[
+        int | None,
+        typer.Option("--threads", help="Threads that cost a population's paths side by side "
+                     "(default: every core; the same results on any number)."),
+    ] = None,
 ) -> None:
     """ARMPA mission-motion planning for autonomous underwater vehicles."""
     import os
 
-    from armpa_opt.core.threads import single_threaded_blas
+    from armpa_opt.core.threads import available_cores, set_compute_threads, single_threaded_blas
 
     # the command line only ever writes image files (read when matplotlib is imported)
     os.environ["MPLBACKEND"] = "Agg"
     if "matplotlib" in sys.modules:  # already loaded (the CLI run inside a Python session)
         sys.modules["matplotlib"].use("Agg")
+    if threads is not None:
+        if threads < 1:
+            raise ConfigError("--threads", f"must be an integer >= 1, got {threads}")
+        set_compute_threads(threads)
+    elif not os.environ.get("ARMPA_THREADS"):  # else the variable's count
+        set_compute_threads(available_cores())
     single_threaded_blas()  # small arrays: BLAS threads would only spin
     STATE.debug = debug
     STATE.verbose = verbose

@@ -27,12 +27,13 @@ def execute_cell(cell: CellInput) -> dict[str, Any]:
     """
     from armpa_opt.core.jsonio import to_jsonable
     from armpa_opt.core.provenance import provenance
-    from armpa_opt.core.threads import single_threaded_blas
+    from armpa_opt.core.threads import set_compute_threads, single_threaded_blas
     from armpa_opt.studies.tasks import TASKS
 
     # backends' chatter stays in the worker
     logging.getLogger("armpa_opt").setLevel(logging.WARNING)
     single_threaded_blas()  # one BLAS thread per worker (armpa_opt.core.threads)
+    set_compute_threads(1)  # the cells fill the cores: no helper threads inside one
     wall0, cpu0 = time.perf_counter(), time.process_time()
     try:
         row = TASKS.get(cell.task).run(cell)

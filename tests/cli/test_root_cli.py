@@ -58,3 +58,16 @@ def test_the_cli_never_imports_click():
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
+
+
+def test_threads_option_is_checked_and_results_do_not_depend_on_it():
+    import json as json_
+
+    bad = run_installed("--threads", "0", "mission", "solvers")
+    assert bad.returncode == 2 and "--threads" in bad.stderr
+    leg = ("motion", "solve", "--solver", "de", "--scenario", "ch6-s2", "--seed", "3",
+           "--set", "pop_size=24", "--set", "iterations=5", "--json")
+    outs = [run_installed("--threads", n, *leg) for n in ("1", "2")]
+    rows = [json_.loads(o.stdout) for o in outs]
+    assert all(o.returncode == 0 for o in outs)
+    assert rows[0]["objective"] == rows[1]["objective"]
