@@ -59,3 +59,14 @@ def test_child_peak_memory_is_the_childs_own():
     del big
     assert small < 100.0
     assert 150.0 < large < 300.0
+
+
+def test_a_childs_output_is_kept_when_asked_and_its_accounting_is_its_own():
+    import sys
+
+    from armpa_opt.studies.tasks.perf_cases import _child_output
+
+    code = "import json; x = sum(i * i for i in range(300_000)); print(json.dumps({'x': x}))"
+    cpu, wall, rss, out = _child_output([sys.executable, "-c", code])
+    assert out.strip() == '{"x": %d}' % sum(i * i for i in range(300_000))
+    assert 0 < cpu <= wall * 1.5 + 0.05 and rss > 1

@@ -44,6 +44,8 @@ ROWS = (
     "whole mission",
     "parallel throughput",
     "numba cold/warm",
+    "cold one-shot",
+    "threads",
 )
 
 
@@ -369,7 +371,8 @@ _LAUNCH = (
     "pid = os.fork()\n"
     "if pid == 0:\n"
     "    fd = os.open(os.devnull, os.O_RDWR)\n"
-    "    os.dup2(fd, 1)\n"
+    "    out = os.environ.pop('ARMPA_LAUNCH_STDOUT', None)\n"
+    "    os.dup2(os.open(out, os.O_WRONLY | os.O_CREAT | os.O_TRUNC) if out else fd, 1)\n"
     "    os.dup2(fd, 2)\n"
     "    os.execv(sys.argv[1], sys.argv[1:])\n"
     "_, status, u = os.wait4(pid, 0)\n"
@@ -377,6 +380,8 @@ _LAUNCH = (
     "                  time.perf_counter() - t, u.ru_maxrss]))\n"
 )
 """Runs a command as its own child and prints its exit code, CPU, wall and peak RSS (KB).
+
+The child's output is discarded, or written to the file ``ARMPA_LAUNCH_STDOUT`` names.
 
 The command is forked from this small launcher rather than from the benchmark: a child
 started by a large process inherits that process's resident-set high-water mark in its
@@ -423,6 +428,14 @@ def _child(args: list[str], env: dict | None = None) -> tuple[float, float, floa
     if code not in (0, 1):  # `armpa run` exits 1 for a mission that failed
         raise RuntimeError(f"{' '.join(args)} exited with {code}")
     return float(cpu), float(wall), float(rss_kb) / 1024.0
+
+
+def _child_output(args: list[str]) -> tuple[float, float, float, str]:
+    """:func:`_child` of a command whose standard output is kept: (CPU, wall, RSS, stdout)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "stdout"
+        cpu, wall, rss = _child(args, env={**os.environ, "ARMPA_LAUNCH_STDOUT": str(out)})
+        return cpu, wall, rss, out.read_text()
 
 
 def _run_args(seed: int, config: str, out: str) -> list[str]:
@@ -519,6 +532,76 @@ def bench_parallel(seeds: list[int], config: str = "armpa_ch7", repeats: int = 1
     ]
 
 
+def _armpa(*args: str) -> list[str]:
+    """The installed ``armpa`` console script with ``args``, as a user types it."""
+    from armpa_opt.cli.testing import installed_script
+
+    return [str(installed_script()), *args]
+
+
+def bench_cold_cli(seeds: list[int]) -> list[dict]:
+    """Commands as a user types them, one fresh process each (``farm-bench``-style, cold).
+
+    The whole process's wall, CPU and peak RSS come from the operating system's
+    accounting of the finished child; the solver's own CPU from its ``--json``
+    row. Bytecode is compiled and the kernels are in numba's cache (as after the
+    first run of an install; the ``numba`` case measures the very first).
+    """
+    _bytecode_compiled()
+    _warm_kernels()
+    walls: dict[str, list[float]] = {"help": [], "list": []}
+    leg: dict[str, dict[str, list[float]]] = {
+        s: {"wall": [], "cpu": [], "rss": [], "solver": []} for s in ("de", "nlp-ipopt")}
+    for seed in seeds:
+        walls["help"].append(_child(_armpa("--help"))[1])
+        walls["list"].append(_child(_armpa("mission", "solvers"))[1])
+        for solver, m in leg.items():
+            cpu, wall, rss, out = _child_output(_armpa(
+                "motion", "solve", "--solver", solver, "--scenario", "ch6-s2", "--seed",
+                str(seed % 1000), "--json"))
+            for key, value in zip(("wall", "cpu", "rss"), (wall, cpu, rss), strict=True):
+                m[key].append(value)
+            m["solver"].append(float(json.loads(out)["cpu_time"]))
+    de, nlp = leg["de"], leg["nlp-ipopt"]
+    return [
+        _row("cold one-shot", "armpa --help", "s wall", walls["help"], "≤ 0.3 s"),
+        _row("cold one-shot", "armpa mission solvers", "s wall", walls["list"], "≤ 0.3 s"),
+        _row("cold one-shot", "motion solve de (ch6-s2): whole process", "s wall", de["wall"],
+             "≤ 1.0 s"),
+        _row("cold one-shot", "motion solve de: whole process CPU", "s CPU", de["cpu"]),
+        _row("cold one-shot", "motion solve de: peak RSS", "MB", de["rss"]),
+        _row("cold one-shot", "motion solve de: the solver's CPU (first call)", "s CPU",
+             de["solver"], "≤ 0.35 s"),
+        _row("cold one-shot", "motion solve nlp-ipopt: whole process", "s wall", nlp["wall"]),
+        _row("cold one-shot", "motion solve nlp-ipopt: the solver's CPU (first call)",
+             "s CPU", nlp["solver"], "≤ 1.5 s"),
+    ]
+
+
+def bench_threads(seeds: list[int], config: str = "armpa_ch7") -> list[dict]:
+    """``armpa run`` with ``--threads 1`` and ``--threads 2``, alternating: wall and ratio.
+
+    The same seed both ways (the same decisions: the costs are identical on any
+    number of threads; the mission clock counts planning time, so wall time is the
+    only thing that may differ).
+    """
+    _bytecode_compiled()
+    _warm_kernels()
+    one, two, ratio = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in seeds:
+            w = {n: _child(_armpa("--threads", str(n), *_run_args(seed, config, tmp)[3:]))[1]
+                 for n in (1, 2)}
+            one.append(w[1])
+            two.append(w[2])
+            ratio.append(w[1] / w[2])
+    return [
+        _row("threads", f"armpa run ({config}), --threads 1", "s wall", one),
+        _row("threads", f"armpa run ({config}), --threads 2", "s wall", two),
+        _row("threads", "wall speed-up (1 → 2 threads)", "×", ratio, "≥ 1.7×"),
+    ]
+
+
 _FIRST_CALL = (
     "import time; from armpa_opt.motion.scenarios import build_scenario; "
     "p = build_scenario('ch6-s2', seed=1).problem(); t = time.process_time(); "
@@ -576,6 +659,9 @@ CASES: dict[str, tuple[Callable[[int], list[dict]], str, str]] = {
     "parallel": (lambda s: bench_parallel([s, s + 1]), "throughput speed-up (1 → 2 workers)",
                  "×"),
     "numba": (lambda s: bench_numba_cold_warm(), "cold (compile)", "s CPU first call"),
+    "cold_cli": (lambda s: bench_cold_cli([s]), "motion solve de (ch6-s2): whole process",
+                 "s wall"),
+    "threads": (lambda s: bench_threads([s]), "wall speed-up (1 → 2 threads)", "×"),
 }
 """Study cases (``studies/perf.toml``): the benchmark of each row for one seed, its
 headline variant and unit."""
