@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from armpa_opt.core.errors import ConfigError, InputError
+from armpa_opt.core.checks import check_int
+from armpa_opt.core.errors import InputError
 
 CostFunction = Callable[[np.ndarray], np.ndarray]
 """Maps a population ``(pop, n)`` to costs ``(pop,)``; lower is better."""
@@ -34,8 +35,8 @@ class EngineConfig:
     iterations: int = 100
 
     def __post_init__(self) -> None:
-        _check_int(self, "pop_size", 4)
-        _check_int(self, "iterations", 1)
+        check_int(self, "pop_size", 4)
+        check_int(self, "iterations", 1)
 
     def build(
         self,
@@ -46,31 +47,6 @@ class EngineConfig:
     ) -> Engine:
         """Create the running engine for a box and a generator."""
         raise NotImplementedError
-
-
-def check_choice(cfg: object, name: str, choices: tuple[str, ...]) -> None:
-    """Raise :class:`ConfigError` unless ``cfg.name`` is one of ``choices``."""
-    value = getattr(cfg, name)
-    if value not in choices:
-        raise ConfigError(name, f"must be one of {', '.join(choices)}, got {value!r}")
-
-
-def check_int(cfg: object, name: str, minimum: int) -> None:
-    """Raise :class:`ConfigError` unless ``cfg.name`` is an integer >= ``minimum``."""
-    _check_int(cfg, name, minimum)
-
-
-def _check_int(cfg: object, name: str, minimum: int) -> None:
-    value = getattr(cfg, name)
-    if not isinstance(value, int | np.integer) or isinstance(value, bool) or value < minimum:
-        raise ConfigError(name, f"must be an integer >= {minimum}, got {value!r}")
-
-
-def check_range(cfg: object, name: str, lo: float, hi: float) -> None:
-    """Raise :class:`ConfigError` unless ``lo <= cfg.name <= hi`` (and finite)."""
-    value = getattr(cfg, name)
-    if not (isinstance(value, int | float) and math.isfinite(value) and lo <= value <= hi):
-        raise ConfigError(name, f"must lie in [{lo}, {hi}], got {value!r}")
 
 
 @dataclass(frozen=True, kw_only=True)

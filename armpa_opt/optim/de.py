@@ -18,8 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armpa_opt.core.checks import check_range
 from armpa_opt.core.errors import ConfigError
-from armpa_opt.optim.base import Engine, EngineConfig, check_range
+from armpa_opt.optim.base import Engine, EngineConfig
 
 
 @dataclass(frozen=True, kw_only=True)

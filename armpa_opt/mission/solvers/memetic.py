@@ -44,7 +44,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from armpa_opt.core.errors import ConfigError
+from armpa_opt.core.checks import check_int, check_range
 from armpa_opt.mission.decode import decode_batch, encode, routes_from_batch
 from armpa_opt.mission.evaluate import orienteering_fitness
 from armpa_opt.mission.localsearch import (
@@ -106,17 +106,12 @@ class MemeticConfig(MissionMetaheuristicConfig):
     ils_start_iterations: int = 50
 
     def __post_init__(self) -> None:
-        limits = (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0), ("ls_final", 0),
-                  ("ils_iterations", 0), ("ils_restart", 1), ("ils_starts", 0),
-                  ("ils_start_iterations", 0))
-        for name, lo in limits:
-            v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < lo:
-                raise ConfigError(name, f"must be an integer >= {lo}, got {v!r}")
-        for name, lo, hi in (("ils_strength", 0.0, 1.0), ("ils_accept", 0.0, 0.5)):
-            v = getattr(self, name)
-            if not isinstance(v, int | float) or isinstance(v, bool) or not lo <= v <= hi:
-                raise ConfigError(name, f"must be a number in [{lo}, {hi}], got {v!r}")
+        for name, lo in (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0),
+                         ("ls_final", 0), ("ils_iterations", 0), ("ils_restart", 1),
+                         ("ils_starts", 0), ("ils_start_iterations", 0)):
+            check_int(self, name, lo)
+        check_range(self, "ils_strength", 0.0, 1.0)
+        check_range(self, "ils_accept", 0.0, 0.5)
 
 
 @dataclass

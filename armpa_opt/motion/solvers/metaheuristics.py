@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+from armpa_opt.core.checks import check_range
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.motion.problem import LegProblem
 from armpa_opt.motion.solvers.base import (
@@ -33,7 +34,6 @@ from armpa_opt.motion.solvers.base import (
 )
 from armpa_opt.optim import BBOConfig, DEConfig, EngineConfig, PSOConfig, minimize
 from armpa_opt.optim.adapter import EngineSolver
-from armpa_opt.optim.base import check_range
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -59,6 +59,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from armpa_opt.core.checks import check_choice, check_int, check_range
 from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.core.result import Status
 from armpa_opt.core.rng import SEED_LIMIT
@@ -67,7 +68,6 @@ from armpa_opt.motion.metrics import path_metrics
 from armpa_opt.motion.problem import LegProblem
 from armpa_opt.motion.solvers.base import REGISTRY, MotionSolver, MotionSolverConfig, RunOutcome
 from armpa_opt.motion.spline import SplineBasis
-from armpa_opt.optim.base import check_choice, check_int, check_range
 
 logger = logging.getLogger(__name__)
 

@@ -17,6 +17,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from armpa_opt.core.checks import check_int
 from armpa_opt.motion.problem import LegProblem
 from armpa_opt.motion.solvers.base import (
     REGISTRY,
@@ -26,7 +27,6 @@ from armpa_opt.motion.solvers.base import (
     counted,
     initial_population,
 )
-from armpa_opt.optim.base import check_int
 
 
 @dataclass(frozen=True, kw_only=True)

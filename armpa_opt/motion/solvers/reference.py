@@ -26,13 +26,13 @@ from typing import ClassVar
 
 import numpy as np
 
+from armpa_opt.core.checks import check_int, check_range
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.motion.metrics import path_metrics
 from armpa_opt.motion.problem import LegProblem
 from armpa_opt.motion.solvers.base import REGISTRY, MotionSolverConfig, RunOutcome
 from armpa_opt.motion.solvers.nlp import CasadiSolver
-from armpa_opt.optim.base import check_int, check_range
 
 RELAXED = ("depth (best current of the band's depths; obstacles block only where they "
            "block at every depth)", "yaw rate (turns are instant; a cone of headings may "
