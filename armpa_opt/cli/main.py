@@ -66,9 +66,9 @@ def root(
 
     from armpa_opt.core.threads import available_cores, set_compute_threads, single_threaded_blas
 
-    # the command line only ever writes image files (read when matplotlib is imported)
-    os.environ["MPLBACKEND"] = "Agg"
-    if "matplotlib" in sys.modules:  # already loaded (the CLI run inside a Python session)
+    # the command line only ever writes image files: main() sets MPLBACKEND for the
+    # process; run inside a Python session that already loaded matplotlib, switch it
+    if "matplotlib" in sys.modules:
         sys.modules["matplotlib"].use("Agg")
     if threads is not None:
         if threads < 1:
@@ -84,6 +84,9 @@ def root(
 
 def main() -> None:
     """Run the CLI, turning user errors into one message and a non-zero exit."""
+    import os
+
+    os.environ["MPLBACKEND"] = "Agg"  # read when matplotlib is imported (it is not yet)
     code = run_guarded(app)
     # the process ends here: the collector's last passes over everything still alive
     # (the compiled kernels' objects among them) would cost about 0.3 s and free nothing
