@@ -29,13 +29,14 @@ def test_a_refusal_names_its_field(name, settings, field, text):
 def test_the_solver_catalogue_matches_the_registries():
     """catalog.json (read by listings and help without importing solvers) is not stale.
 
-    After adding or changing a solver, regenerate it: ``python -m armpa_opt.core.catalog``.
+    After adding or changing a solver, regenerate it: ``python -m armpa_opt._catalog``.
     """
-    from armpa_opt.core import catalog
+    from armpa_opt._catalog import from_registries
+    from armpa_opt.core.catalog import catalog
 
-    catalog.catalog.cache_clear()
-    live = catalog.from_registries()
-    assert {layer: catalog.catalog(layer) for layer in live} == live
+    catalog.cache_clear()
+    live = from_registries()
+    assert {layer: catalog(layer) for layer in live} == live
 
 
 def test_the_catalogue_is_read_without_importing_a_solver():

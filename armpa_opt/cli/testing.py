@@ -9,22 +9,9 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 from pathlib import Path
 
-
-def installed_script() -> Path:
-    """The ``armpa`` console script next to the running interpreter.
-
-    Raises:
-        FileNotFoundError: If the package's console script is not installed there.
-    """
-    script = Path(sys.executable).with_name("armpa")
-    if not script.exists():
-        raise FileNotFoundError(
-            f"the 'armpa' console script is not installed next to {sys.executable}"
-        )
-    return script
+from armpa_opt.core.resources import installed_script
 
 
 def run_installed(

@@ -8,6 +8,7 @@ a path to a file of one's own is accepted everywhere a name is.
 from __future__ import annotations
 
 import functools
+import sys
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
@@ -105,3 +106,16 @@ def shipped_default(name: str, *keys: str) -> Any:
 
     return factory
 
+
+def installed_script() -> Path:
+    """The ``armpa`` console script next to the running interpreter.
+
+    Raises:
+        FileNotFoundError: If the package's console script is not installed there.
+    """
+    script = Path(sys.executable).with_name("armpa")
+    if not script.exists():
+        raise FileNotFoundError(
+            f"the 'armpa' console script is not installed next to {sys.executable}"
+        )
+    return script

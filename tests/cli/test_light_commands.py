@@ -40,7 +40,7 @@ def test_a_command_that_only_prints_loads_no_numerical_library(args):
 def test_the_listing_is_the_registry():
     out = subprocess.run([sys.executable, "-m", "armpa_opt.cli.main", "mission", "solvers",
                           "--json"], capture_output=True, text=True, check=True)
-    from armpa_opt.core.catalog import describe
+    from armpa_opt._catalog import describe
     from armpa_opt.mission.solvers import REGISTRY
 
     listed = json.loads(out.stdout)

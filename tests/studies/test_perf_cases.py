@@ -68,5 +68,5 @@ def test_a_childs_output_is_kept_when_asked_and_its_accounting_is_its_own():
 
     code = "import json; x = sum(i * i for i in range(300_000)); print(json.dumps({'x': x}))"
     cpu, wall, rss, out = _child_output([sys.executable, "-c", code])
-    assert out.strip() == '{"x": %d}' % sum(i * i for i in range(300_000))
+    assert out.strip() == f'{{"x": {sum(i * i for i in range(300_000))}}}'
     assert 0 < cpu <= wall * 1.5 + 0.05 and rss > 1

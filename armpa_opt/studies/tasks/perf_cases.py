@@ -534,7 +534,7 @@ def bench_parallel(seeds: list[int], config: str = "armpa_ch7", repeats: int = 1
 
 def _armpa(*args: str) -> list[str]:
     """The installed ``armpa`` console script with ``args``, as a user types it."""
-    from armpa_opt.cli.testing import installed_script
+    from armpa_opt.core.resources import installed_script
 
     return [str(installed_script()), *args]
 
