@@ -97,8 +97,12 @@ def test_path_costs_are_the_same_to_the_bit_on_any_number_of_threads(threads, sc
 
     p = build_scenario(scenario, seed=3).problem()
     X = p.lower + np.random.default_rng(1).random((97, p.n_var)) * (p.upper - p.lower)
+    from armpa_opt.motion.cost import evaluate
+
     threads(1)
     one = p.cost(X)
+    # the independent oracle: the numpy reference cost of the same paths
+    np.testing.assert_allclose(one, evaluate(p, X, reference=True).cost, rtol=1e-9)
     for k in (2, 3, 5):
         threads(k)
         assert np.array_equal(p.cost(X), one)

@@ -67,7 +67,7 @@ def single_threaded_blas() -> bool:
 
 # ---------------------------------------------------------------- our own threads
 _compute_threads: int | None = None
-_pool: ThreadPoolExecutor | None = None
+_pools: dict[int, ThreadPoolExecutor] = {}
 _pool_lock = threading.Lock()
 _offloaded: defaultdict[int, float] = defaultdict(float)
 
@@ -112,11 +112,11 @@ def offloaded_cpu() -> float:
 
 
 def _executor(n: int) -> ThreadPoolExecutor:
-    global _pool
+    """The pool of ``n`` helper threads (made once per size, kept for the process)."""
     with _pool_lock:
-        if _pool is None or _pool._max_workers < n:  # noqa: SLF001 (grow, never shrink)
-            _pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="armpa-cost")
-        return _pool
+        if n not in _pools:
+            _pools[n] = ThreadPoolExecutor(max_workers=n, thread_name_prefix="armpa-cost")
+        return _pools[n]
 
 
 def run_chunks(fn: Callable[[int, int], T], n: int, *, min_chunk: int = 8) -> list[T]:
@@ -137,7 +137,8 @@ def run_chunks(fn: Callable[[int, int], T], n: int, *, min_chunk: int = 8) -> li
         out = fn(a, b)
         return out, time.thread_time() - c0
 
-    futures = [_executor(k - 1).submit(timed, a, b) for a, b in bounds[1:]]
+    pool = _executor(k - 1)
+    futures = [pool.submit(timed, a, b) for a, b in bounds[1:]]
     first = fn(*bounds[0])
     rest = [f.result() for f in futures]
     _offloaded[threading.get_ident()] += sum(cpu for _, cpu in rest)

@@ -438,9 +438,13 @@ def _child_output(args: list[str]) -> tuple[float, float, float, str]:
         return cpu, wall, rss, out.read_text()
 
 
+def _run_command(seed: int, config: str, out: str) -> list[str]:
+    """``armpa run``'s arguments for one mission (after any root option)."""
+    return ["run", "--config", config, "--seed", str(seed), "--json", "-o", out]
+
+
 def _run_args(seed: int, config: str, out: str) -> list[str]:
-    return [sys.executable, "-m", "armpa_opt.cli.main", "run", "--config", config, "--seed",
-            str(seed), "--json", "-o", out]
+    return [sys.executable, "-m", "armpa_opt.cli.main", *_run_command(seed, config, out)]
 
 
 YARDSTICK = (
@@ -590,7 +594,7 @@ def bench_threads(seeds: list[int], config: str = "armpa_ch7") -> list[dict]:
     one, two, ratio = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in seeds:
-            w = {n: _child(_armpa("--threads", str(n), *_run_args(seed, config, tmp)[3:]))[1]
+            w = {n: _child(_armpa("--threads", str(n), *_run_command(seed, config, tmp)))[1]
                  for n in (1, 2)}
             one.append(w[1])
             two.append(w[2])
