@@ -387,6 +387,7 @@ def prepare_leg(
     vehicle_settings: Mapping[str, Any] | None = None,
     kinematics: str = "crab",
     names: Mapping[str, str] | None = None,
+    current_sampling: str = "table",
 ) -> PreparedLeg:
     """One leg as ``armpa motion solve`` builds it: a book scenario, or a start and a goal.
 
@@ -419,6 +420,10 @@ def prepare_leg(
         kinematics: ``"crab"`` (heading into the current) or ``"book"``.
         names: What errors call the arguments (default: their names; ``map_`` is
             ``map``), e.g. the CLI's ``{"start": "--start", "map": "--map", ...}``.
+        current_sampling: How the planner's compiled cost reads a vortex current:
+            ``"table"`` (default, a bicubic table whose measured error is below 1e-4 of
+            the vehicle speed) or ``"exact"`` (the analytic field; see
+            :class:`~armpa_opt.motion.problem.LegProblem`).
 
     Returns:
         The :class:`PreparedLeg`; :func:`solve_leg` plans it.
@@ -444,12 +449,15 @@ def prepare_leg(
         armpa_opt.core.errors.ConfigError: start: expected three finite numbers x,y,z, got '0,0'
     """
     from armpa_opt.core.rng import check_seed
-    from armpa_opt.motion.problem import make_leg_problem
+    from armpa_opt.motion.problem import CURRENT_SAMPLING, make_leg_problem
     from armpa_opt.world import REMUS_100
 
     n = _namer(names)
     if kinematics not in ("crab", "book"):
         raise ConfigError(n("kinematics"), f"must be crab or book, got {kinematics!r}")
+    if current_sampling not in CURRENT_SAMPLING:
+        raise ConfigError(n("current_sampling"), f"must be one of {', '.join(CURRENT_SAMPLING)}, "
+                          f"got {current_sampling!r}")
     if vehicle_settings is not None and not isinstance(vehicle_settings, Mapping):
         raise ConfigError(n("vehicle_settings"), "must be a mapping of vehicle fields, got "
                           f"{type(vehicle_settings).__name__}")
@@ -461,7 +469,8 @@ def prepare_leg(
                              "not both")
         sc = build_scenario(scenario, check_seed(scenario_seed, n("scenario_seed")))
         veh = _leg_vehicle(sc.world.vehicle, vehicle, speed, vehicle_settings, n)
-        return PreparedLeg(sc.problem(kinematics=kinematics, vehicle=veh), sc.world.grid,
+        return PreparedLeg(sc.problem(kinematics=kinematics, vehicle=veh,
+                                      current_sampling=current_sampling), sc.world.grid,
                            f"scenario:{scenario},seed={scenario_seed}")
     if start is None or goal is None:
         raise InputError(f"give {n('start')} and {n('goal')} (x,y,z in m), or {n('scenario')}")
@@ -476,7 +485,7 @@ def prepare_leg(
     field = _leg_current(current, a, b, bounds, anchored=isinstance(map_, str)
                          and map_ == "default", vortex_extent=extent, option=n("current"))
     problem = make_leg_problem(a, b, grid=grid, current=field, vehicle=veh,
-                               kinematics=kinematics)
+                               kinematics=kinematics, current_sampling=current_sampling)
     if grid is not None and field.has_land:
         grid = field.merge_land(grid)  # the figure shows the current's land as the planner did
     return PreparedLeg(problem, grid, f"leg:{_label(start)}->{_label(goal)},current="

@@ -31,10 +31,11 @@ app = command_group("Motion planning of one leg (book ch. 6).")
 MotionSolverName = choice_enum("MotionSolverName", sorted(catalog("motion")))
 ScenarioName = choice_enum("ScenarioName", catalog("scenarios"))
 Kinematics = choice_enum("Kinematics", ["crab", "book"])
+Sampling = choice_enum("Sampling", ["table", "exact"])
 VehicleKind = choice_enum("VehicleKind", ["remus-100", "none"])
 
 LEG_OPTIONS = option_names("start", "goal", "scenario", "scenario_seed", "current", "map",
-                           "vehicle", "speed", "kinematics")
+                           "vehicle", "speed", "kinematics", "current_sampling")
 """What :func:`armpa_opt.prepare_leg`'s errors call its arguments here: the options."""
 
 
@@ -71,6 +72,11 @@ MapOpt = Annotated[
 KinematicsOpt = Annotated[
     Kinematics, typer.Option("--kinematics", help="Ground-speed model (SPEC 3.2).")
 ]
+SamplingOpt = Annotated[
+    Sampling,
+    typer.Option("--current-sampling", help="How the planner reads a vortex current: table "
+                 "(bicubic, error below 1e-4 of the speed, measured) or exact (analytic)."),
+]
 ConfigOpt = Annotated[
     Path | None,
     typer.Option("--config", help="TOML file of solver settings (and a [vehicle] table)."),
@@ -96,6 +102,7 @@ def solve(
     current: CurrentOpt = "none",
     map_: MapOpt = "default",
     kinematics: KinematicsOpt = "crab",  # type: ignore[assignment]
+    current_sampling: SamplingOpt = "table",  # type: ignore[assignment]
     time_limit: TimeLimitOpt = None,
     config: ConfigOpt = None,
     sets: SetOpt = None,
@@ -127,7 +134,8 @@ def solve(
     leg = prepare_leg(start, goal, scenario=value_of(scenario),
                       scenario_seed=scenario_seed if scenario_seed is not None else seed,
                       current=current, map_=map_, vehicle=value_of(vehicle), speed=speed,
-                      vehicle_settings=vehicle_settings, kinematics=kin, names=LEG_OPTIONS)
+                      vehicle_settings=vehicle_settings, kinematics=kin, names=LEG_OPTIONS,
+                      current_sampling=value_of(current_sampling))
     result = solve_leg(leg, solver=instance, seed=seed, time_limit=time_limit)
     if plot is not None:
         leg.plot(result, plot, three_d=three_d)
@@ -135,6 +143,7 @@ def solve(
     row = solve_row(
         result, layer="motion", instance=leg.instance, seed=seed, settings=instance.config,
         problem={"objective": leg.problem.objective, "kinematics": kin,
+                 "current_sampling": leg.problem.current_sampling,
                  "vehicle": leg.problem.vehicle.model_dump()},
     )
     row["violations"] = violations_of(m) if m else {}

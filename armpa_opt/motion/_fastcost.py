@@ -40,11 +40,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from armpa_opt.core.threads import run_chunks
-from armpa_opt.motion._marchkernel import _ground_speed, _split_vortex
+from armpa_opt.motion._marchkernel import NO_TABLE, _ground_speed, _split_vortex
 from armpa_opt.motion.kinematics import MIN_GROUND_FRACTION
 from armpa_opt.motion.penalty import VIOLATION_KINDS
 from armpa_opt.world import _gridkernel
 from armpa_opt.world import _kernels as K
+from armpa_opt.world import _vortextable as VT
 from armpa_opt.world.current import ForecastCurrent, NoCurrent, TimeVariation, VortexCurrent
 
 if TYPE_CHECKING:
@@ -61,6 +62,9 @@ _RUN_MARGIN = 1  # segments a run goes on past the predicted snapshot change
 _NO_GRID = (K.frozen(np.zeros((1, 1))), 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
 _NO_VORTEX = (*(K.frozen(np.zeros(shape)) for shape in (1, (1, 1, 1), (1, 1, 1), (1, 1, 1))),
               K.frozen(np.ones((1, 1, 1))), K.frozen(np.zeros((1, 1, 1))), 1.0)
+_NO_TABLE = NO_TABLE
+_BAKED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_BAKED_PER_FIELD = 4  # tables kept per field (each leg window one)
 _NO_FORECAST = (K.frozen(np.zeros(3)), K.frozen(np.zeros((0, 3))), K.frozen(np.zeros((0, 3))),
                 1.0, 1.0)
 _NO_GRIDDED = (*(K.frozen(np.zeros(1)) for _ in range(4)),
@@ -121,6 +125,36 @@ def supported(problem: CostedLeg) -> bool:
     return _gridded(cur) is not None
 
 
+def _vortex_table(problem: CostedLeg, vortex: tuple, mode: int) -> tuple:
+    """The bicubic table of the field's snapshots the leg can meet (``_NO_TABLE``: none).
+
+    A forecast reads one snapshot; a vortex field every snapshot from the one in
+    force at the leg's start on (times only grow along a path). Tables are kept per
+    field object and leg window, so re-planned legs in the same window share one.
+    """
+    cur = problem.current
+    owner = cur.base if mode == _FORECAST else cur
+    n_snap = vortex[1].shape[0]
+    if mode == _FORECAST:
+        first = 0
+        key: tuple = ("forecast", int(cur.base.snapshot_index(cur.base_time)), problem.bounds,
+                      problem.speed)
+    else:
+        period = vortex[6]
+        first = int(min(max(math.floor(problem.t0 / period), 0.0), n_snap - 1.0))
+        key = ("vortex", first, problem.bounds, problem.speed)
+    kept = _BAKED.setdefault(owner, {})
+    table = kept.get(key)
+    if table is None:
+        built = VT.build(vortex, np.arange(first, n_snap), problem.bounds,
+                         VT.TOLERANCE * problem.speed)
+        table = _NO_TABLE if built is None else (*built[:6], first, True)
+        if len(kept) >= _BAKED_PER_FIELD:
+            kept.pop(next(iter(kept)))
+        kept[key] = table
+    return table
+
+
 def _tables(problem: CostedLeg) -> tuple:
     tab = _TABLES.get(problem)
     if tab is None:
@@ -134,6 +168,9 @@ def _tables(problem: CostedLeg) -> tuple:
         grid_cur = _NO_GRIDDED
         if mode == _FORECAST:
             vortex, forecast = _forecast_tables(cur)
+        table = (_vortex_table(problem, vortex, mode)
+                 if mode in (_VORTEX, _FORECAST)
+                 and getattr(problem, "current_sampling", "exact") == "table" else _NO_TABLE)
         if mode == _GRIDDED:
             field, t_fixed = gridded
             grid_cur = (*field.kernel_tables(), t_fixed)
@@ -152,7 +189,7 @@ def _tables(problem: CostedLeg) -> tuple:
                            tan_pitch], dtype=float)
         weights = K.frozen([w[k] for k in VIOLATION_KINDS])
         basis_t = K.frozen(problem.basis.matrix.T)
-        tab = (mode, vortex, forecast, grid_cur, obs + (K.obstacle_slopes(*obs[:3]),),
+        tab = (mode, vortex, table, forecast, grid_cur, obs + (K.obstacle_slopes(*obs[:3]),),
                problem.grid is not None, grid, limits, weights, basis_t,
                K.frozen(problem.start), K.frozen(problem.goal))
         _TABLES[problem] = tab
@@ -162,7 +199,7 @@ def _tables(problem: CostedLeg) -> tuple:
 def path_costs(problem: CostedLeg, X: np.ndarray) -> np.ndarray:
     """Cost (6-14) of decision vectors ``(pop, 3n)`` with the compiled kernel."""
     X = K.frozen(X)
-    (mode, vortex, forecast, grid_cur, obs, has_grid, grid, limits, weights, basis_t, start,
+    (mode, vortex, table, forecast, grid_cur, obs, has_grid, grid, limits, weights, basis_t, start,
      goal) = _tables(problem)
     if mode == _STEADY:
         pts = problem.sample(X)
@@ -172,7 +209,7 @@ def path_costs(problem: CostedLeg, X: np.ndarray) -> np.ndarray:
         cpre = _NO_CPRE
     scalars = (float(problem.t0), float(problem.speed), problem.kinematics == "crab",
                MIN_GROUND_FRACTION * problem.speed, mode)
-    tail = (*vortex, *forecast, *grid_cur, *obs, has_grid, *grid, limits, weights,
+    tail = (*vortex, *table, *forecast, *grid_cur, *obs, has_grid, *grid, limits, weights,
             float(problem.reference), problem.objective == "time")
 
     def rows(a: int, b: int) -> np.ndarray:  # each path alone: any split, the same costs
@@ -382,6 +419,34 @@ def _forecast_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, bi
 
 
 @K.jit
+def _forecast_table_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, tab, x0,
+                          y0, inv_h, nx, ny, cu, cv, cw):
+    """A forecast's pattern at every midpoint, read from a table (before its corrections)."""
+    two = depths.shape[0] > 1
+    n_out = 0
+    for k in range(nseg):
+        u, v, w, inside = VT.blend_value(tab, 0, lay[k], lw[k], two, seg[9, k], seg[10, k], x0,
+                                         y0, inv_h, nx, ny)
+        cu[k] = u
+        cv[k] = v
+        cw[k] = w
+        n_out += 0 if inside else 1
+    return n_out
+
+
+@K.jit
+def _exact_outside(seg, nseg, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny, depths, cx, cy, g2pi,
+                   inv_ell2, wfac, cu, cv, cw):
+    """The analytic pattern at the midpoints outside a forecast's table."""
+    for k in range(nseg):
+        gx = (seg[9, k] - tab_x0) * tab_ih
+        gy = (seg[10, k] - tab_y0) * tab_ih
+        if not (gx >= 0.0 and gy >= 0.0 and gx <= tab_nx - 1.0 and gy <= tab_ny - 1.0):
+            cu[k], cv[k], cw[k] = K.vortex_point(seg[9, k], seg[10, k], seg[11, k], 0, depths,
+                                                 cx, cy, g2pi, inv_ell2, wfac)
+
+
+@K.jit
 def _add_corrections(seg, nseg, bias, sites, residuals, ell2, prior, acc, cu, cv, cw, wsum):
     """Add a forecast's bias and HADCP correction at every midpoint to ``cu, cv, cw``."""
     for k in range(nseg):
@@ -542,6 +607,7 @@ def _obstacle_violation(px, py, pz, tt, m, n_times, o_times, o_centres, o_radius
 @K.jit
 def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
                  depths, cx, cy, g2pi, inv_ell2, wfac, period,
+                 tab, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny, tab_first, use_tab,
                  fc_bias, fc_sites, fc_res, fc_ell2, fc_prior,
                  gxs, gys, gzs, gts, gU, gV, gW, g_tfix,
                  n_times, o_times, o_centres, o_radius, o_growth, o_t0, o_slopes,
@@ -551,6 +617,7 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
     m = basis_t.shape[1]
     nseg = m - 1
     n_snap = cx.shape[0]
+    two_layers = depths.shape[0] > 1
     depth_min, depth_max, u_max, sway_max, yaw_max = (limits[0], limits[1], limits[2],
                                                       limits[3], limits[4])
     coast_margin, obstacle_margin, pitch_max, tan_pitch = (limits[5], limits[6], limits[7],
@@ -594,7 +661,14 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
             v_pitch += _pitch_excess(seg[2, k], seg[12, k], pitch_max, tan_pitch)
         if mode == 1 or mode == 3:
             _layer_weights(seg, nseg, depths, lay, lw, d_lo, d_hi)
-        if mode == 3:
+        if mode == 3 and use_tab:
+            if _forecast_table_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac,
+                                     tab, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny, cu, cv, cw):
+                _exact_outside(seg, nseg, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny, depths, cx,
+                               cy, g2pi, inv_ell2, wfac, cu, cv, cw)
+            _add_corrections(seg, nseg, fc_bias, fc_sites, fc_res, fc_ell2, fc_prior, acc, cu,
+                             cv, cw, wsum)
+        elif mode == 3:
             _forecast_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, fc_bias,
                             fc_sites, fc_res, fc_ell2, fc_prior, bx, by, box, acc, cu, cv, cw,
                             wsum)
@@ -620,7 +694,16 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
                     # t only grows: below this the index stays ks (room left for rounding)
                     ks_until = ((ks + 1.0) * period * (1.0 - 1e-12) if ks < n_snap - 1
                                 else np.inf)
-                if k >= run_end or ks != run_snap:
+                if use_tab:
+                    c_u, c_v, c_w, inside = VT.blend_value(tab, ks - tab_first, lay[k], lw[k],
+                                                           two_layers, seg[9, k], seg[10, k],
+                                                           tab_x0, tab_y0, tab_ih, tab_nx,
+                                                           tab_ny)
+                    if not inside:
+                        c_u, c_v, c_w = K.vortex_point(seg[9, k], seg[10, k], seg[11, k], ks,
+                                                       depths, cx, cy, g2pi, inv_ell2, wfac)
+                    cu[k], cv[k], cw[k] = c_u, c_v, c_w
+                elif k >= run_end or ks != run_snap:
                     run_end = _run_end(k, ks, t_k, v_pred, seg, lay, nseg, period, n_snap)
                     run_snap = ks
                     _field_run(k, run_end, ks, seg, lay, lw, depths, cx, cy, g2pi, inv_ell2,
@@ -646,7 +729,8 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
             if mode == 1 and ks < n_snap - 1 and t_k + seg_dt > (ks + 1.0) * period:
                 seg_dt, ok_cut = _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_k, ks, speed,
                                                crab, floor, depths, cx, cy, g2pi, inv_ell2,
-                                               wfac, period, n_snap)
+                                               wfac, period, n_snap, tab, tab_x0, tab_y0,
+                                               tab_ih, tab_nx, tab_ny, tab_first, use_tab)
                 ok = ok and ok_cut
             cum += seg_dt
             t_next = t0 + cum

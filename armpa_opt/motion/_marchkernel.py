@@ -13,6 +13,10 @@ import math
 import numpy as np
 
 from armpa_opt.world import _kernels as K
+from armpa_opt.world import _vortextable as VT
+
+NO_TABLE = (K.frozen(np.zeros((1, 1, 1, 1, 48))), 0.0, 0.0, 1.0, 2, 2, 0, False)
+"""The table arguments of a march that reads the analytic field."""
 
 
 @K.jit
@@ -30,14 +34,31 @@ def _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor):
 
 
 @K.jit
+def _field(x, y, z, kk, depths, cx, cy, g2pi, inv_ell2, wfac, tab, tab_x0, tab_y0, tab_ih,
+           tab_nx, tab_ny, tab_first, use_tab):
+    """The vortex field at one point in snapshot ``kk``.
+
+    Read from the table where it covers the point (with ``use_tab``), else analytically.
+    """
+    u, v, w, inside = VT.point_value(tab, max(kk - tab_first, 0), x, y, z, depths, tab_x0,
+                                     tab_y0, tab_ih, tab_nx, tab_ny)
+    if not (use_tab and inside):
+        u, v, w = K.vortex_point(x, y, z, kk, depths, cx, cy, g2pi, inv_ell2, wfac)
+    return u, v, w
+
+
+@K.jit
 def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, depths, cx, cy,
-                  g2pi, inv_ell2, wfac, period, n_snap):
+                  g2pi, inv_ell2, wfac, period, n_snap, tab, tab_x0, tab_y0, tab_ih, tab_nx,
+                  tab_ny, tab_first, use_tab):
     """``(dt, ok)`` of segment ``k`` entered at ``t_in`` in snapshot ``ks``, cut where it changes.
 
     :func:`armpa_opt.motion.kinematics._split_time` step by step: each piece between
     snapshot changes is flown at the ground speed at its own midpoint in its own
     snapshot (the piece's length from the speed at the remaining midpoint, then
-    corrected with the speed at the piece's midpoint).
+    corrected with the speed at the piece's midpoint). With ``use_tab`` the field is
+    read from the bicubic table (slot ``snapshot − tab_first``) where it covers the
+    point (:mod:`armpa_opt.world._vortextable`).
     """
     ax, ay, az = px[k], py[k], pz[k]
     bx, by, bz = px[k + 1] - ax, py[k + 1] - ay, pz[k + 1] - az
@@ -49,8 +70,9 @@ def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, d
     for _ in range(n_snap + 1):
         rem = ds - sigma
         f = (sigma + 0.5 * rem) * inv
-        u, v, w = K.vortex_point(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy,
-                                 g2pi, inv_ell2, wfac)
+        u, v, w = _field(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy, g2pi,
+                         inv_ell2, wfac, tab, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny,
+                         tab_first, use_tab)
         _, vg, ok_a = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
         step = max(vg, floor) if ok_a else floor
         dt = rem / step
@@ -62,8 +84,9 @@ def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, d
         span = max(t_switch - t, 0.0)
         s1 = min(span * step, rem)
         f = (sigma + 0.5 * s1) * inv
-        u, v, w = K.vortex_point(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy,
-                                 g2pi, inv_ell2, wfac)
+        u, v, w = _field(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy, g2pi,
+                         inv_ell2, wfac, tab, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny,
+                         tab_first, use_tab)
         _, vg1, ok1 = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
         step1 = max(vg1, floor) if ok1 else floor
         s1 = span * step1
@@ -92,6 +115,7 @@ def march_vortex(pts, t0, speed, crab, floor, depths, cx, cy, g2pi, inv_ell2, wf
     px = np.empty(m)
     py = np.empty(m)
     pz = np.empty(m)
+    no_tab = np.zeros((1, 1, 1, 1, 48))  # the analytic field only
     for q in range(pop):
         for k in range(m):
             px[k] = pts[q, k, 0]
@@ -114,7 +138,8 @@ def march_vortex(pts, t0, speed, crab, floor, depths, cx, cy, g2pi, inv_ell2, wf
             if ks < n_snap - 1 and t + seg_dt > (ks + 1.0) * period:
                 seg_dt, ok_cut = _split_vortex(px, py, pz, k, tx, ty, tz, ds, t, ks, speed,
                                                crab, floor, depths, cx, cy, g2pi, inv_ell2,
-                                               wfac, period, n_snap)
+                                               wfac, period, n_snap, no_tab, 0.0, 0.0, 1.0,
+                                               2, 2, 0, False)
                 ok = ok and ok_cut
             cum += seg_dt
             t = t0 + cum

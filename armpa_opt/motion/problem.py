@@ -27,6 +27,8 @@ from armpa_opt.world.obstacles import ObstacleSet
 from armpa_opt.world.vehicle import Vehicle
 
 OBJECTIVES = ("time", "length")
+CURRENT_SAMPLING = ("exact", "table")
+"""How the compiled cost reads a vortex current (:attr:`LegProblem.current_sampling`)."""
 MIN_LEG_LENGTH = 1.0
 """Legs shorter than this (metres) are rejected as zero-length."""
 
@@ -53,6 +55,12 @@ class LegProblem:
         coast_margin: Required clearance from non-water cells, metres.
         obstacle_margin: Required clearance from obstacle boundaries, metres.
         name: Label (scenario name, leg id).
+        current_sampling: How the compiled cost reads a vortex current (or a forecast
+            on one): ``"exact"``, the analytic superposition at every midpoint, or
+            ``"table"``, a bicubic table of each layer built once per leg window whose
+            measured error is below ``1e-5`` of the vehicle speed
+            (:mod:`armpa_opt.world._vortextable`; other fields, and the numpy
+            reference, are always exact).
     """
 
     start: np.ndarray
@@ -70,6 +78,12 @@ class LegProblem:
     coast_margin: float = 10.0
     obstacle_margin: float = 5.0
     name: str = "leg"
+    current_sampling: str = "exact"
+
+    def __post_init__(self) -> None:
+        if self.current_sampling not in CURRENT_SAMPLING:
+            raise ConfigError("current_sampling", f"must be one of {', '.join(CURRENT_SAMPLING)}, "
+                              f"got {self.current_sampling!r}")
 
     # ------------------------------------------------------------------ derived
     @property
@@ -171,6 +185,7 @@ def make_leg_problem(
     obstacle_margin: float = 5.0,
     check_reachable: bool = True,
     name: str = "leg",
+    current_sampling: str = "exact",
 ) -> LegProblem:
     """Validate a leg and build its :class:`LegProblem`.
 
@@ -193,6 +208,7 @@ def make_leg_problem(
         obstacle_margin: Clearance kept from obstacle boundaries, metres.
         check_reachable: Reject legs where the current beats the vehicle everywhere.
         name: Label of the problem.
+        current_sampling: ``"exact"`` or ``"table"`` (see :class:`LegProblem`).
 
     Raises:
         InputError: Start or goal malformed, outside the map, on land, outside the
@@ -225,6 +241,7 @@ def make_leg_problem(
         coast_margin=float(coast_margin),
         obstacle_margin=float(obstacle_margin),
         name=name,
+        current_sampling=current_sampling,
     )
     if check_reachable:
         _check_reachable(problem)

@@ -119,6 +119,7 @@ class LegPlanner:
             "kinematics": cfg.kinematics,
             "samples": cfg.samples,
             "obstacle_margin": cfg.obstacle_margin,
+            "current_sampling": cfg.current_sampling,
         }
 
     def flight(self) -> LegFlight:

@@ -51,6 +51,10 @@ class SynchronConfig(FromFormulation):
         max_mission_plans: Safety bound on the number of mission plans.
         kinematics: Motion kinematics model ("crab" or "book").
         samples: Sample points per leg path.
+        current_sampling: How the motion planner's compiled cost reads a vortex current:
+            "table" (default: a bicubic table per leg window, error below 1e-4 of the
+            vehicle speed, measured when it is built) or "exact" (the analytic field at
+            every sample; see :class:`~armpa_opt.motion.problem.LegProblem`).
         concurrent: Plan the next leg in a worker while the current one is flown.
         phi: Mission cost factors (5-5); Phi5 = 1000 makes overstepping T_nabla by 0.1 %
             double C_R, the "big penalty" the book asks for.
@@ -98,6 +102,7 @@ class SynchronConfig(FromFormulation):
     max_mission_plans: int = Field(ge=1, le=10_000)
     kinematics: Literal["crab", "book"]
     samples: int = Field(ge=10, le=2000)
+    current_sampling: Literal["exact", "table"]
     concurrent: bool
     cpu_weight: float = Field(ge=0)
     phi: CostWeights

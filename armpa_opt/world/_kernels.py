@@ -156,9 +156,9 @@ def _layer_sum(x, y, k, layer, cx, cy, g2pi, inv_ell2, wfac):
     return u, v, w
 
 
-@jit
-def vortex_point(x, y, z, k, depths, cx, cy, g2pi, inv_ell2, wfac):
-    """Velocity ``(u, v, w)`` of snapshot ``k`` at one point, layers interpolated in depth."""
+@jit(inline="always")
+def depth_layer(z, depths):
+    """Lower layer ``l0`` of depth ``z`` and its weight ``w0`` (the upper one has ``1 − w0``)."""
     n_layers = depths.shape[0]
     l0 = 0
     w0 = 1.0
@@ -169,6 +169,13 @@ def vortex_point(x, y, z, k, depths, cx, cy, g2pi, inv_ell2, wfac):
             l0 += 1
         l0 = min(l0, n_layers - 2)
         w0 = (depths[l0 + 1] - zc) / (depths[l0 + 1] - depths[l0])
+    return l0, w0
+
+
+@jit
+def vortex_point(x, y, z, k, depths, cx, cy, g2pi, inv_ell2, wfac):
+    """Velocity ``(u, v, w)`` of snapshot ``k`` at one point, layers interpolated in depth."""
+    l0, w0 = depth_layer(z, depths)
     u = 0.0
     v = 0.0
     w = 0.0

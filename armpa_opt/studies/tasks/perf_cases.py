@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import json
+import math
 import os
 import platform
 import re
@@ -133,7 +134,12 @@ def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[di
         with _numba(False):
             return reference_cost(p, X)
 
+    from armpa_opt.motion import _fastcost
+    from armpa_opt.world import _kernels as K
+    from armpa_opt.world import _vortextable as VT
+
     fast, ref, ratio, err = [], [], [], []
+    table, table_ratio, table_err, build_ms, spacing = [], [], [], [], []
     for seed in seeds:
         p = _leg(seed)
         X = _random_paths(p, seed, pop)
@@ -143,12 +149,36 @@ def bench_path_cost(seeds: list[int], reps: int = 20, pop: int = 120) -> list[di
         fast.append(fa)
         ref.append(fb)
         ratio.append(fb / fa)
-        err.append(_max_rel_diff(p.cost(X), numpy_cost(p, X)))
+        exact = numpy_cost(p, X)
+        err.append(_max_rel_diff(p.cost(X), exact))
+        # the same leg with the field read from its bicubic table
+        vt = K.cached_vortex_tables(p.current)
+        first = K.frozen(np.arange(vt[1].shape[0]), dtype=np.int64)
+        t0 = time.process_time()
+        built = VT.build(vt, first, p.bounds, VT.TOLERANCE * p.speed)
+        build_ms.append((time.process_time() - t0) * 1e3)
+        spacing.append(built[6] if built is not None else math.nan)
+        q = p.replace(current_sampling="table")
+        q.cost(X)
+        ft, fe = _side_by_side(lambda q=q, X=X: q.cost(X), reps,
+                               lambda p=p, X=X: p.cost(X), reps, pop)
+        table.append(ft)
+        table_ratio.append(fe / ft)
+        table_err.append(_max_rel_diff(q.cost(X), exact))
+        _fastcost._BAKED.pop(p.current, None)
     return [
         _row("path cost", "compiled", "µs/path", fast, "≤ 20 µs/path, ≥ 10× today"),
         _row("path cost", "numpy reference", "µs/path", ref),
         _row("path cost", "speed-up (numpy/compiled)", "×", ratio, "≥ 10×"),
         _row("path cost", "max relative difference", "", err, "≤ 1e-9"),
+        _row("path cost, vortex table", "compiled, current read from its table", "µs/path",
+             table, "≤ 6 µs/path"),
+        _row("path cost, vortex table", "speed-up (analytic field / table)", "×", table_ratio),
+        _row("path cost, vortex table", "max relative difference to the numpy reference", "",
+             table_err, "≤ 1e-4"),
+        _row("path cost, vortex table", "table build (every snapshot, checked)", "ms CPU",
+             build_ms),
+        _row("path cost, vortex table", "table spacing", "m", spacing),
     ]
 
 
@@ -462,19 +492,24 @@ def bench_whole_mission(seeds: list[int], config: str = "armpa_ch7") -> list[dic
     """``armpa run`` (DE × DE) as a child process per seed: CPU, wall, peak RSS.
 
     Each mission is preceded by the :data:`YARDSTICK` process; the mission's CPU is also
-    given in units of the yardstick's CPU measured just before it.
+    given in units of the yardstick's CPU measured just before it. The same seed is
+    then flown with the planners reading the analytic current
+    (``current_sampling = "exact"``) instead of its table, side by side.
     """
-    cpu, wall, rss, stick, ratio = [], [], [], [], []
+    cpu, wall, rss, stick, ratio, exact, saving = [], [], [], [], [], [], []
     one_thread = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
                   "MKL_NUM_THREADS": "1"}
     _bytecode_compiled()
     _warm_kernels()
     with tempfile.TemporaryDirectory() as tmp:
+        exact_config = Path(tmp) / "exact.toml"
+        exact_config.write_text('[loop]\ncurrent_sampling = "exact"\n')
         failed = []
         for seed in seeds:
             y = _child([sys.executable, "-c", YARDSTICK], env=one_thread)[0]
             try:
                 c, w, r = _child(_run_args(seed, config, tmp))
+                e = _child(_run_args(seed, str(exact_config), tmp))[0]
             except RuntimeError:  # a failed mission is reported, the benchmark goes on
                 failed.append(seed)
                 continue
@@ -483,14 +518,19 @@ def bench_whole_mission(seeds: list[int], config: str = "armpa_ch7") -> list[dic
             rss.append(r)
             stick.append(y)
             ratio.append(c / y)
+            exact.append(e)
+            saving.append(e / c)
     note = f"failed seeds: {failed}" if failed else ""
     return [
-        _row("whole mission", f"{config} CPU", "s CPU/mission", cpu, "≤ 10 s", note=note),
+        _row("whole mission", f"{config} CPU", "s CPU/mission", cpu, "≤ 6 s", note=note),
         _row("whole mission", f"{config} wall", "s wall/mission", wall),
-        _row("whole mission", f"{config} peak RSS", "MB", rss, "≤ 400 MB"),
+        _row("whole mission", f"{config} peak RSS", "MB", rss, "≤ 300 MB"),
         _row("whole mission", "yardstick CPU (numpy workload before each mission)", "s CPU",
              stick),
         _row("whole mission", f"{config} CPU in yardstick units", "×", ratio),
+        _row("whole mission", f"{config} CPU, planners on the analytic current", "s CPU/mission",
+             exact, note="same seeds; the missions may take other decisions"),
+        _row("whole mission", "CPU ratio analytic / table (same seed)", "×", saving),
     ]
 
 
