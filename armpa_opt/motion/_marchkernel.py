@@ -40,9 +40,12 @@ def _field(x, y, z, kk, depths, cx, cy, g2pi, inv_ell2, wfac, tab, tab_x0, tab_y
 
     Read from the table where it covers the point (with ``use_tab``), else analytically.
     """
-    u, v, w, inside = VT.point_value(tab, max(kk - tab_first, 0), x, y, z, depths, tab_x0,
-                                     tab_y0, tab_ih, tab_nx, tab_ny)
-    if not (use_tab and inside):
+    u = v = w = 0.0
+    inside = False
+    if use_tab:  # (a table's slots are its snapshots from tab_first on)
+        u, v, w, inside = VT.point_value(tab, kk - tab_first, x, y, z, depths, tab_x0, tab_y0,
+                                         tab_ih, tab_nx, tab_ny)
+    if not inside:
         u, v, w = K.vortex_point(x, y, z, kk, depths, cx, cy, g2pi, inv_ell2, wfac)
     return u, v, w
 

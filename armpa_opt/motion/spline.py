@@ -3,9 +3,13 @@
 A leg path is a clamped B-spline of degree ``K - 1`` (cubic by default) whose
 first and last control points are the leg's start and goal, with ``n`` free
 3-D control points in between. Because the knot vector is clamped, the curve
-starts and ends exactly at the leg ends. Sampling uses the design matrix of
-``scipy.interpolate.BSpline`` built once per problem, so a whole population of
-control-point sets is turned into sample points with one matrix product.
+starts and ends exactly at the leg ends. Sampling uses the B-spline design
+matrix built once per problem, so a whole population of control-point sets is
+turned into sample points with one matrix product. The matrix comes from de
+Boor's recursion (:func:`design_matrix`), in the arithmetic order of
+``scipy.interpolate.BSpline.design_matrix`` and equal to it bit for bit (a test
+holds them together): importing ``scipy.interpolate`` would cost a one-shot
+command a few tenths of a second.
 """
 
 from __future__ import annotations
@@ -13,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from armpa_opt.core.errors import ConfigError
 
@@ -29,6 +32,35 @@ def clamped_knots(n_ctrl: int, degree: int) -> np.ndarray:
         raise ConfigError("n_ctrl", f"needs at least degree + 1 = {degree + 1} control points")
     interior = np.linspace(0.0, 1.0, n_ctrl - degree + 1)
     return np.r_[np.zeros(degree), interior, np.ones(degree)]
+
+
+def design_matrix(u: np.ndarray, knots: np.ndarray, degree: int) -> np.ndarray:
+    """Values ``(len(u), n)`` of the ``n = len(knots) − degree − 1`` B-splines at ``u``.
+
+    Row ``r`` holds the ``degree + 1`` non-zero basis values at ``u[r]`` in the
+    interval ``knots[ℓ] <= u < knots[ℓ+1]`` (the last interval closed), by de Boor's
+    recursion.
+    """
+    t = [float(v) for v in knots]
+    k = degree
+    n = len(t) - k - 1
+    out = np.zeros((len(u), n))
+    for r, x in enumerate(float(v) for v in u):
+        ell = min(max(int(np.searchsorted(knots, x, side="right")) - 1, k), n - 1)
+        h = [1.0] + [0.0] * k
+        for j in range(1, k + 1):
+            prev = h[:j]
+            h[0] = 0.0
+            for m in range(1, j + 1):
+                xb, xa = t[ell + m], t[ell + m - j]
+                if xb == xa:
+                    h[m] = 0.0
+                    continue
+                w = prev[m - 1] / (xb - xa)
+                h[m - 1] += w * (xb - x)
+                h[m] = w * (x - xa)
+        out[r, ell - k:ell + 1] = h
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,7 +96,7 @@ class SplineBasis:
             raise ConfigError("samples", f"must be an integer >= 3, got {self.samples!r}")
         knots = clamped_knots(self.n_free + 2, self.degree)
         u = np.linspace(0.0, 1.0, self.samples)
-        mat = BSpline.design_matrix(u, knots, self.degree).toarray()
+        mat = design_matrix(u, knots, self.degree)
         # clamped ends: the first/last rows pick exactly the first/last control point
         mat[0] = 0.0
         mat[0, 0] = 1.0

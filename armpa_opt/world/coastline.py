@@ -26,7 +26,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy import ndimage
 
 from armpa_opt.core.errors import ArmpaError, ConfigError, InputError
 from armpa_opt.world.grid import GridMap
@@ -209,9 +208,11 @@ def rasterise(window: GeoWindow, polygons: list[tuple[int, np.ndarray]],
 def values_from_land(land: np.ndarray, resolution: float = 10.0,
                      shallow_band: float = SHALLOW_BAND) -> np.ndarray:
     """Cell values from a land mask: 0 land, :data:`SHALLOW_VALUE` near land, 1 water."""
+    from armpa_opt.world._edt import distance_to_background
+
     values = np.where(land, 0.0, 1.0)
     if shallow_band > 0 and land.any():
-        dist = ndimage.distance_transform_edt(~land) * resolution
+        dist = distance_to_background(~land) * resolution
         values[(~land) & (dist <= shallow_band)] = SHALLOW_VALUE
     return values
 

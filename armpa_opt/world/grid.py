@@ -13,7 +13,6 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-from scipy import ndimage
 
 from armpa_opt.core.errors import ArmpaError, ConfigError, InputError
 from armpa_opt.core.io import read_bytes
@@ -157,8 +156,11 @@ class GridMap:
         level sits half a cell from the boundary cells' centres, so the field is
         roughly the distance to the cell edge between water and non-water. A map
         without any non-water cell gets the map diagonal everywhere. Computed
-        once with ``scipy.ndimage.distance_transform_edt`` and cached.
+        once with an exact Euclidean distance transform (what
+        ``scipy.ndimage.distance_transform_edt`` gives, bit for bit) and cached.
         """
+        from armpa_opt.world._edt import distance_to_background
+
         water = self.values >= WATER_MIN
         half = 0.5 * self.resolution
         if water.all():
@@ -168,8 +170,8 @@ class GridMap:
             xmin, xmax, ymin, ymax = self.extent
             out = np.full(self.shape, -float(np.hypot(xmax - xmin, ymax - ymin)))
         else:
-            d_in = ndimage.distance_transform_edt(water) * self.resolution
-            d_out = ndimage.distance_transform_edt(~water) * self.resolution
+            d_in = distance_to_background(water) * self.resolution
+            d_out = distance_to_background(~water) * self.resolution
             out = np.where(water, d_in - half, -(d_out - half))
         out.setflags(write=False)
         return out

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import ndimage
 
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.rng import as_generator
@@ -47,6 +46,8 @@ def synthetic_map(width: float = 10_000.0, height: float = 10_000.0, *,
     ny = max(int(round(height / resolution)), 1)
     rng = as_generator(seed)
     noise = rng.standard_normal((ny, nx))
+    from scipy import ndimage  # (loaded when a synthetic map is drawn)
+
     field = ndimage.gaussian_filter(noise, sigma=smoothness / resolution, mode="reflect")
     if land_fraction <= 0.0:
         land = np.zeros((ny, nx), dtype=bool)

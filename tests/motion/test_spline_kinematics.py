@@ -91,3 +91,18 @@ def test_shear_straight_line_is_500_s():
     ev = evaluate(p, p.straight()[None])
     assert np.isclose(ev.kin.duration[0], 500.0)
     assert ev.cost[0] == ev.base[0]
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(1, 12), degree=st.integers(1, 5), m=st.integers(3, 400))
+def test_design_matrix_equals_scipy_bit_for_bit(n, degree, m):
+    from scipy.interpolate import BSpline
+
+    from armpa_opt.motion.spline import clamped_knots, design_matrix
+
+    if n + 2 < degree + 1:
+        return
+    knots = clamped_knots(n + 2, degree)
+    u = np.linspace(0.0, 1.0, m)
+    ours = design_matrix(u, knots, degree)
+    assert np.array_equal(ours, BSpline.design_matrix(u, knots, degree).toarray())
