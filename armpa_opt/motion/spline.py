@@ -14,6 +14,7 @@ command a few tenths of a second.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -63,6 +64,22 @@ def design_matrix(u: np.ndarray, knots: np.ndarray, degree: int) -> np.ndarray:
     return out
 
 
+@functools.lru_cache(maxsize=64)
+def _sampling(n_free: int, degree: int, samples: int) -> tuple[np.ndarray, ...]:
+    """Knots, design matrix (ends pinned) and parameters of a basis, read-only, once per shape."""
+    knots = clamped_knots(n_free + 2, degree)
+    u = np.linspace(0.0, 1.0, samples)
+    mat = design_matrix(u, knots, degree)
+    # clamped ends: the first/last rows pick exactly the first/last control point
+    mat[0] = 0.0
+    mat[0, 0] = 1.0
+    mat[-1] = 0.0
+    mat[-1, -1] = 1.0
+    for arr in (knots, mat, u):
+        arr.setflags(write=False)
+    return knots, mat, u
+
+
 @dataclass(frozen=True, eq=False)
 class SplineBasis:
     """Sampling operator of a clamped B-spline with fixed ends.
@@ -94,16 +111,8 @@ class SplineBasis:
             )
         if not isinstance(self.samples, int) or self.samples < 3:
             raise ConfigError("samples", f"must be an integer >= 3, got {self.samples!r}")
-        knots = clamped_knots(self.n_free + 2, self.degree)
-        u = np.linspace(0.0, 1.0, self.samples)
-        mat = design_matrix(u, knots, self.degree)
-        # clamped ends: the first/last rows pick exactly the first/last control point
-        mat[0] = 0.0
-        mat[0, 0] = 1.0
-        mat[-1] = 0.0
-        mat[-1, -1] = 1.0
+        knots, mat, u = _sampling(self.n_free, self.degree, self.samples)
         for name, arr in (("knots", knots), ("matrix", mat), ("params", u)):
-            arr.setflags(write=False)
             object.__setattr__(self, name, arr)
 
     @property

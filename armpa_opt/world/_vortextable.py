@@ -41,8 +41,9 @@ FIRST_SPACING = 0.5
 SHRINK = 0.75
 """Largest factor of the spacing when a table misses the tolerance (the next spacing is
 predicted from the ``h⁴`` fall of the error, between a quarter and this)."""
-MAX_NODES = 4_000_000
-"""Most table nodes (snapshots × layers × grid nodes) a leg may take."""
+MAX_NODES = 200_000
+"""Most table cells (snapshots × layers × grid nodes) a leg may take: 384 bytes each, so
+at most about 77 MB a table."""
 _COMPONENTS = 12  # u, ∂x u·h, ∂y u·h, ∂x∂y u·h²; the same for v and w
 
 

@@ -111,3 +111,17 @@ def test_bad_sampling_is_refused_by_name():
         p.replace(current_sampling="bilinear")
     with pytest.raises(ConfigError, match="current_sampling"):
         SynchronConfig(current_sampling="fast")
+
+
+@pytest.mark.parametrize("layers, horizon", [(1, 14_400.0), (2, 600.0), (4, 3600.0)])
+def test_other_layer_counts_and_horizons(layers, horizon):
+    """One layer (no depth blend), a steady field (one snapshot), several snapshots."""
+    field = VortexCurrent.random((0.0, 5000.0, 0.0, 5000.0), n_layers=layers, horizon=horizon,
+                                 speed_max=0.9, seed=layers)
+    p = make_leg_problem((400.0, 600.0, 20.0), (4600.0, 4100.0, 60.0), current=field, t0=300.0)
+    q = p.replace(current_sampling="table")
+    X = _random_paths(p, layers)
+    ref = reference_cost(p, X)
+    fin = np.isfinite(ref)
+    rel = np.abs(q.cost(X)[fin] - ref[fin]) / ref[fin]
+    assert 0.0 < rel.max() <= 1e-4
