@@ -66,6 +66,7 @@ CORPORA = {
     "holdout": Path(__file__).parent / "data" / "corpus_holdout.json",
     "whitsunday": Path(__file__).parent / "data" / "corpus_whitsunday.json",
     "unseen": Path(__file__).parent / "data" / "corpus_unseen.json",
+    "sealed": Path(__file__).parent / "data" / "corpus_sealed.json",
 }
 """Bundled corpora by name, 4 budgets on each network as in the binding corpus:
 ``binding`` (open water, 15-50 nodes: the corpus the memetic solvers were tuned
@@ -73,9 +74,12 @@ on), ``fresh`` (open water, root 777, 14-50 nodes: built to develop the closing
 iterated local search, so looked at while it was written), ``holdout`` (open
 water, root 9090, 14-50 nodes: run only after the solvers were fixed) and
 ``whitsunday`` (the book's map, root 4242, 14-50 nodes: run once, never tuned on)
-and ``unseen`` (open water, root 271828, 14-50 nodes: built after ``holdout`` had
+``unseen`` (open water, root 271828, 14-50 nodes: built after ``holdout`` had
 been looked at while the multi-start iterated local search was chosen, and run
-only in the study)."""
+only in the study; its worst cases were then looked at while the detour swap
+was written) and ``sealed`` (open water, root 161803, 14-50 nodes: built before
+the detour swap was written into the solvers, run once with seeds no study uses
+to check it, and not tuned on)."""
 
 
 def corpus_path(name: str) -> Path:

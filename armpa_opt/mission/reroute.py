@@ -333,3 +333,65 @@ def reoptimise_windows(
             r = cand
             improved += 1
     return tuple(r), improved
+
+
+def swap_detours(
+    network: OperationNetwork,
+    route: tuple[int, ...],
+    *,
+    drops: int = 6,
+    max_drop: int = 4,
+    config: RerouteConfig | None = None,
+) -> tuple[tuple[int, ...], bool]:
+    """Drop one detour of ``route`` and spend its time on a new one elsewhere.
+
+    A coupled two-segment change that no single move or kick makes: when the
+    budget binds, a heavy chain of unvisited nodes between two route nodes fits
+    only once a light stretch elsewhere is given up. The ``drops`` stretches of
+    1 to ``max_drop`` inner nodes that give up the least weight per second saved
+    (their ends joined by an edge) are tried in turn; for each, every edge
+    ``(a, b)`` of the shortened route is replaced by the heaviest ``a``-``b`` path
+    through unvisited nodes that fits the edge's time plus the new slack
+    (:func:`best_path`). Returns the heaviest route found (``route`` itself if
+    none is heavier) and whether it changed.
+    """
+    from armpa_opt.mission.localsearch import route_value
+
+    T = np.asarray(network.time_matrix)
+    W = np.asarray(network.weight_matrix)
+    s = np.asarray(network.scores)
+    w0, t0 = route_value(network, route)
+    tried = []
+    n = len(route)
+    for i in range(1, n - 1):
+        for j in range(i, min(i + max_drop, n - 1)):
+            u, v = route[i - 1], route[j + 1]
+            if u == v or not np.isfinite(T[u, v]):
+                continue
+            short = route[:i] + route[j + 1:]
+            w1, t1 = route_value(network, short)
+            if t1 < t0:
+                tried.append(((w0 - w1) / (t0 - t1), i, short, w0 - w1, t1))
+    tried.sort(key=lambda d: (d[0], d[1]))
+    best, w_best = route, w0
+    for _, _, short, lost, t1 in tried[:drops]:
+        slack = network.budget - t1
+        on_route = set(short)
+        for k in range(len(short) - 1):
+            a, b = short[k], short[k + 1]
+            if a == b:
+                continue
+            found = best_path(network, a, b, float(T[a, b]) + slack,
+                              forbidden=on_route - {a, b},
+                              incumbent=float(W[a, b] + s[a] + s[b]) + lost + 1e-9,
+                              config=config)
+            if found.path is None:
+                continue
+            cand = short[:k] + tuple(found.path) + short[k + 2:]
+            distinct = cand[1:] if network.is_tour else cand  # a tour's depot closes it
+            if len(set(distinct)) != len(distinct):
+                continue
+            w, t = route_value(network, cand)
+            if t <= network.budget * (1 + 1e-12) and w > w_best + 1e-9:
+                best, w_best = cand, w
+    return best, best != route

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.mission import check_route, check_structure, decode, route_metrics
-from armpa_opt.mission.reroute import RerouteConfig, best_path, reoptimise_windows
+from armpa_opt.mission.reroute import RerouteConfig, best_path, reoptimise_windows, swap_detours
 from armpa_opt.mission.solvers import get_solver
 
 from .conftest import small_network
@@ -70,6 +70,37 @@ def test_windows_keep_routes_valid_and_never_worse(net, seed):
         assert route == start
     else:
         assert after["weight"] > before["weight"]
+
+
+@settings(max_examples=30, deadline=None)
+@given(net=networks(), seed=st.integers(0, 10_000))
+def test_detour_swaps_keep_routes_valid_and_never_worse(net, seed):
+    keys = np.random.default_rng(seed).uniform(-100, 100, net.n_nodes)
+    start = tuple(decode(net, keys))
+    before = route_metrics(net, start)
+    assume(before["feasible"])
+    route, changed = swap_detours(net, start, drops=4, max_drop=3)
+    after = route_metrics(net, route)
+    assert check_route(net, route) == []
+    assert changed == (route != start)
+    assert after["weight"] > before["weight"] if changed else route == start
+
+
+def test_a_detour_swap_makes_the_coupled_change_the_search_missed():
+    """``fresh`` k38-bT=14400: without the swap every seed of de-ls stops at 6.58 % below
+    the CP-SAT optimum; the optimum gives up the 29-30 detour for an 8-node chain."""
+    from armpa_opt.mission.corpus import corpus_path, load_corpus
+
+    inst = next(i for i in load_corpus(corpus_path("fresh")) if i.name == "k38-bT=14400")
+    net = inst.network()
+    stuck = get_solver("de-ls", swap_drops=0).solve(net, seed=1)
+    assert stuck.objective < inst.optimum * 0.95
+    route, changed = swap_detours(net, tuple(stuck.solution))
+    assert changed and check_route(net, route) == []
+    assert route_metrics(net, route)["weight"] == pytest.approx(inst.optimum, rel=1e-9)
+    full = get_solver("de-ls").solve(net, seed=1)
+    assert full.objective == pytest.approx(inst.optimum, rel=1e-9)
+    assert full.extra["ls_swaps"] >= 1
 
 
 def test_bad_settings_name_the_field():

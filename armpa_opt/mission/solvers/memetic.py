@@ -24,7 +24,13 @@ engine with the same settings and add, by default:
   all. One walk from the best route stays in that route's basin (on OPLib's
   att48-gen3 every seed ended at 947 where 1 049 exists); the random starts
   put other basins within reach, and different seeds reach different ones.
-  The best route found is reported.
+  The best route found is reported;
+* last, on sparse networks (mean degree up to ``DENSE_DEGREE``), detour swaps
+  on that route (:func:`~armpa_opt.mission.reroute.swap_detours`): a light
+  stretch given up and its time spent on a heavy chain of unvisited nodes
+  elsewhere, found by labelling — the coupled two-segment change a kick does
+  not make (``swap_drops`` stretches tried, up to ``SWAP_ROUNDS`` rounds while
+  they gain; off with ``swap_drops = 0`` or without labelling).
 
 Optionally (``ls_individuals > 0``) every ``ls_every`` generations the
 ``ls_individuals`` best distinct routes are improved by the local search and
@@ -55,7 +61,12 @@ from armpa_opt.mission.localsearch import (
     route_value,
 )
 from armpa_opt.mission.problem import MissionProblem
-from armpa_opt.mission.reroute import RerouteConfig, best_path, reoptimise_windows
+from armpa_opt.mission.reroute import (
+    RerouteConfig,
+    best_path,
+    reoptimise_windows,
+    swap_detours,
+)
 from armpa_opt.mission.solvers.base import REGISTRY
 from armpa_opt.mission.solvers.metaheuristics import (
     BBOSolver,
@@ -67,6 +78,8 @@ from armpa_opt.optim import Engine, OptimResult
 
 DENSE_DEGREE = 20
 """Mean node degree above which the local search keeps to its one-node moves."""
+SWAP_ROUNDS = 4
+"""Most rounds of detour swaps on the final route."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -90,6 +103,9 @@ class MemeticConfig(MissionMetaheuristicConfig):
             the population's best routes (0: none; the long walk starts from the
             best route of all short walks).
         ils_start_iterations: Kicks of each short walk.
+        swap_drops: Light stretches of the final route tried as the time for a new
+            detour elsewhere (:func:`~armpa_opt.mission.reroute.swap_detours`; 0: none).
+        swap_span: Most inner nodes of one such stretch.
     """
 
     local_search: LocalSearchConfig = field(default_factory=LocalSearchConfig)
@@ -104,11 +120,14 @@ class MemeticConfig(MissionMetaheuristicConfig):
     ils_restart: int = 60
     ils_starts: int = 8
     ils_start_iterations: int = 50
+    swap_drops: int = 6
+    swap_span: int = 4
 
     def __post_init__(self) -> None:
         for name, lo in (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0),
                          ("ls_final", 0), ("ils_iterations", 0), ("ils_restart", 1),
-                         ("ils_starts", 0), ("ils_start_iterations", 0)):
+                         ("ils_starts", 0), ("ils_start_iterations", 0), ("swap_drops", 0),
+                         ("swap_span", 1)):
             check_int(self, name, lo)
         check_range(self, "ils_strength", 0.0, 1.0)
         check_range(self, "ils_accept", 0.0, 0.5)
@@ -128,6 +147,7 @@ class _LearningState:
     kicks: int = 0
     ils_improved: int = 0
     starts: int = 0
+    swaps: int = 0
 
 
 class _Improver:
@@ -139,7 +159,8 @@ class _Improver:
         self._seen: dict[tuple[int, ...], tuple[int, ...]] = {}
         net = problem.network
         self.moves = cfg.local_search
-        if net.n_edges > DENSE_DEGREE * net.n_nodes / 2:
+        self.dense = net.n_edges > DENSE_DEGREE * net.n_nodes / 2
+        if self.dense:
             # dense graphs (complete OPLib instances): re-routes through one node only;
             # two-node re-routes cost O(k^2) per segment and add little where every
             # pair of nodes is joined
@@ -214,6 +235,20 @@ class _Improver:
                 cur, wc, tc = best, wb, tb
         return best
 
+    def swap(self, best: tuple[int, ...], deadline: float | None) -> tuple[int, ...]:
+        """``best`` after detour swaps (:func:`swap_detours`) as long as they gain, polished."""
+        cfg = self.cfg
+        for _ in range(SWAP_ROUNDS):
+            if deadline is not None and time.perf_counter() > deadline:
+                break
+            route, changed = swap_detours(self.problem.network, best, drops=cfg.swap_drops,
+                                          max_drop=cfg.swap_span, config=cfg.reroute)
+            if not changed:
+                break
+            self.state.swaps += 1
+            best = self.polish(route)
+        return best
+
     def windows(self, best: tuple[int, ...]) -> tuple[int, ...]:
         """``best`` re-optimised window by window by labelling, polished."""
         route, n = reoptimise_windows(self.problem.network, best, config=self.cfg.reroute)
@@ -281,6 +316,8 @@ class _Memetic:
         if cfg.ils_iterations and not late():
             candidates.append(imp.iterate(min(candidates, key=fitness), rng, deadline))
         route = min(candidates, key=fitness)
+        if cfg.swap_drops and cfg.reroute is not None and not imp.dense and not late():
+            route = min([route, imp.swap(route, deadline)], key=fitness)
         extra = dataclasses.asdict(imp.state)
         return res, list(route), {f"ls_{k}": v for k, v in extra.items()}
 
