@@ -55,13 +55,20 @@ def test_paths_are_simple_within_budget_and_avoid_forbidden_nodes(net, data):
     assert not set(forbidden) & set(res.path)
 
 
-@settings(max_examples=30, deadline=None)
-@given(net=networks(), seed=st.integers(0, 10_000))
-def test_windows_keep_routes_valid_and_never_worse(net, seed):
+def _feasible_start(net, seed):
+    """A decoded random route of ``net`` and its metrics (the example is skipped if it
+    overruns the budget)."""
     keys = np.random.default_rng(seed).uniform(-100, 100, net.n_nodes)
     start = tuple(decode(net, keys))
     before = route_metrics(net, start)
     assume(before["feasible"])
+    return start, before
+
+
+@settings(max_examples=30, deadline=None)
+@given(net=networks(), seed=st.integers(0, 10_000))
+def test_windows_keep_routes_valid_and_never_worse(net, seed):
+    start, before = _feasible_start(net, seed)
     route, n = reoptimise_windows(net, start, config=RerouteConfig(buckets=8, per_bucket=2))
     after = route_metrics(net, route)
     assert check_route(net, route) == []
@@ -75,10 +82,7 @@ def test_windows_keep_routes_valid_and_never_worse(net, seed):
 @settings(max_examples=30, deadline=None)
 @given(net=networks(), seed=st.integers(0, 10_000))
 def test_detour_swaps_keep_routes_valid_and_never_worse(net, seed):
-    keys = np.random.default_rng(seed).uniform(-100, 100, net.n_nodes)
-    start = tuple(decode(net, keys))
-    before = route_metrics(net, start)
-    assume(before["feasible"])
+    start, before = _feasible_start(net, seed)
     route, changed = swap_detours(net, start, drops=4, max_drop=3)
     after = route_metrics(net, route)
     assert check_route(net, route) == []
