@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from armpa_opt.core.threads import run_chunks
-from armpa_opt.motion._marchkernel import NO_TABLE, _ground_speed, _split_vortex
+from armpa_opt.motion._marchkernel import _ground_speed, _split_vortex
 from armpa_opt.motion.kinematics import MIN_GROUND_FRACTION
 from armpa_opt.motion.penalty import VIOLATION_KINDS
 from armpa_opt.world import _gridkernel
@@ -62,7 +62,6 @@ _RUN_MARGIN = 1  # segments a run goes on past the predicted snapshot change
 _NO_GRID = (K.frozen(np.zeros((1, 1))), 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
 _NO_VORTEX = (*(K.frozen(np.zeros(shape)) for shape in (1, (1, 1, 1), (1, 1, 1), (1, 1, 1))),
               K.frozen(np.ones((1, 1, 1))), K.frozen(np.zeros((1, 1, 1))), 1.0)
-_NO_TABLE = NO_TABLE
 _BAKED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _BAKED_PER_FIELD = 4  # tables kept per field (each leg window one)
 _NO_FORECAST = (K.frozen(np.zeros(3)), K.frozen(np.zeros((0, 3))), K.frozen(np.zeros((0, 3))),
@@ -126,7 +125,7 @@ def supported(problem: CostedLeg) -> bool:
 
 
 def _vortex_table(problem: CostedLeg, vortex: tuple, mode: int) -> tuple:
-    """The bicubic table of the field's snapshots the leg can meet (``_NO_TABLE``: none).
+    """The bicubic table of the field's snapshots the leg can meet (``VT.NONE``: none).
 
     A forecast reads one snapshot; a vortex field every snapshot from the one in
     force at the leg's start on (times only grow along a path). Tables are kept per
@@ -148,7 +147,7 @@ def _vortex_table(problem: CostedLeg, vortex: tuple, mode: int) -> tuple:
     if table is None:
         built = VT.build(vortex, np.arange(first, n_snap), problem.bounds,
                          VT.TOLERANCE * problem.speed)
-        table = _NO_TABLE if built is None else (*built[:6], first, True)
+        table = VT.NONE if built is None else (*built[:6], first, True)
         if len(kept) >= _BAKED_PER_FIELD:
             kept.pop(next(iter(kept)))
         kept[key] = table
@@ -170,7 +169,7 @@ def _tables(problem: CostedLeg) -> tuple:
             vortex, forecast = _forecast_tables(cur)
         table = (_vortex_table(problem, vortex, mode)
                  if mode in (_VORTEX, _FORECAST)
-                 and getattr(problem, "current_sampling", "exact") == "table" else _NO_TABLE)
+                 and getattr(problem, "current_sampling", "exact") == "table" else VT.NONE)
         if mode == _GRIDDED:
             field, t_fixed = gridded
             grid_cur = (*field.kernel_tables(), t_fixed)
@@ -419,10 +418,11 @@ def _forecast_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, bi
 
 
 @K.jit
-def _forecast_table_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac, tab, x0,
-                          y0, inv_h, nx, ny, cu, cv, cw):
-    """A forecast's pattern at every midpoint, read from a table (before its corrections)."""
-    two = depths.shape[0] > 1
+def _forecast_table_field(seg, nseg, lay, lw, two, tab, x0, y0, inv_h, nx, ny, cu, cv, cw):
+    """A forecast's pattern at every midpoint, read from a table (before its corrections).
+
+    Returns how many midpoints lie outside the table (:func:`_exact_outside` fills them).
+    """
     n_out = 0
     for k in range(nseg):
         u, v, w, inside = VT.blend_value(tab, 0, lay[k], lw[k], two, seg[9, k], seg[10, k], x0,
@@ -439,9 +439,8 @@ def _exact_outside(seg, nseg, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny, depths, cx
                    inv_ell2, wfac, cu, cv, cw):
     """The analytic pattern at the midpoints outside a forecast's table."""
     for k in range(nseg):
-        gx = (seg[9, k] - tab_x0) * tab_ih
-        gy = (seg[10, k] - tab_y0) * tab_ih
-        if not (gx >= 0.0 and gy >= 0.0 and gx <= tab_nx - 1.0 and gy <= tab_ny - 1.0):
+        if not VT.covers((seg[9, k] - tab_x0) * tab_ih, (seg[10, k] - tab_y0) * tab_ih, tab_nx,
+                         tab_ny):
             cu[k], cv[k], cw[k] = K.vortex_point(seg[9, k], seg[10, k], seg[11, k], 0, depths,
                                                  cx, cy, g2pi, inv_ell2, wfac)
 
@@ -662,8 +661,8 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
         if mode == 1 or mode == 3:
             _layer_weights(seg, nseg, depths, lay, lw, d_lo, d_hi)
         if mode == 3 and use_tab:
-            if _forecast_table_field(seg, nseg, lay, lw, depths, cx, cy, g2pi, inv_ell2, wfac,
-                                     tab, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny, cu, cv, cw):
+            if _forecast_table_field(seg, nseg, lay, lw, two_layers, tab, tab_x0, tab_y0, tab_ih,
+                                     tab_nx, tab_ny, cu, cv, cw):
                 _exact_outside(seg, nseg, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny, depths, cx,
                                cy, g2pi, inv_ell2, wfac, cu, cv, cw)
             _add_corrections(seg, nseg, fc_bias, fc_sites, fc_res, fc_ell2, fc_prior, acc, cu,

@@ -15,9 +15,6 @@ import numpy as np
 from armpa_opt.world import _kernels as K
 from armpa_opt.world import _vortextable as VT
 
-NO_TABLE = (K.frozen(np.zeros((1, 1, 1, 1, 48))), 0.0, 0.0, 1.0, 2, 2, 0, False)
-"""The table arguments of a march that reads the analytic field."""
-
 
 @K.jit
 def _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor):

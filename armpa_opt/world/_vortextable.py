@@ -45,6 +45,8 @@ MAX_NODES = 200_000
 """Most table cells (snapshots × layers × grid nodes) a leg may take: 384 bytes each, so
 at most about 77 MB a table."""
 _COMPONENTS = 12  # u, ∂x u·h, ∂y u·h, ∂x∂y u·h²; the same for v and w
+NONE = (K.frozen(np.zeros((1, 1, 1, 1, 48))), 0.0, 0.0, 1.0, 2, 2, 0, False)
+"""The table arguments ``(table, x0, y0, 1/h, nx, ny, first snapshot, use)`` of no table."""
 
 
 @K.jit
@@ -110,6 +112,12 @@ def _cell_coefficients(nodes: np.ndarray) -> np.ndarray:
 
 
 @K.jit(inline="always")
+def covers(gx, gy, nx, ny):
+    """Whether grid coordinates ``(gx, gy)`` (in spacings from the first node) are in the table."""
+    return gx >= 0.0 and gy >= 0.0 and gx <= nx - 1.0 and gy <= ny - 1.0
+
+
+@K.jit(inline="always")
 def layer_value(tab, si, layer, x, y, x0, y0, inv_h, nx, ny):
     """Tabulated ``(u, v, w, inside)`` of one layer at ``(x, y)`` (bicubic, power form).
 
@@ -118,7 +126,7 @@ def layer_value(tab, si, layer, x, y, x0, y0, inv_h, nx, ny):
     """
     gx = (x - x0) * inv_h
     gy = (y - y0) * inv_h
-    inside = gx >= 0.0 and gy >= 0.0 and gx <= nx - 1.0 and gy <= ny - 1.0
+    inside = covers(gx, gy, nx, ny)
     ix = min(max(int(math.floor(gx)), 0), nx - 2)
     iy = min(max(int(math.floor(gy)), 0), ny - 2)
     s = gx - ix

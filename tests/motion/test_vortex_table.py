@@ -125,3 +125,10 @@ def test_other_layer_counts_and_horizons(layers, horizon):
     fin = np.isfinite(ref)
     rel = np.abs(q.cost(X)[fin] - ref[fin]) / ref[fin]
     assert 0.0 < rel.max() <= 1e-4
+
+
+def test_the_cli_offers_every_sampling():
+    from armpa_opt.cli.motion import Sampling
+    from armpa_opt.motion.problem import CURRENT_SAMPLING
+
+    assert {m.value for m in Sampling} == set(CURRENT_SAMPLING)
