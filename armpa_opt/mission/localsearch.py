@@ -555,6 +555,7 @@ def perturb(
     rng: np.random.Generator,
     strength: float = 0.2,
     tries: int = 10,
+    max_cut: int | None = None,
 ) -> tuple[int, ...]:
     """A kick for iterated local search: a double bridge, then a segment cut out.
 
@@ -562,8 +563,9 @@ def perturb(
     (``A B C D -> A C B D``, the classic kick 2-opt cannot undo), when the three
     new junctions are edges of the network; the route may then overrun the
     budget, which the local search repairs first. Then a segment of 1 to
-    ``strength`` x (inner nodes) nodes is replaced by the fastest path between
-    its ends when that keeps the route simple (up to ``tries`` random segments).
+    ``strength`` x (inner nodes) nodes, and at most ``max_cut`` (``None``: no
+    cap), is replaced by the fastest path between its ends when that keeps the
+    route simple (up to ``tries`` random segments).
     A tour left with one node besides the depot becomes the empty tour. The
     route comes back unchanged if neither step applies.
     """
@@ -580,6 +582,8 @@ def perturb(
         ):
             r = bridged
     top = max(1, int(round(strength * n)))
+    if max_cut is not None:
+        top = min(top, max_cut)
     for _ in range(tries):
         length = int(rng.integers(1, top + 1))
         i = int(rng.integers(1, n - length + 2))  # r[i .. i+length-1] is cut

@@ -183,3 +183,23 @@ def test_random_insertion_starts_differ_on_a_complete_graph():
     routes = {random_insertion(net, np.random.default_rng(s)) for s in range(10)}
     assert len(routes) == 10
     assert all(len(r) >= 4 and route_metrics(net, r)["feasible"] for r in routes)
+
+
+@pytest.mark.parametrize("max_cut", [1, 3, 6])
+def test_kick_cuts_out_at_most_max_cut_nodes(max_cut):
+    """A kick on a long OPLib tour removes at most ``max_cut`` nodes (the bridge moves none)."""
+    from armpa_opt.mission.localsearch import perturb, random_insertion
+    from armpa_opt.mission.tsplib import load_oplib, oplib_path
+
+    net = load_oplib(oplib_path("kroA100-gen2"))
+    rng = np.random.default_rng(max_cut)
+    route = improve(net, random_insertion(net, rng)).route
+    assert len(route) > 5 * max_cut  # a fifth of the tour is more than the cap
+    cuts = []
+    for _ in range(40):
+        kicked = perturb(net, route, rng, strength=0.2, max_cut=max_cut)
+        assert check_structure(net, kicked) == []
+        cuts.append(len(set(route) - set(kicked)))
+    assert max(cuts) <= max_cut and max(cuts) >= 1
+    uncapped = [len(set(route) - set(perturb(net, route, rng, strength=0.2))) for _ in range(40)]
+    assert max(uncapped) > max_cut  # without the cap, longer cuts happen

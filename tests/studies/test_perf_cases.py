@@ -70,3 +70,15 @@ def test_a_childs_output_is_kept_when_asked_and_its_accounting_is_its_own():
     cpu, wall, rss, out = _child_output([sys.executable, "-c", code])
     assert out.strip() == f'{{"x": {sum(i * i for i in range(300_000))}}}'
     assert 0 < cpu <= wall * 1.5 + 0.05 and rss > 1
+
+
+def test_page_names_the_machine_of_the_store_not_of_the_rebuild():
+    # the page is rebuilt on other machines (CI): its machine line comes from the cells
+    from armpa_opt.studies.store import Store
+
+    shipped = perf.machine_from_store(perf.Path(__file__).parents[2] / "docs/results/perf.sqlite")
+    assert shipped["cores"] == "2" and shipped["processor"] != "?"
+    assert "(" in shipped["armpa_opt"]  # the commit that measured it
+    with Store.for_reading(perf.Path(__file__).parents[2] / "docs/results/perf.sqlite") as s:
+        commits = {c.code for c in s.cells()}
+    assert len(commits) == 1 and next(iter(commits)) in shipped["armpa_opt"]

@@ -97,6 +97,10 @@ class MemeticConfig(MissionMetaheuristicConfig):
         ils_iterations: Kicks of the closing iterated local search from the best
             route (0: none).
         ils_strength: Largest share of the route's nodes one kick cuts out.
+        ils_max_cut: Most nodes one kick cuts out, whatever the route's length (a
+            fifth of a 115-node OPLib tour is 23 nodes, more than the polish
+            refills: kroB200-gen1 ended 3.4 % below EA4OP on both tuning seeds,
+            1.7 % and 0.8 % with the cap).
         ils_accept: Relative loss of W_R a kick may bring and still be walked from.
         ils_restart: Kicks after which the walk returns to the best route.
         ils_starts: Random-insertion routes from which short walks start besides
@@ -116,6 +120,7 @@ class MemeticConfig(MissionMetaheuristicConfig):
     ls_final: int = 3
     ils_iterations: int = 300
     ils_strength: float = 0.2
+    ils_max_cut: int = 6
     ils_accept: float = 0.002
     ils_restart: int = 60
     ils_starts: int = 8
@@ -127,6 +132,7 @@ class MemeticConfig(MissionMetaheuristicConfig):
         for name, lo in (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0),
                          ("ls_final", 0), ("ils_iterations", 0), ("ils_restart", 1),
                          ("ils_starts", 0), ("ils_start_iterations", 0), ("swap_drops", 0),
+                         ("ils_max_cut", 1),
                          ("swap_span", 1)):
             check_int(self, name, lo)
         check_range(self, "ils_strength", 0.0, 1.0)
@@ -219,7 +225,8 @@ class _Improver:
         for it in range(cfg.ils_iterations if kicks is None else kicks):
             if deadline is not None and time.perf_counter() > deadline:
                 break
-            cand = self.polish(perturb(net, cur, rng, cfg.ils_strength))
+            cand = self.polish(perturb(net, cur, rng, cfg.ils_strength,
+                                        max_cut=cfg.ils_max_cut))
             w, t = route_value(net, cand)
             self.state.kicks += 1
             if not t <= net.budget * (1 + 1e-12):

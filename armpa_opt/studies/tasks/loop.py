@@ -191,7 +191,8 @@ class Perf(StudyTask):
 
     @classmethod
     def docs_page(cls, store_path: Any) -> tuple[str, str]:
-        """``docs/performance.md``: every row of the store, with this machine's facts."""
+        """``docs/performance.md``: the store's rows and the machine they were measured on."""
         perf = _perf_module()
-        return "performance.md", perf.render(perf.rows_from_store(store_path), perf.machine())
+        return "performance.md", perf.render(perf.rows_from_store(store_path),
+                                             perf.machine_from_store(store_path))
 

@@ -18,7 +18,6 @@ import functools
 import json
 import math
 import os
-import platform
 import re
 import subprocess
 import sys
@@ -26,7 +25,6 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -670,22 +668,35 @@ def bench_numba_cold_warm(repeats: int = 1) -> list[dict]:
 
 
 # ---------------------------------------------------------------- the page
-def machine() -> dict[str, str]:
-    """Machine, core count and package versions."""
-    info = {"machine": platform.machine(), "processor": platform.processor() or "?",
-            "system": f"{platform.system()} {platform.release()}",
-            "cores": str(os.cpu_count()), "python": platform.python_version()}
-    with contextlib.suppress(OSError):
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                info["processor"] = line.split(":", 1)[1].strip()
-                break
-    for pkg in ("armpa_opt", "numpy", "scipy", "numba", "casadi", "pymoo", "ortools"):
-        try:
-            info[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            info[pkg] = "not installed"
-    return info
+def machine_from_store(store_path: str | Path) -> dict[str, str]:
+    """The machine and package versions a ``perf`` store's cells were measured on.
+
+    Read from the cells' provenance, so the page states where its numbers were
+    measured, not where the page was rebuilt; several machines are listed as such.
+    """
+    from armpa_opt.studies.store import Store
+
+    seen: list[dict[str, str]] = []
+    with Store.for_reading(store_path) as store:
+        for cell in store.cells():
+            prov = cell.provenance or {}
+            if not prov:
+                continue
+            pkgs = prov.get("packages", {})
+            info = {"platform": str(prov.get("platform", "?")),
+                    "processor": str(prov.get("cpu", "?")), "cores": str(prov.get("cores", "?")),
+                    "python": str(pkgs.get("python", "?")),
+                    "armpa_opt": f"{prov.get('version', '?')} ({cell.code})"}
+            for pkg in ("numpy", "scipy", "numba", "casadi", "pymoo", "ortools"):
+                info[pkg] = str(pkgs.get(pkg, "not installed"))
+            if info not in seen:
+                seen.append(info)
+    if not seen:
+        return {"machine": "not recorded in the store"}
+    if len(seen) == 1:
+        return seen[0]
+    return {f"machine {i + 1}": "; ".join(f"{k} {v}" for k, v in m.items())
+            for i, m in enumerate(seen)}
 
 
 # ---------------------------------------------------------------- study cells
