@@ -660,6 +660,61 @@ def random_insertion(network: OperationNetwork, rng: np.random.Generator) -> tup
     return tuple(r)
 
 
+def ratio_insertion(network: OperationNetwork, rng: np.random.Generator, *,
+                    candidates: int = 4, power: float = 4.0) -> tuple[int, ...]:
+    """A greedy-random route: Tsiligirides' stochastic rule, applied to insertions.
+
+    From the fastest S-D path (a depot tour: from the depot alone), each step
+    prices every node off the route at its cheapest place between two
+    consecutive route nodes (both edges present, within T_nabla): its gain
+    (the node's score and the task weights of its two edges, less the weight
+    of the edge it replaces) over the time it adds. One of the ``candidates``
+    best-priced nodes is inserted, drawn with probability proportional to
+    ratio ** ``power`` (Tsiligirides 1984 draws the next node of a route the
+    same way, with 4 and 4). Stops when no node fits; a tour left with one
+    node besides the depot becomes the empty tour. Where
+    :func:`random_insertion` scatters a route over the whole map, this one
+    grows it where value is dense: a start in a basin the random ones miss
+    (clustered instances such as OPLib's pr264).
+    """
+    g = _graph(network)
+    tour = g.tour
+    r: list[int] = [g.depot, g.depot] if tour else g.path(network.start, network.end)
+    if not tour and (not g.valid(r) or g.time(r) > g.budget * (1 + 1e-12)):
+        return tuple(r)
+    on = np.zeros(g.k, dtype=bool)
+    on[r] = True
+    spent = 0.0 if tour else g.time(r)
+    while True:
+        a = np.asarray(r)
+        u, v = a[:-1, None], a[1:, None]
+        if tour and len(r) == 2:  # the depot alone: out and back
+            base_t = np.zeros((1, 1))
+            base_w = np.zeros((1, 1))
+        else:
+            base_t, base_w = g.T[u, v], g.W[u, v]
+        extra = g.T[u, np.arange(g.k)] + g.T[np.arange(g.k), v] - base_t
+        gain = g.W[u, np.arange(g.k)] + g.W[np.arange(g.k), v] - base_w + g.s[None, :]
+        extra = np.where(np.isfinite(extra) & ~on[None, :]
+                         & (spent + extra <= g.budget * (1 + 1e-12)), extra, np.inf)
+        place = np.argmin(extra, axis=0)
+        cost = extra[place, np.arange(g.k)]
+        ok = np.flatnonzero(np.isfinite(cost))
+        if ok.size == 0:
+            break
+        ratio = np.maximum(gain[place[ok], ok], 0.0) / np.maximum(cost[ok], 1e-9)
+        top = ok[np.argsort(-ratio, kind="stable")[:candidates]]
+        top_ratio = np.sort(ratio)[::-1][:candidates]
+        p = top_ratio ** power
+        x = int(top[rng.choice(top.size, p=p / p.sum())] if p.sum() > 0 else rng.choice(top))
+        r.insert(int(place[x]) + 1, x)
+        on[x] = True
+        spent += float(cost[x])
+    if tour:
+        return (g.depot,) if len(r) <= 3 else tuple(r)
+    return tuple(r)
+
+
 def route_value(network: OperationNetwork, route: Sequence[int]) -> tuple[float, float]:
     """``(W_R, T_R)`` of a route, as the local search computes them."""
     g = _graph(network)
@@ -672,5 +727,6 @@ __all__ = [
     "improve",
     "perturb",
     "random_insertion",
+    "ratio_insertion",
     "route_value",
 ]

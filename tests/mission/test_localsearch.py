@@ -156,17 +156,19 @@ def test_kick_leaves_paths_simple_on_sparse_networks():
 
 @settings(max_examples=40, deadline=None)
 @given(data=st.data())
-def test_random_insertion_gives_valid_routes_within_the_budget(data):
-    """Random-insertion starts: simple paths / valid tours within T_nabla, drawn from the seed."""
-    from armpa_opt.mission.localsearch import random_insertion
+@pytest.mark.parametrize("kind", ["random", "ratio"])
+def test_insertion_starts_give_valid_routes_within_the_budget(kind, data):
+    """Random- and ratio-insertion starts: simple paths / valid tours within T_nabla, seeded."""
+    from armpa_opt.mission.localsearch import random_insertion, ratio_insertion
 
+    start = {"random": random_insertion, "ratio": ratio_insertion}[kind]
     if data.draw(st.booleans()):
         net = data.draw(random_tours())
     else:
         net = small_network(data.draw(st.integers(0, 10_000)), data.draw(st.integers(6, 30)))
     seed = data.draw(st.integers(0, 10_000))
-    routes = [random_insertion(net, np.random.default_rng(seed + i)) for i in range(6)]
-    assert random_insertion(net, np.random.default_rng(seed)) == routes[0]  # seeded
+    routes = [start(net, np.random.default_rng(seed + i)) for i in range(6)]
+    assert start(net, np.random.default_rng(seed)) == routes[0]  # seeded
     for r in routes:
         m = route_metrics(net, r)
         assert check_structure(net, r) == []
@@ -203,3 +205,42 @@ def test_kick_cuts_out_at_most_max_cut_nodes(max_cut):
     assert max(cuts) <= max_cut and max(cuts) >= 1
     uncapped = [len(set(route) - set(perturb(net, route, rng, strength=0.2))) for _ in range(40)]
     assert max(uncapped) > max_cut  # without the cap, longer cuts happen
+
+
+def test_ratio_insertion_prices_by_score_over_added_time():
+    """With one candidate the rule is deterministic: best ratio first, then greedy to the end."""
+    from armpa_opt.mission.localsearch import ratio_insertion, route_value
+
+    from .conftest import scored_tour
+
+    net = scored_tour(3, 30)
+    a = ratio_insertion(net, np.random.default_rng(0), candidates=1)
+    assert a == ratio_insertion(net, np.random.default_rng(99), candidates=1)
+    T, sc = np.asarray(net.time_matrix), np.asarray(net.scores)
+    d = net.start
+    first = max((x for x in range(net.n_nodes) if x != d and T[d, x] + T[x, d] <= net.budget),
+                key=lambda x: sc[x] / (T[d, x] + T[x, d]))
+    assert first in a
+    w, t = route_value(net, a)
+    assert t <= net.budget and w > 0
+    # nothing more fits at its cheapest place: the greedy stopped because it had to
+    r = list(a)
+    on = set(r)
+    for x in set(range(net.n_nodes)) - on:
+        extra = min(T[u, x] + T[x, v] - T[u, v] for u, v in zip(r, r[1:], strict=False))
+        assert t + extra > net.budget
+
+
+def test_ratio_starts_reach_clustered_optima_random_starts_miss():
+    """OPLib pr264-gen1 (clustered, unit scores): polished random-insertion starts stay
+    near 56 % of EA4OP's score, polished ratio-insertion starts reach it."""
+    from armpa_opt.mission.localsearch import random_insertion, ratio_insertion, route_value
+    from armpa_opt.mission.tsplib import load_oplib, oplib_path, oplib_reference
+
+    net = load_oplib(oplib_path("pr264-gen1"))
+    ref, _ = route_value(net, oplib_reference("pr264-gen1").route)
+    cfg = LocalSearchConfig(max_insert=1, path_insert=False)  # the memetic's on dense graphs
+    rng = np.random.default_rng(2024)
+    rand = [improve(net, random_insertion(net, rng), cfg).weight / ref for _ in range(3)]
+    ratio = [improve(net, ratio_insertion(net, rng), cfg).weight / ref for _ in range(3)]
+    assert max(rand) < 0.8 and min(ratio) > 0.97

@@ -86,11 +86,12 @@ def test_random_starts_reach_another_basin():
     from armpa_opt.mission.tsplib import load_oplib, oplib_path
 
     net = load_oplib(oplib_path("att48-gen3"))
-    alone = [get_solver("de-ls", ils_starts=0).solve(net, seed=s).objective for s in (1, 2)]
+    alone = [get_solver("de-ls", ils_starts=0, ils_ratio_starts=0).solve(net, seed=s).objective
+             for s in (1, 2)]
     starts = [get_solver("de-ls").solve(net, seed=s) for s in (1, 2)]
     assert max(alone) < 1049 - 1e-9
     assert [r.objective for r in starts] == [1049.0, 1049.0]
-    assert all(r.extra["ls_starts"] == 3 + 8 for r in starts)
+    assert all(r.extra["ls_starts"] == 3 + 8 + 4 for r in starts)
 
 
 def test_anytime_proves_a_corpus_instance():
@@ -194,7 +195,7 @@ def test_time_limit_ends_the_closing_stages(name):
     net = load_oplib(oplib_path("kroA100-gen3"))
     full = get_solver(name).solve(net, seed=2)
     short = get_solver(name).solve(net, seed=2, time_limit=0.3)
-    assert full.extra["ls_starts"] == 3 + 8 and full.extra["ls_kicks"] > 0
+    assert full.extra["ls_starts"] == 3 + 8 + 4 and full.extra["ls_kicks"] > 0
     assert short.extra["ls_starts"] < full.extra["ls_starts"]
     assert short.extra["ls_kicks"] < full.extra["ls_kicks"]
     assert short.metrics["feasible"] and short.objective > 0

@@ -18,9 +18,14 @@ engine with the same settings and add, by default:
   and polished again;
 * then iterated local search (:meth:`_Improver.iterate`): first short walks
   (``ils_start_iterations`` kicks each) from the ``ls_final`` best routes so
-  far and from ``ils_starts`` random-insertion routes
+  far, from ``ils_starts`` random-insertion routes
   (:func:`~armpa_opt.mission.localsearch.random_insertion`, drawn from the
-  seed), then a long walk (``ils_iterations`` kicks) from the best route of
+  seed) and from ``ils_ratio_starts`` greedy-random ones
+  (:func:`~armpa_opt.mission.localsearch.ratio_insertion`: Tsiligirides'
+  score-over-time rule, which grows a route where value is dense; on the
+  clustered OPLib pr264-gen1 polished random starts stay near 56 % of the best
+  known score and ratio starts reach it), then a long walk (``ils_iterations``
+  kicks, each cutting out at most ``ils_max_cut`` nodes) from the best route of
   all. One walk from the best route stays in that route's basin (on OPLib's
   att48-gen3 every seed ended at 947 where 1 049 exists); the random starts
   put other basins within reach, and different seeds reach different ones.
@@ -58,6 +63,7 @@ from armpa_opt.mission.localsearch import (
     improve,
     perturb,
     random_insertion,
+    ratio_insertion,
     route_value,
 )
 from armpa_opt.mission.problem import MissionProblem
@@ -106,6 +112,8 @@ class MemeticConfig(MissionMetaheuristicConfig):
         ils_starts: Random-insertion routes from which short walks start besides
             the population's best routes (0: none; the long walk starts from the
             best route of all short walks).
+        ils_ratio_starts: Greedy-random routes (:func:`~armpa_opt.mission.localsearch.
+            ratio_insertion`, Tsiligirides' rule) from which short walks start too.
         ils_start_iterations: Kicks of each short walk.
         swap_drops: Light stretches of the final route tried as the time for a new
             detour elsewhere (:func:`~armpa_opt.mission.reroute.swap_detours`; 0: none).
@@ -124,6 +132,7 @@ class MemeticConfig(MissionMetaheuristicConfig):
     ils_accept: float = 0.002
     ils_restart: int = 60
     ils_starts: int = 8
+    ils_ratio_starts: int = 4
     ils_start_iterations: int = 50
     swap_drops: int = 6
     swap_span: int = 4
@@ -131,8 +140,8 @@ class MemeticConfig(MissionMetaheuristicConfig):
     def __post_init__(self) -> None:
         for name, lo in (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0),
                          ("ls_final", 0), ("ils_iterations", 0), ("ils_restart", 1),
-                         ("ils_starts", 0), ("ils_start_iterations", 0), ("swap_drops", 0),
-                         ("ils_max_cut", 1),
+                         ("ils_starts", 0), ("ils_ratio_starts", 0), ("ils_start_iterations", 0),
+                         ("swap_drops", 0), ("ils_max_cut", 1),
                          ("swap_span", 1)):
             check_int(self, name, lo)
         check_range(self, "ils_strength", 0.0, 1.0)
@@ -310,11 +319,12 @@ class _Memetic:
                 candidates += [found] if found is not None else []
             if not late():
                 candidates.append(imp.windows(min(candidates, key=fitness)))
-        if cfg.ils_starts and cfg.ils_start_iterations and not late():
+        if (cfg.ils_starts or cfg.ils_ratio_starts) and cfg.ils_start_iterations and not late():
             # short walks from the best routes so far and from random-insertion
             # routes: different basins, where one walk from the best stays in its own
             starts = _distinct(sorted(candidates, key=fitness))[: max(cfg.ls_final, 1)]
             starts += [random_insertion(problem.network, rng) for _ in range(cfg.ils_starts)]
+            starts += [ratio_insertion(problem.network, rng) for _ in range(cfg.ils_ratio_starts)]
             for r in starts:
                 if late():
                     break
