@@ -136,3 +136,32 @@ def test_fig_7_8_legend_and_visit_order():
         assert word in labels
     assert texts(ax) >= {str(i) for i in range(1, len(result.route) - 1)}
     assert "km" in ax.get_xlabel()
+
+
+def test_large_map_is_coarsened_without_losing_a_coast_strip():
+    """A 1001 x 1300 map is drawn at a third of its cells; a one-cell land strip and a
+    one-cell shallow strip stay visible, and the picture keeps the map's extent."""
+    import numpy as np
+
+    from armpa_opt.world.plot import MAP_COLOURS, draw_map, new_figure
+
+    vals = np.ones((1001, 1300))
+    vals[:, 650] = 0.0  # land, one cell wide
+    vals[500, :] = 0.3  # shallow, one cell high
+    grid = GridMap(vals, resolution=10.0)
+    ax = new_figure().add_subplot()
+    draw_map(ax, grid, max_cells=600)
+    img = ax.get_images()[0]
+    rgba = np.asarray(img.get_array())
+    assert rgba.shape == (334, 434, 4)  # ceil(1001 / 3) x ceil(1300 / 3)
+    from matplotlib.colors import to_rgba
+
+    land, shallow = (np.array(to_rgba(c), dtype=np.float32) for c in MAP_COLOURS[:2])
+    assert (rgba[:, 650 // 3] == land).all()  # the strip in every row
+    assert (rgba[500 // 3, : 650 // 3] == shallow).all()
+    x0, x1, y0, y1 = img.get_extent()
+    assert (x0, y0) == (0.0, 0.0) and x1 == pytest.approx(434 * 30 * 1e-3)
+    assert y1 == pytest.approx(334 * 30 * 1e-3)  # padding beyond the map, clipped by the axes
+    small = new_figure().add_subplot()
+    draw_map(small, GridMap(vals[:300, :300], resolution=10.0))
+    assert np.asarray(small.get_images()[0].get_array()).shape == (300, 300, 4)  # as it is

@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.core.resources import shipped_default
@@ -233,6 +232,24 @@ def _sample_waypoints(
     return out[:n]
 
 
+def _nearest(xy: np.ndarray, m: int) -> np.ndarray:
+    """Indices of each point's ``m`` nearest points (itself first), nearest first.
+
+    Brute force over all pairs, a block of rows at a time: networks have tens to
+    a few thousand waypoints, where this is as fast as a k-d tree and spares
+    the planner scipy's import (about 25 MB of a mission's memory).
+    """
+    k = len(xy)
+    m = min(m, k)
+    out = np.empty((k, m), dtype=np.int64)
+    for lo in range(0, k, 512):
+        d = ((xy[lo:lo + 512, None, :] - xy[None, :, :]) ** 2).sum(axis=-1)
+        rows = np.arange(d.shape[0])
+        d[rows, lo + rows] = -1.0  # the point itself first, whatever its duplicates
+        out[lo:lo + d.shape[0]] = np.argsort(d, axis=1, kind="stable")[:, :m]
+    return out
+
+
 def _build_edges(
     map_: MapLike, pos: np.ndarray, cfg: NetworkConfig, rng: np.random.Generator
 ) -> tuple[list[tuple[int, int]], list[int]]:
@@ -243,9 +260,8 @@ def _build_edges(
     """
     k = len(pos)
     xy = pos[:, :2]
-    tree = cKDTree(xy)
     counts = np.clip(np.rint(rng.normal(cfg.neighbours_mean, cfg.neighbours_sd, k)), 1, k - 1)
-    _, idx = tree.query(xy, k=int(counts.max()) + 1)
+    idx = _nearest(xy, int(counts.max()) + 1)
     cand = {
         (min(i, int(j)), max(i, int(j)))
         for i in range(k)

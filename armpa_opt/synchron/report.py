@@ -228,50 +228,45 @@ def _draw_plans(ax: Any, result: MissionResult, P: np.ndarray) -> list[Any]:
 
 
 def _draw_legs(ax: Any, result: MissionResult) -> set[str]:
-    """Each leg's replaced local paths, its flown path and its obstacles; the kinds drawn."""
-    kinds: set[str] = set()
-    for lg in result.legs:
-        for pp in lg.planned_paths[:-1]:
-            ax.plot(pp[:, 0] * _KM, pp[:, 1] * _KM, color="0.2", lw=0.6, alpha=0.6, zorder=5)
-        ax.plot(lg.path[:, 0] * _KM, lg.path[:, 1] * _KM, color="red", lw=1.8, zorder=6)
-        for o in lg.obstacles:
-            kinds.add(o["kind"])
-            _draw_obstacle(ax, o)
-    return kinds
+    """Each leg's replaced local paths, its flown path and its obstacles; the kinds drawn.
 
-
-def _draw_obstacle(ax: Any, o: dict[str, Any]) -> None:
-    """An obstacle at its leg's start (thin) and end (dashed, grown), and a buoyant one's drift."""
+    Drawn as a few collections rather than an artist per path and circle: the
+    same picture, without the per-patch bookkeeping (an ``add_patch`` per circle
+    was a third of the figure's build time on the default mission).
+    """
+    from matplotlib.collections import LineCollection, PatchCollection
     from matplotlib.patches import Circle
 
     from armpa_opt.world.plot import OBSTACLE_COLOURS
 
-    colour = OBSTACLE_COLOURS.get(o["kind"], "black")
-    for centre, radius, lw, ls in (
-        (o["centre_start"], o["radius_start"], 0.8, "-"),
-        (o["centre_end"], o["radius_end"], 1.2, "--"),
-    ):
-        ax.add_patch(
-            Circle(
-                (centre[0] * _KM, centre[1] * _KM),
-                radius * _KM,
-                fill=False,
-                color=colour,
-                lw=lw,
-                ls=ls,
-                zorder=5,
-            )
-        )
-    if o["kind"] == "buoyant":
-        a, b = np.asarray(o["centre_start"]), np.asarray(o["centre_end"])
-        ax.plot(
-            [a[0] * _KM, b[0] * _KM],
-            [a[1] * _KM, b[1] * _KM],
-            color=colour,
-            lw=0.8,
-            ls=":",
-            zorder=5,
-        )
+    replaced = [pp[:, :2] * _KM for lg in result.legs for pp in lg.planned_paths[:-1]]
+    flown = [lg.path[:, :2] * _KM for lg in result.legs]
+    circles, drifts, drift_colours = [], [], []
+    kinds: set[str] = set()
+    for lg in result.legs:
+        for o in lg.obstacles:
+            kinds.add(o["kind"])
+            colour = OBSTACLE_COLOURS.get(o["kind"], "black")
+            for centre, radius, lw, ls in ((o["centre_start"], o["radius_start"], 0.8, "-"),
+                                           (o["centre_end"], o["radius_end"], 1.2, "--")):
+                circles.append(Circle((centre[0] * _KM, centre[1] * _KM), radius * _KM,
+                                      fill=False, color=colour, lw=lw, ls=ls))
+            if o["kind"] == "buoyant":
+                drifts.append(np.array([o["centre_start"][:2], o["centre_end"][:2]]) * _KM)
+                drift_colours.append(colour)
+    if replaced:
+        ax.add_collection(LineCollection(replaced, colors="0.2", linewidths=0.6, alpha=0.6,
+                                         zorder=5), autolim=False)
+    if flown:
+        ax.add_collection(LineCollection(flown, colors="red", linewidths=1.8, zorder=6),
+                          autolim=False)
+    if circles:
+        ax.add_collection(PatchCollection(circles, match_original=True, zorder=5),
+                          autolim=False)
+    if drifts:
+        ax.add_collection(LineCollection(drifts, colors=drift_colours, linewidths=0.8,
+                                         linestyles=":", zorder=5), autolim=False)
+    return kinds
 
 
 def _draw_flown_route(ax: Any, result: MissionResult, P: np.ndarray) -> list[Any]:

@@ -34,13 +34,34 @@ def new_figure(figsize: tuple[float, float] = (7.5, 7.0), **kwargs: Any) -> Any:
     return Figure(figsize=figsize, **kwargs)
 
 
-def draw_map(ax: Any, grid: Any, *, zorder: float = 0) -> None:
-    """Draw a map's classes (land, shallow/uncertain, water) with axes in km."""
-    from matplotlib.colors import ListedColormap
+def draw_map(ax: Any, grid: Any, *, zorder: float = 0, max_cells: int = 600) -> None:
+    """Draw a map's classes (land, shallow/uncertain, water) with axes in km.
 
-    xmin, xmax, ymin, ymax = grid.extent
-    ax.imshow(classes_of(grid), origin="lower", cmap=ListedColormap(MAP_COLOURS), vmin=-0.5,
-              vmax=2.5, extent=(xmin * KM, xmax * KM, ymin * KM, ymax * KM),
+    A map of more than ``max_cells`` cells a side is drawn coarsened by a whole
+    factor, each block showing its lowest class (land over shallow over water,
+    so that no coast or shallow strip vanishes); a plan view is some 550 pixels
+    wide. The classes are coloured here, into a float32 RGBA image, which
+    matplotlib resamples as it is; a colour-mapped class array (or an 8-bit
+    image) is first converted to float and stacked: 80 MB of peak memory for a
+    1000 x 1000 map, against 4 MB for its coarsened RGBA image.
+    """
+    from matplotlib.colors import to_rgba_array
+
+    classes = classes_of(grid)
+    f = -(-max(classes.shape) // max_cells)
+    if f > 1:
+        h, w = -(-classes.shape[0] // f) * f, -(-classes.shape[1] // f) * f
+        padded = np.full((h, w), 2, dtype=classes.dtype)  # water outside the map
+        padded[:classes.shape[0], :classes.shape[1]] = classes
+        classes = padded.reshape(h // f, f, w // f, f).min(axis=(1, 3))
+        xmin, ymin = grid.extent[0], grid.extent[2]
+        xmax = xmin + (grid.extent[1] - xmin) * w / grid.values.shape[1]
+        ymax = ymin + (grid.extent[3] - ymin) * h / grid.values.shape[0]
+    else:
+        xmin, xmax, ymin, ymax = grid.extent
+    palette = to_rgba_array(MAP_COLOURS).astype(np.float32)
+    ax.imshow(palette[classes], origin="lower",
+              extent=(xmin * KM, xmax * KM, ymin * KM, ymax * KM),
               interpolation="nearest", zorder=zorder)
 
 

@@ -3,6 +3,8 @@ import math
 import networkx as nx
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from armpa_opt.core.errors import ConfigError, InputError
 from armpa_opt.mission import NetworkConfig, OperationNetwork, Task, generate_network
@@ -180,3 +182,18 @@ def test_depot_tour_network_and_explicit_times_round_trip(tmp_path):
     # leaving the depot turns the tour into a path back to it; the depot's score is spent
     sub = net.restrict(start=1, budget=13.0, removed_edges=[(0, 1)])
     assert not sub.is_tour and sub.end == 0 and sub.scores[0] == 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10**6), k=st.integers(2, 700), m=st.integers(1, 12))
+def test_nearest_neighbours_are_a_kd_trees(seed, k, m):
+    """The generator's brute-force neighbours: the same indices, in the same order, as
+    scipy's k-d tree (which the planner no longer imports)."""
+    from scipy.spatial import cKDTree
+
+    from armpa_opt.mission.generate import _nearest
+
+    xy = np.random.default_rng(seed).uniform(0, 1e4, (k, 2))
+    m = min(m, k)
+    _, idx = cKDTree(xy).query(xy, k=m)
+    assert np.array_equal(np.asarray(idx).reshape(k, m), _nearest(xy, m))
