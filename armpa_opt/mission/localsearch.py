@@ -703,9 +703,8 @@ def ratio_insertion(network: OperationNetwork, rng: np.random.Generator, *,
         if ok.size == 0:
             break
         ratio = np.maximum(gain[place[ok], ok], 0.0) / np.maximum(cost[ok], 1e-9)
-        top = ok[np.argsort(-ratio, kind="stable")[:candidates]]
-        top_ratio = np.sort(ratio)[::-1][:candidates]
-        p = top_ratio ** power
+        best = np.argsort(-ratio, kind="stable")[:candidates]
+        top, p = ok[best], ratio[best] ** power
         x = int(top[rng.choice(top.size, p=p / p.sum())] if p.sum() > 0 else rng.choice(top))
         r.insert(int(place[x]) + 1, x)
         on[x] = True

@@ -60,9 +60,15 @@ def draw_map(ax: Any, grid: Any, *, zorder: float = 0, max_cells: int = 600) -> 
     else:
         xmin, xmax, ymin, ymax = grid.extent
     palette = to_rgba_array(MAP_COLOURS).astype(np.float32)
-    ax.imshow(palette[classes], origin="lower",
-              extent=(xmin * KM, xmax * KM, ymin * KM, ymax * KM),
-              interpolation="nearest", zorder=zorder)
+    image = ax.imshow(palette[classes], origin="lower",
+                      extent=(xmin * KM, xmax * KM, ymin * KM, ymax * KM),
+                      interpolation="nearest", zorder=zorder)
+    if f > 1:  # the padding never shows, whatever the axes' limits
+        from matplotlib.patches import Rectangle
+
+        x0, x1, y0, y1 = grid.extent
+        image.set_clip_path(Rectangle((x0 * KM, y0 * KM), (x1 - x0) * KM, (y1 - y0) * KM,
+                                      transform=ax.transData))
 
 
 def map_handles(grid: Any = None) -> list[Any]:
