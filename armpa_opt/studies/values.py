@@ -125,7 +125,10 @@ def evaluate(df: Any, expr: str, where: str = "value") -> float:
 
 
 def render(value: float, expr: str) -> str:
-    """``value`` in the expression's format (a thin space between thousands)."""
+    """``value`` in the expression's format (a thin space between thousands).
+
+    A negative value that prints as zero prints without its sign.
+    """
     spec = expr.split("|", 1)[1].strip() if "|" in expr else ""
     if not spec:
         return f"{value:.4g}"
@@ -133,6 +136,8 @@ def render(value: float, expr: str) -> str:
         text = format(value, spec)
     except ValueError:
         raise InputError(f"value {expr!r}: bad format {spec!r}") from None
+    if text.startswith("-") and not any(c in "123456789" for c in text.split("e")[0]):
+        text = text[1:]  # a rounding residue below the printed digits (-1e-18 as "-0.00")
     return text.replace(",", "\u2009")
 
 

@@ -48,6 +48,12 @@ def test_formats_and_inline_fill(probe):
     assert render(14070.0, "x|,.0f") == "14\u2009070"
     assert render(0.5234, "x|.1%") == "52.3%"
     assert render(0.123456, "x") == "0.1235"
+    # a float residue below the printed digits has no sign; a real negative keeps it
+    assert render(-5e-18, "x|.2f") == "0.00"
+    assert render(-2e-4, "x|.1%") == "0.0%"
+    assert render(-0.004, "x|.2f") == "0.00"
+    assert render(-0.006, "x|.2f") == "-0.01"
+    assert render(-1e-20, "x|.2e") == "-1.00e-20"
     text = fill("n = {{count value|.0f}} cells, {{count value solver=a|.0f}} of a", df, "t")
     assert text == "n = 18 cells, 9 of a"
 

@@ -17,9 +17,9 @@ paths alike:
   support graph's connected components are checked first (a component without
   S gives a cut at once), then a max-flow/min-cut from S to each node v with
   ``y_v > 0`` (SciPy's ``maximum_flow`` on capacities scaled to integers; a
-  cut is kept only if it is violated at the true LP values). Nodes on the S
-  side of a cut that was not violated are skipped for the rest of the round
-  (they are as well connected), which is where most max-flows are saved;
+  cut is kept only if it is violated at the true LP values). The nodes on the
+  far side of a violated cut wait for the next round; a round that finds no
+  cut has checked every v, so the LP point meets every such cut;
 * logical cuts ``x_e <= y_v`` separated when violated at fractional points;
 * branching on the node variables y first (higher branching priority);
 * a primal heuristic plugin: the LP's y values order the nodes, the best
@@ -388,12 +388,13 @@ class _SubtourCuts:
             value = float(true[~side][:, side].sum()) if side.any() else 0.0
             if value < 2 * yv[v] - 1e-4:
                 cuts.append((side, v))
+                # v's side has its cut this round (a node of it with a cut of its own
+                # is found next round: the separation ends only when no v has one)
                 done |= side
                 if len(cuts) >= self.cfg.max_cuts:
                     break
-            else:
-                # every node u on v's side with y_u <= y_v is as well connected
-                done |= side & np.isin(np.arange(k), [u for u in m.y if yv[u] <= yv[v]])
+            # (a cut that holds for v says nothing of the nodes on its side: u there may
+            # hang on by a weaker cut of its own, so no node is skipped for it)
         return cuts
 
 
