@@ -30,7 +30,7 @@ def _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor):
     return speed, vg, vg > floor
 
 
-@K.jit
+@K.jit(inline="always")
 def _field(x, y, z, kk, depths, cx, cy, g2pi, inv_ell2, wfac, tab, tab_x0, tab_y0, tab_ih,
            tab_nx, tab_ny, tab_first, use_tab):
     """The vortex field at one point in snapshot ``kk``.
@@ -47,7 +47,7 @@ def _field(x, y, z, kk, depths, cx, cy, g2pi, inv_ell2, wfac, tab, tab_x0, tab_y
     return u, v, w
 
 
-@K.jit
+@K.jit(inline="always")
 def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, depths, cx, cy,
                   g2pi, inv_ell2, wfac, period, n_snap, tab, tab_x0, tab_y0, tab_ih, tab_nx,
                   tab_ny, tab_first, use_tab):

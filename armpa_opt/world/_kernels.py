@@ -20,6 +20,13 @@ code; it needs an ``expm1`` without library calls or branches,
 :func:`expm1_neg` (within an ulp of the library's, and rounded once where the
 result is next to −1, where ``sqrt(1 + expm1(−x))`` is most sensitive).
 
+numba's disk cache checks only the file a function is defined in, so a kernel
+would keep the compiled code of a helper from another module after that module
+changed (a stale kernel in an editable install or a checkout that was pulled).
+:func:`jit` therefore binds each cached function to a digest of every source
+file of the package that defines compiled code (:func:`kernel_sources_digest`):
+when any of them changes, every kernel is compiled again.
+
 Set the environment variable ``ARMPA_OPT_NO_NUMBA=1`` (or :data:`ENABLED` to
 False) to run the numpy reference code everywhere.
 """
@@ -27,8 +34,11 @@ False) to run the numpy reference code everywhere.
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 import os
+import re
+import warnings
 import weakref
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -89,7 +99,61 @@ def jit(fn=None, *, inline="never"):
         return lambda f: jit(f, inline=inline)
     if _numba is None:
         return fn
-    return _numba.njit(cache=True, nogil=True, error_model="numpy", inline=inline)(fn)
+    dispatcher = _numba.njit(cache=True, nogil=True, error_model="numpy", inline=inline)(fn)
+    bind_cache(dispatcher, kernel_sources_digest())
+    return dispatcher
+
+
+_KERNEL_MARK = re.compile(rb"^\s*@(?:K\.)?(?:jit|_inline)\b|=\s*K\.jit\(", re.MULTILINE)
+
+
+def kernel_sources_digest(root: str | os.PathLike | None = None) -> str:
+    """Digest of the package's source files that define compiled code.
+
+    A file counts when it decorates a function with ``@jit``, ``@K.jit`` or
+    ``@_inline`` (or makes such a decorator with ``= K.jit(``); the digest covers
+    their relative paths and bytes, in path order, so it is the same in every
+    process whatever was imported first. ``root``: the package directory
+    (default: this package's; computed once per process then).
+    """
+    if root is None:
+        return _package_digest()
+    from pathlib import Path
+
+    base = Path(root)
+    h = hashlib.blake2b(digest_size=16)
+    for path in sorted(base.rglob("*.py")):
+        data = path.read_bytes()
+        if (b"jit" in data or b"_inline" in data) and _KERNEL_MARK.search(data):
+            h.update(path.relative_to(base).as_posix().encode() + b"\0")
+            h.update(len(data).to_bytes(8, "little") + data)
+    return h.hexdigest()
+
+
+@functools.cache
+def _package_digest() -> str:
+    from pathlib import Path
+
+    return kernel_sources_digest(Path(__file__).resolve().parents[1])
+
+
+def bind_cache(dispatcher, digest: str) -> bool:
+    """Make ``dispatcher``'s disk cache stale whenever ``digest`` changes.
+
+    numba stores a function's source stamp (its file's time and size) in the
+    cache index and discards the index when the stamp differs; the stamp becomes
+    ``(numba's stamp, digest)``. Returns False (with a warning) if this numba
+    keeps its cache otherwise, in which case only numba's own check applies.
+    """
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    stamp = getattr(cache_file, "_source_stamp", None)
+    if stamp is None:
+        warnings.warn("this numba version keeps its disk cache in an unknown layout: a "
+                      "compiled kernel is recompiled only when its own file changes, not "
+                      "when a helper in another module does", RuntimeWarning, stacklevel=3)
+        return False
+    cache_file._source_stamp = (stamp, digest)
+    return True
 
 
 def per_object(fn: Callable[[Any], T]) -> Callable[[Any], T]:

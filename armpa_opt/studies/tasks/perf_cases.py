@@ -651,9 +651,21 @@ _FIRST_CALL = (
 )
 
 
+_NUMBA_FLOOR = (
+    "import time; t0 = time.perf_counter(); import numpy, numba; t1 = time.perf_counter(); "
+    "import one_line; one_line.f(1.0); t2 = time.perf_counter(); print(t1 - t0, t2 - t1)"
+)
+_ONE_LINE = "import numba\n\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
+
+
 def bench_numba_cold_warm(repeats: int = 1) -> list[dict]:
-    """First path-cost call in a fresh process: empty numba cache (cold) vs cached (warm)."""
-    cold, warm = [], []
+    """First path-cost call in a fresh process: empty numba cache (cold) vs cached (warm).
+
+    Beside it, numba's own floor in a fresh process, which no kernel of ours can go
+    below: importing numpy and numba, and the first call of a one-line function
+    loaded from a warm disk cache (numba imports its compiler's registries then).
+    """
+    cold, warm, imports, floor = [], [], [], []
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR": cache}
@@ -661,9 +673,21 @@ def bench_numba_cold_warm(repeats: int = 1) -> list[dict]:
                 out = subprocess.run([sys.executable, "-c", _FIRST_CALL], env=env,
                                      capture_output=True, text=True, check=True)
                 bucket.append(float(out.stdout.strip().splitlines()[-1]))
+            Path(cache, "one_line.py").write_text(_ONE_LINE)
+            env["PYTHONPATH"] = cache
+            for keep in (False, True):  # the first run compiles into the cache
+                out = subprocess.run([sys.executable, "-c", _NUMBA_FLOOR], env=env,
+                                     capture_output=True, text=True, check=True, cwd=cache)
+                if keep:
+                    a, b = map(float, out.stdout.strip().splitlines()[-1].split())
+                    imports.append(a)
+                    floor.append(b)
     return [
         _row("numba cold/warm", "cold (compile)", "s CPU first call", cold),
         _row("numba cold/warm", "warm (disk cache)", "s CPU first call", warm),
+        _row("numba cold/warm", "fresh process: import numpy + numba", "s wall", imports),
+        _row("numba cold/warm", "fresh process: first call of a one-line cached function",
+             "s wall", floor),
     ]
 
 
