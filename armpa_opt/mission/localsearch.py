@@ -714,6 +714,95 @@ def ratio_insertion(network: OperationNetwork, rng: np.random.Generator, *,
     return tuple(r)
 
 
+def recombine(network: OperationNetwork, a: Sequence[int], b: Sequence[int],
+              rng: np.random.Generator) -> tuple[int, ...] | None:
+    """A child of two routes: ``a`` with ``b``'s other nodes inserted, then cut to the budget.
+
+    Route-level crossover in the way of EA4OP's (Kobeaga, Merino & Lozano 2018):
+    the nodes of ``b`` that ``a`` does not visit are inserted, in an order drawn
+    from ``rng``, each at its cheapest place between two consecutive nodes of the
+    child (both edges present), whatever the budget; then, while the child
+    overruns T_nabla, the inner node whose removal loses the least weight per
+    second saved is dropped (the edge joining its neighbours present). On a
+    sparse network, where a node of ``b`` may have no such place, ``b``'s own
+    stretch through it replaces the child's stretch between the same two nodes.
+    Two
+    local optima from different basins so give a route holding the valuable
+    parts of both, for the local search to polish. Returns ``None`` when ``b``
+    adds nothing to ``a`` or the child cannot be brought within the budget.
+    """
+    g = _graph(network)
+    r = [int(n) for n in a]
+    if g.tour and len(r) == 1:
+        r = [g.depot, g.depot]
+    on = np.zeros(g.k, dtype=bool)
+    on[r] = True
+    added = False
+    for x in rng.permutation([int(n) for n in b if not on[int(n)]]).tolist():
+        if on[x]:
+            continue
+        ra = np.asarray(r)
+        if g.tour and len(r) == 2:
+            extra = np.array([g.T[g.depot, x] + g.T[x, g.depot]])
+        else:
+            extra = g.T[ra[:-1], x] + g.T[x, ra[1:]] - g.T[ra[:-1], ra[1:]]
+        extra = np.where(np.isfinite(extra), extra, np.inf)
+        p = int(np.argmin(extra))
+        if np.isfinite(extra[p]):
+            r.insert(p + 1, x)
+            on[x] = True
+            added = True
+    # on a sparse network a node of b may have no place between two child nodes:
+    # b's own stretch through it replaces the child's between the stretch's ends
+    bb = [int(n) for n in b]
+    i = 1
+    while i < len(bb) - 1:
+        if on[bb[i]]:
+            i += 1
+            continue
+        j = i
+        while j < len(bb) - 1 and not on[bb[j]]:
+            j += 1  # bb[i:j] are off the child, bb[i - 1] and bb[j] on it
+        run = bb[i:j]
+        u, v = bb[i - 1], bb[j]
+        where = {n: k for k, n in enumerate(r)}
+        if u not in where or v not in where:  # an end left the child with an earlier stretch
+            i = j
+            continue
+        p, q = where[u], where[v]
+        if g.tour and u == v == g.depot:
+            p, q = 0, len(r) - 1
+        if p < q:
+            cand = r[: p + 1] + run + r[q:]
+        else:
+            cand = r[: q + 1] + run[::-1] + r[p:]
+        if g.valid(cand) and all(np.isfinite(g.T[x, y]) for x, y in zip(cand, cand[1:],
+                                                                          strict=False)):
+            on[[n for n in r if n not in cand]] = False
+            r = cand
+            on[run] = True
+            added = True
+        i = j
+    if not added:
+        return None
+    while g.time(r) > g.budget * (1 + 1e-12):
+        ra = np.asarray(r)
+        prev, mid, nxt = ra[:-2], ra[1:-1], ra[2:]
+        saved = g.T[prev, mid] + g.T[mid, nxt] - g.T[prev, nxt]
+        lost = g.W[prev, mid] + g.W[mid, nxt] - g.W[prev, nxt] + g.s[mid]
+        ok = np.isfinite(saved) & (saved > 0)
+        if g.tour and len(r) <= 4:
+            ok[:] = False
+        if not ok.any():
+            return None
+        ratio = np.where(ok, np.maximum(lost, 0.0) / np.where(ok, saved, 1.0), np.inf)
+        i = int(np.lexsort((-np.where(ok, saved, 0.0), ratio))[0])
+        del r[i + 1]
+    if g.tour and len(r) <= 3:
+        return (g.depot,)
+    return tuple(r) if g.valid(r) else None
+
+
 def route_value(network: OperationNetwork, route: Sequence[int]) -> tuple[float, float]:
     """``(W_R, T_R)`` of a route, as the local search computes them."""
     g = _graph(network)
@@ -727,5 +816,6 @@ __all__ = [
     "perturb",
     "random_insertion",
     "ratio_insertion",
+    "recombine",
     "route_value",
 ]

@@ -244,3 +244,51 @@ def test_ratio_starts_reach_clustered_optima_random_starts_miss():
     rand = [improve(net, random_insertion(net, rng), cfg).weight / ref for _ in range(3)]
     ratio = [improve(net, ratio_insertion(net, rng), cfg).weight / ref for _ in range(3)]
     assert max(rand) < 0.8 and min(ratio) > 0.97
+
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_recombined_children_are_valid_routes_within_the_budget(data):
+    """A child of two feasible routes (paths or tours, sparse or complete) is a valid
+    route within T_nabla, the same for the same seed, or None when it cannot be."""
+    from armpa_opt.mission.localsearch import random_insertion, recombine
+
+    if data.draw(st.booleans()):
+        net = data.draw(random_tours())
+    else:
+        net = small_network(data.draw(st.integers(0, 10_000)), data.draw(st.integers(6, 30)))
+    seed = data.draw(st.integers(0, 10_000))
+    a, b = (improve(net, random_insertion(net, np.random.default_rng(seed + i))).route
+            for i in (0, 1))
+    for x, y in ((a, b), (b, a)):
+        if not (route_metrics(net, x)["feasible"] and route_metrics(net, y)["feasible"]):
+            continue
+        child = recombine(net, x, y, np.random.default_rng(seed))
+        assert child == recombine(net, x, y, np.random.default_rng(seed))
+        if child is not None:
+            assert check_structure(net, child) == []
+            assert route_metrics(net, child)["feasible"], child
+    assert recombine(net, a, a, np.random.default_rng(seed)) is None  # nothing to add
+
+
+def test_recombination_keeps_both_parents_when_they_fit_and_cuts_by_ratio_otherwise():
+    """Two halves of a complete scored graph as tours: with budget for all, the child
+    visits every node of both; with a budget that binds, it is cut to the budget."""
+    from armpa_opt.mission.localsearch import recombine
+
+    from .conftest import scored_tour
+
+    net = scored_tour(5, 12)
+    order = list(range(1, net.n_nodes))
+    left, right = order[: len(order) // 2], order[len(order) // 2:]
+    a, b = (0, *left, 0), (0, *right, 0)
+    roomy = net.replace(budget=1e9)
+    child = recombine(roomy, a, b, np.random.default_rng(0))
+    assert set(child) == set(range(net.n_nodes)) and check_structure(roomy, child) == []
+    full = route_metrics(roomy, child)["route_time"]
+    tight = net.replace(budget=0.6 * full)
+    cut = recombine(tight, a, b, np.random.default_rng(0))
+    assert cut is not None and check_structure(tight, cut) == []
+    assert route_metrics(tight, cut)["feasible"]
+    assert 3 < len(cut) < len(child)

@@ -69,7 +69,7 @@ def test_memetic_is_orienteering_only():
 
 @pytest.mark.parametrize("field,value", [
     ("ls_every", 0), ("ils_starts", -1), ("ils_start_iterations", 2.5), ("ils_accept", 0.9),
-    ("ils_strength", -0.1), ("ils_restart", 0),
+    ("ils_strength", -0.1), ("ils_restart", 0), ("recombine", -1), ("recombine_elite", 1),
 ])
 def test_bad_memetic_settings(field, value):
     with pytest.raises(ConfigError, match=field):
@@ -92,6 +92,22 @@ def test_random_starts_reach_another_basin():
     assert max(alone) < 1049 - 1e-9
     assert [r.objective for r in starts] == [1049.0, 1049.0]
     assert all(r.extra["ls_starts"] == 3 + 8 + 4 for r in starts)
+
+
+def test_recombination_joins_what_the_walks_found_apart():
+    """OPLib pr226-gen1 (unit scores, clustered): for this seed the short and long walks
+    end 5 nodes below EA4OP's tour; children of their best routes reach its score."""
+    from armpa_opt.mission.tsplib import check_tour, load_oplib, oplib_path, oplib_reference
+
+    net = load_oplib(oplib_path("pr226-gen1"))
+    ea4op = check_tour(net, oplib_reference("pr226-gen1").route).score
+    without = get_solver("de-ls", recombine=0).solve(net, seed=1)
+    with_children = get_solver("de-ls").solve(net, seed=1)
+    assert without.extra["ls_children"] == 0
+    assert without.objective < ea4op - 1e-9
+    assert with_children.extra["ls_children"] > 0
+    assert with_children.objective >= ea4op - 1e-9
+    assert check_route(net, with_children.solution) == []
 
 
 def test_anytime_proves_a_corpus_instance():

@@ -29,7 +29,15 @@ engine with the same settings and add, by default:
   all. One walk from the best route stays in that route's basin (on OPLib's
   att48-gen3 every seed ended at 947 where 1 049 exists); the random starts
   put other basins within reach, and different seeds reach different ones.
-  The best route found is reported;
+  Between the short walks and the long one, the best distinct routes are
+  recombined (:func:`~armpa_opt.mission.localsearch.recombine`, route-level
+  crossover as in EA4OP: one route with the other's nodes inserted, cut back to
+  T_nabla by the least weight lost per second saved), each child polished, in
+  rounds while a child enters the ``recombine_elite`` best (at most
+  ``recombine`` children): local optima of different basins hold different
+  valuable regions, which no kick of a few nodes moves between (on OPLib's
+  pr226-gen1 the short walks of two seeds ended 3-4 % below EA4OP, their
+  children at its score). The best route found is reported;
 * last, on sparse networks (mean degree up to ``DENSE_DEGREE``), detour swaps
   on that route (:func:`~armpa_opt.mission.reroute.swap_detours`): a light
   stretch given up and its time spent on a heavy chain of unvisited nodes
@@ -64,6 +72,7 @@ from armpa_opt.mission.localsearch import (
     perturb,
     random_insertion,
     ratio_insertion,
+    recombine,
     route_value,
 )
 from armpa_opt.mission.problem import MissionProblem
@@ -115,6 +124,11 @@ class MemeticConfig(MissionMetaheuristicConfig):
         ils_ratio_starts: Greedy-random routes (:func:`~armpa_opt.mission.localsearch.
             ratio_insertion`, Tsiligirides' rule) from which short walks start too.
         ils_start_iterations: Kicks of each short walk.
+        recombine: Most children of the best distinct routes after the short walks
+            (:func:`~armpa_opt.mission.localsearch.recombine`: one route with the
+            other's nodes, cut to the budget), each polished (0: none).
+        recombine_elite: How many of the best distinct routes are paired in a round
+            (rounds go on while a child enters them).
         swap_drops: Light stretches of the final route tried as the time for a new
             detour elsewhere (:func:`~armpa_opt.mission.reroute.swap_detours`; 0: none).
         swap_span: Most inner nodes of one such stretch.
@@ -134,6 +148,8 @@ class MemeticConfig(MissionMetaheuristicConfig):
     ils_starts: int = 8
     ils_ratio_starts: int = 4
     ils_start_iterations: int = 50
+    recombine: int = 60
+    recombine_elite: int = 5
     swap_drops: int = 6
     swap_span: int = 4
 
@@ -141,7 +157,8 @@ class MemeticConfig(MissionMetaheuristicConfig):
         for name, lo in (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0),
                          ("ls_final", 0), ("ils_iterations", 0), ("ils_restart", 1),
                          ("ils_starts", 0), ("ils_ratio_starts", 0), ("ils_start_iterations", 0),
-                         ("swap_drops", 0), ("ils_max_cut", 1),
+                         ("swap_drops", 0), ("ils_max_cut", 1), ("recombine", 0),
+                         ("recombine_elite", 2),
                          ("swap_span", 1)):
             check_int(self, name, lo)
         check_range(self, "ils_strength", 0.0, 1.0)
@@ -162,6 +179,7 @@ class _LearningState:
     kicks: int = 0
     ils_improved: int = 0
     starts: int = 0
+    children: int = 0
     swaps: int = 0
 
 
@@ -251,6 +269,38 @@ class _Improver:
                 cur, wc, tc = best, wb, tb
         return best
 
+    def recombine(self, ranked: list[tuple[int, ...]], rng: np.random.Generator,
+                  deadline: float | None) -> list[tuple[int, ...]]:
+        """Polished children of the best distinct routes, round after round.
+
+        Each round pairs the ``recombine_elite`` best routes known (``ranked``,
+        best first, and the children so far), best pairs first and each pair both
+        ways (``a`` with ``b``'s nodes, then ``b`` with ``a``'s); the rounds go on
+        while a child enters that elite, until ``recombine`` children are made.
+        """
+        cfg, net = self.cfg, self.problem.network
+        fitness = functools.partial(_route_fitness, self.problem)
+        pool = list(ranked)
+        out: list[tuple[int, ...]] = []
+        made = 0
+        while made < cfg.recombine:
+            elite = pool[: cfg.recombine_elite]
+            pairs = [(elite[i], elite[s]) for s in range(1, len(elite)) for i in range(s)]
+            for x, y in pairs:
+                for a, b in ((x, y), (y, x)):
+                    if made >= cfg.recombine or (deadline is not None
+                                                 and time.perf_counter() > deadline):
+                        return out
+                    child = recombine(net, a, b, rng)
+                    made += 1
+                    if child is not None and _fits(net, child):
+                        self.state.children += 1
+                        out.append(self.polish(child))
+            pool = _distinct(sorted(pool + out, key=fitness))
+            if pool[: cfg.recombine_elite] == elite:
+                break  # no child entered the elite
+        return out
+
     def swap(self, best: tuple[int, ...], deadline: float | None) -> tuple[int, ...]:
         """``best`` after detour swaps (:func:`swap_detours`) as long as they gain, polished."""
         cfg = self.cfg
@@ -330,6 +380,9 @@ class _Memetic:
                     break
                 candidates.append(imp.iterate(r, rng, deadline, cfg.ils_start_iterations))
                 imp.state.starts += 1
+        if cfg.recombine and not late():
+            candidates += imp.recombine(_distinct(sorted(candidates, key=fitness)), rng,
+                                        deadline)
         if cfg.ils_iterations and not late():
             candidates.append(imp.iterate(min(candidates, key=fitness), rng, deadline))
         route = min(candidates, key=fitness)
