@@ -127,3 +127,35 @@ def test_fractional_separation_is_exact_against_networkx_min_cuts(seed):
         if v != s and yv[v] > 1e-6:
             value = nx.minimum_cut_value(g, s, v) if nx.has_path(g, s, v) else 0.0
             assert value >= 2 * yv[v] - 1e-3, (v, value, yv[v])
+
+
+@pytest.mark.parametrize("where,exc", [("separation", RuntimeError),
+                                       ("heuristic", KeyboardInterrupt)])
+def test_an_exception_in_a_scip_callback_ends_the_solve_and_is_raised(monkeypatch, where, exc):
+    """PySCIPOpt prints and drops an exception raised in a plugin callback: a bug in the
+    separation went unseen, and a study runner's stop (SIGTERM raised as
+    KeyboardInterrupt inside the tour heuristic) was ignored until the time limit."""
+    import armpa_opt.mission.localsearch as ls
+    from armpa_opt.mission.solvers import branchcut
+
+    calls = []
+    if where == "separation":
+        real = branchcut._SubtourCuts.violated
+
+        def failing(self, xv, yv, fractional):
+            calls.append(1)
+            if len(calls) == 3:
+                raise exc("boom")
+            return real(self, xv, yv, fractional)
+
+        monkeypatch.setattr(branchcut._SubtourCuts, "violated", failing)
+    else:
+        def failing(*args, **kwargs):
+            calls.append(1)
+            raise exc("stop")
+
+        monkeypatch.setattr(ls, "improve", failing)
+    net, _ = _instance("kroA100-gen3")
+    with pytest.raises(exc):
+        get_solver("milp-bc", memetic=None).solve(net, time_limit=60)
+    assert len(calls) == (3 if where == "separation" else 1)  # no callback ran after it

@@ -112,6 +112,7 @@ class _Model:
     maxflows: int = 0
     heuristic_found: int = 0
     memetic_weight: float = math.nan
+    error: BaseException | None = None  # raised in a plugin callback, re-raised after the solve
 
 
 def _sparsify(net) -> tuple[np.ndarray, np.ndarray]:
@@ -209,6 +210,8 @@ class BranchCutSolver(ExactMissionSolver):
         if time_limit is not None:
             scip.setParam("limits/time", max(time_limit - timer.elapsed(), 0.01))
         scip.optimize()
+        if m.error is not None:  # PySCIPOpt would have printed and dropped it
+            raise m.error
         return self._result(problem, scip, m, time_limit, timer)
 
     def _result(self, problem, scip, m: _Model, time_limit, timer) -> SolveResult:
@@ -411,6 +414,34 @@ def _sink_side(g, flow, source: int) -> np.ndarray:
     return side
 
 
+def _guarded(fallback: str | None):
+    """Run a SCIP callback so that no exception is lost.
+
+    PySCIPOpt prints an exception raised in a plugin callback and carries on (an
+    interrupt from Ctrl-C or a stopping study runner too, and a bug in the
+    separation would leave SCIP with whatever the callback had not returned).
+    The first exception is kept on the model, the solve is interrupted and
+    :meth:`BranchCutSolver._solve_model` raises it once ``optimize`` returns; the
+    callback answers ``fallback`` (a ``SCIP_RESULT`` name; never "feasible") meanwhile.
+    """
+    def wrap(method):
+        @functools.wraps(method)
+        def guarded(self, *args, **kwargs):
+            from pyscipopt import SCIP_RESULT
+
+            answer = None if fallback is None else {"result": getattr(SCIP_RESULT, fallback)}
+            if self.m.error is not None:
+                return answer
+            try:
+                return method(self, *args, **kwargs)
+            except BaseException as exc:  # kept and re-raised after the solve
+                self.m.error = exc
+                self.model.interruptSolve()
+                return answer
+        return guarded
+    return wrap
+
+
 def _plugins() -> tuple[type, type]:
     """The SCIP plugin classes (built on first use: importing SCIP is not free)."""
     return _subtour_handler_class(), _tour_heuristic_class()
@@ -443,18 +474,21 @@ def _subtour_handler_class() -> type:
                 return None
             return SCIP_RESULT.CUTOFF if cutoff else SCIP_RESULT.SEPARATED
 
+        @_guarded("DIDNOTFIND")
         def conssepalp(self, constraints, nusefulconss):
             from pyscipopt import SCIP_RESULT
 
             res = self._separate(None, self.cfg.fractional_cuts)
             return {"result": res or SCIP_RESULT.DIDNOTFIND}
 
+        @_guarded("INFEASIBLE")
         def consenfolp(self, constraints, nusefulconss, solinfeasible):
             from pyscipopt import SCIP_RESULT
 
             res = self._separate(None, False)
             return {"result": res or SCIP_RESULT.FEASIBLE}
 
+        @_guarded("INFEASIBLE")
         def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
             from pyscipopt import SCIP_RESULT
 
@@ -463,6 +497,7 @@ def _subtour_handler_class() -> type:
                 return {"result": SCIP_RESULT.INFEASIBLE}
             return {"result": SCIP_RESULT.FEASIBLE}
 
+        @_guarded("INFEASIBLE")
         def conscheck(self, constraints, solution, checkintegrality, checklprows, printreason,
                       completely):
             from pyscipopt import SCIP_RESULT
@@ -491,6 +526,7 @@ def _tour_heuristic_class() -> type:
             self.m, self.net, self.problem = m, net, problem
             self.tried: set[tuple[int, ...]] = set()
 
+        @_guarded("DIDNOTFIND")
         def heurexec(self, heurtiming, nodeinfeasible):
             from pyscipopt import SCIP_RESULT
 
