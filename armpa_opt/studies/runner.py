@@ -179,10 +179,26 @@ def _run_pool(inputs: list[CellInput], workers: int, tick: Tick,
                         broken.append(cell)
                         continue
                     yield outcome
+        except BaseException:  # a stop: the cells in flight and queued are not waited for
+            _terminate_workers(pool)
+            raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
         todo = broken
     lost.extend(todo)
+
+
+def _terminate_workers(pool) -> None:
+    """End a process pool's workers at once (SIGTERM), whatever they are running.
+
+    ``shutdown(cancel_futures=True)`` cancels only the cells not yet handed to a
+    worker; those running and those already in the pool's call queue would run to
+    the end (minutes of CPU for large cells) with nobody to store them. The
+    workers do not get the runner's SIGTERM themselves.
+    """
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        if proc.is_alive():
+            proc.terminate()
 
 
 def _run_dask(inputs: list[CellInput], workers: int, scheduler: str | None, tick: Tick,

@@ -193,3 +193,35 @@ def test_a_stop_inside_compiled_code_is_an_interruption_not_a_failed_cell(monkey
         SystemError("a genuine failure"))))
     out = execute_cell(cell)
     assert out["status"] == "error" and "genuine failure" in out["message"]
+
+
+def test_a_stopped_pool_runner_does_not_wait_for_its_running_cells(write_spec, tmp_path):
+    """SIGTERM to a runner whose workers are in the middle of long cells: the runner
+    ends without running them (and the cells queued behind them) to the end, and its
+    workers end with it."""
+    from pathlib import Path
+
+    import pytest
+
+    if not Path("/proc/self/stat").exists():
+        pytest.skip("needs /proc to find the pool's worker processes")
+    spec_file = _slow_spec(write_spec, sleep=60.0)
+    store = tmp_path / "stop.sqlite"
+    proc = _runner_with_cells(spec_file, store, 0, "--workers", "2")
+
+    def cmdline(pid: int) -> str:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
+
+    deadline = time.monotonic() + 60
+    workers: set[int] = set()
+    while time.monotonic() < deadline and len(workers) < 2:
+        workers = {k for k in _children(proc.pid) if "spawn_main" in cmdline(k)}
+        time.sleep(0.2)
+    assert len(workers) == 2, "the pool's workers were not found"
+    time.sleep(3.0)  # the workers take their first cells (60 s each)
+    os.kill(proc.pid, signal.SIGTERM)
+    assert proc.wait(timeout=30) != 0  # well before the first cell could end
+    assert _count(store) == 0
+    alive = [w for w in workers if Path(f"/proc/{w}").exists()
+             and "Z" not in Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0]]
+    assert not alive, f"workers {alive} outlived the stopped runner"
