@@ -172,6 +172,18 @@ class _Graph:
         a = np.asarray(r)
         return float(self.T[a[:-1], a[1:]].sum())
 
+    def cheapest_place(self, r: Sequence[int], x: int) -> tuple[int, float]:
+        """``(p, extra)``: ``x`` between ``r[p]`` and ``r[p + 1]`` adds the least time, ``extra``.
+
+        Only places with both edges count; ``extra`` is inf where ``x`` has none.
+        """
+        a = np.asarray(r)
+        with np.errstate(invalid="ignore"):  # inf - inf where an edge is missing
+            extra = self.T[a[:-1], x] + self.T[x, a[1:]] - self.T[a[:-1], a[1:]]
+        extra = np.where(np.isfinite(extra), extra, np.inf)
+        p = int(np.argmin(extra))
+        return p, float(extra[p])
+
 
 _GRAPHS: dict[int, tuple[weakref.ref, _Graph]] = {}
 
@@ -634,16 +646,14 @@ def random_insertion(network: OperationNetwork, rng: np.random.Generator) -> tup
                 on[[first, x]] = True
                 spent = float(t)
             continue
-        a = np.asarray(r)
-        extra = g.T[a[:-1], x] + g.T[x, a[1:]] - g.T[a[:-1], a[1:]]
-        extra = np.where(np.isfinite(extra), extra, np.inf)
-        p = int(np.argmin(extra))
-        if np.isfinite(extra[p]):
-            if spent + extra[p] <= g.budget * (1 + 1e-12):
+        p, cost = g.cheapest_place(r, x)
+        if np.isfinite(cost):
+            if spent + cost <= g.budget * (1 + 1e-12):
                 r.insert(p + 1, x)
                 on[x] = True
-                spent += float(extra[p])
+                spent += cost
             continue
+        a = np.asarray(r)
         # x is no neighbour of two consecutive route nodes (a sparse network): reach
         # it by fastest paths a ~> x ~> b, where those pass through no route node
         D = g.shortest[0]
@@ -739,16 +749,11 @@ def recombine(network: OperationNetwork, a: Sequence[int], b: Sequence[int],
     on[r] = True
     added = False
     for x in rng.permutation([int(n) for n in b if not on[int(n)]]).tolist():
-        if on[x]:
-            continue
-        ra = np.asarray(r)
-        if g.tour and len(r) == 2:
-            extra = np.array([g.T[g.depot, x] + g.T[x, g.depot]])
+        if g.tour and len(r) == 2:  # the depot alone: out and back
+            p, cost = 0, float(g.T[g.depot, x] + g.T[x, g.depot])
         else:
-            extra = g.T[ra[:-1], x] + g.T[x, ra[1:]] - g.T[ra[:-1], ra[1:]]
-        extra = np.where(np.isfinite(extra), extra, np.inf)
-        p = int(np.argmin(extra))
-        if np.isfinite(extra[p]):
+            p, cost = g.cheapest_place(r, x)
+        if np.isfinite(cost):
             r.insert(p + 1, x)
             on[x] = True
             added = True

@@ -45,6 +45,7 @@ import numpy as np
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.core.result import SolveResult, Status
 from armpa_opt.core.solver import SolverConfig, Timer
+from armpa_opt.mission.localsearch import _graph as _ls_graph
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.solvers.arcs import budget_distances
 from armpa_opt.mission.solvers.base import REGISTRY, ExactMissionSolver, Routes, route_result
@@ -414,7 +415,7 @@ def _sink_side(g, flow, source: int) -> np.ndarray:
     return side
 
 
-def _guarded(fallback: str | None):
+def _guarded(fallback: str):
     """Run a SCIP callback so that no exception is lost.
 
     PySCIPOpt prints an exception raised in a plugin callback and carries on (an
@@ -429,7 +430,7 @@ def _guarded(fallback: str | None):
         def guarded(self, *args, **kwargs):
             from pyscipopt import SCIP_RESULT
 
-            answer = None if fallback is None else {"result": getattr(SCIP_RESULT, fallback)}
+            answer = {"result": getattr(SCIP_RESULT, fallback)}
             if self.m.error is not None:
                 return answer
             try:
@@ -625,22 +626,18 @@ def _add_logical_cuts(scip, m: _Model, xv, yv, most: int) -> tuple[bool, bool]:
 
 def _cheapest_insertion(net, wanted: list[int]) -> list[int]:
     """A route through ``wanted`` (best first) by cheapest insertion within the budget."""
-    T = np.asarray(net.time_matrix)
+    g = _ls_graph(net)
     s, d = net.start, net.end
     r = [s, d] if not net.is_tour else [s]
-    t_route = 0.0 if net.is_tour else float(T[s, d]) if np.isfinite(T[s, d]) else math.inf
+    t_route = 0.0 if net.is_tour else float(g.T[s, d]) if np.isfinite(g.T[s, d]) else math.inf
     for v in wanted:
         if net.is_tour and len(r) == 1:
-            r, t_route = [s, v, s], 2 * T[s, v]  # opened below by a second node
+            r, t_route = [s, v, s], 2 * g.T[s, v]  # opened below by a second node
             continue
-        ra = np.asarray(r)
-        with np.errstate(invalid="ignore"):  # inf - inf where an edge is missing: NaN
-            delta = T[ra[:-1], v] + T[v, ra[1:]] - T[ra[:-1], ra[1:]]
-        delta = np.where(np.isnan(delta), np.inf, delta)
-        i = int(np.argmin(delta))
-        if np.isfinite(delta[i]) and t_route + delta[i] <= net.budget:
+        i, extra = g.cheapest_place(r, v)
+        if np.isfinite(extra) and t_route + extra <= net.budget:
             r = r[: i + 1] + [v] + r[i + 1:]
-            t_route += float(delta[i])
+            t_route += extra
     if net.is_tour and len(r) == 3:
         return [s]
     return r
