@@ -276,7 +276,6 @@ def best_path(
     return PathResult(tuple(path), best, exact, n_labels)
 
 
-__all__ = ["PathResult", "RerouteConfig", "best_path"]
 
 
 def reoptimise_windows(
@@ -335,63 +334,121 @@ def reoptimise_windows(
     return tuple(r), improved
 
 
+SWAP_LEVELS = (1 / 3, 2 / 3, 1.0)
+"""How far a re-routed stretch's time is brought down towards its fastest path's time."""
+
+
+_GiveUp = tuple[float, int, tuple[int, ...], float, float]
+
+
+def _give_ups(network: OperationNetwork, route: tuple[int, ...], max_drop: int,
+              config: RerouteConfig | None) -> list[_GiveUp]:
+    """Shortened routes ``(lost per second saved, position, route, lost, time)``, distinct.
+
+    Two kinds: a stretch of 1 to ``max_drop`` inner nodes dropped where its ends
+    are joined by an edge; and a window of 2 to ``max_drop + 2`` edges re-routed
+    onto the heaviest path between its ends through nodes off the rest of the
+    route (its own may stay) that is faster, its time brought down
+    :data:`SWAP_LEVELS` of the way to the fastest path's in the whole network.
+    """
+    from armpa_opt.mission.localsearch import _graph, route_value
+
+    g = _graph(network)
+    T, D = g.T, g.shortest[0]
+    w0, t0 = route_value(network, route)
+    out: dict[tuple[int, ...], _GiveUp] = {}
+
+    def keep(i: int, short: tuple[int, ...]) -> None:
+        distinct = short[1:] if network.is_tour else short  # a tour's depot closes it
+        if short in out or len(set(distinct)) != len(distinct):
+            return
+        w1, t1 = route_value(network, short)
+        if t1 < t0 - 1e-9:
+            out[short] = (max(w0 - w1, 0.0) / (t0 - t1), i, short, w0 - w1, t1)
+
+    n = len(route)
+    for i in range(1, n - 1):
+        for j in range(i, min(i + max_drop, n - 1)):
+            u, v = route[i - 1], route[j + 1]
+            if u != v and np.isfinite(T[u, v]):
+                keep(i, route[:i] + route[j + 1:])
+    for i in range(n - 2):
+        for j in range(i + 2, min(i + max_drop + 3, n)):
+            a, b = route[i], route[j]
+            seg = np.asarray(route[i : j + 1])
+            t_seg = float(T[seg[:-1], seg[1:]].sum())
+            if a == b or t_seg - D[a, b] <= 1e-9:
+                continue
+            outside = (set(route[:i]) | set(route[j + 1:])) - {a, b}
+            for level in SWAP_LEVELS:
+                found = best_path(network, a, b, t_seg - level * (t_seg - float(D[a, b])) + 1e-9,
+                                  forbidden=outside, config=config)
+                if found.path is not None:
+                    keep(i, route[:i] + found.path + route[j + 1:])
+    return sorted(out.values(), key=lambda d: (d[0], d[1]))
+
+
 def swap_detours(
     network: OperationNetwork,
     route: tuple[int, ...],
     *,
     drops: int = 6,
     max_drop: int = 4,
+    spend: int = 2,
     config: RerouteConfig | None = None,
 ) -> tuple[tuple[int, ...], bool]:
-    """Drop one detour of ``route`` and spend its time on a new one elsewhere.
+    """Give up time on one stretch of ``route`` and spend it on a new detour elsewhere.
 
     A coupled two-segment change that no single move or kick makes: when the
-    budget binds, a heavy chain of unvisited nodes between two route nodes fits
-    only once a light stretch elsewhere is given up. The ``drops`` stretches of
-    1 to ``max_drop`` inner nodes that give up the least weight per second saved
-    (their ends joined by an edge) are tried in turn; for each, every edge
-    ``(a, b)`` of the shortened route is replaced by the heaviest ``a``-``b`` path
-    through unvisited nodes that fits the edge's time plus the new slack
-    (:func:`best_path`). Returns the heaviest route found (``route`` itself if
-    none is heavier) and whether it changed.
+    budget binds, a heavy chain of unvisited nodes fits only once time is freed
+    elsewhere. The ``drops`` shortened routes that give up the least weight per
+    second saved are tried in turn: a stretch of 1 to ``max_drop`` inner nodes
+    dropped (its ends joined by an edge), or a window of up to ``max_drop + 2``
+    edges re-routed onto a faster path (:func:`_give_ups`). For each, every
+    stretch of 1 to ``spend`` edges of the shortened route is replaced by the
+    heaviest path between its ends through unvisited nodes that fits the
+    stretch's time plus the new slack (:func:`best_path`). Returns the heaviest
+    route found (``route`` itself if none is heavier) and whether it changed.
+
+    On the ``unseen`` corpus's k26 at T_nabla = 14 400 s every seed of ``de-ls``
+    stopped 2.3 % below the optimum, which re-routes one window onto a faster
+    path (8-18-9-4 instead of 8-25-3-18-10-13-4) and spends the time on a
+    three-node detour in place of one node (20-7-21-2-15 for 20-24-15): neither a
+    dropped stretch nor a detour on one edge.
     """
     from armpa_opt.mission.localsearch import route_value
 
     T = np.asarray(network.time_matrix)
     W = np.asarray(network.weight_matrix)
     s = np.asarray(network.scores)
-    w0, t0 = route_value(network, route)
-    tried = []
-    n = len(route)
-    for i in range(1, n - 1):
-        for j in range(i, min(i + max_drop, n - 1)):
-            u, v = route[i - 1], route[j + 1]
-            if u == v or not np.isfinite(T[u, v]):
-                continue
-            short = route[:i] + route[j + 1:]
-            w1, t1 = route_value(network, short)
-            if t1 < t0:
-                tried.append(((w0 - w1) / (t0 - t1), i, short, w0 - w1, t1))
-    tried.sort(key=lambda d: (d[0], d[1]))
+    w0, _ = route_value(network, route)
     best, w_best = route, w0
-    for _, _, short, lost, t1 in tried[:drops]:
+    for _, _, short, lost, t1 in _give_ups(network, route, max_drop, config)[:drops]:
         slack = network.budget - t1
         on_route = set(short)
-        for k in range(len(short) - 1):
-            a, b = short[k], short[k + 1]
-            if a == b:
-                continue
-            found = best_path(network, a, b, float(T[a, b]) + slack,
-                              forbidden=on_route - {a, b},
-                              incumbent=float(W[a, b] + s[a] + s[b]) + lost + 1e-9,
-                              config=config)
-            if found.path is None:
-                continue
-            cand = short[:k] + tuple(found.path) + short[k + 2:]
-            distinct = cand[1:] if network.is_tour else cand  # a tour's depot closes it
-            if len(set(distinct)) != len(distinct):
-                continue
-            w, t = route_value(network, cand)
-            if t <= network.budget * (1 + 1e-12) and w > w_best + 1e-9:
-                best, w_best = cand, w
+        m = len(short)
+        for k in range(m - 1):
+            for span in range(1, min(spend, m - 1 - k) + 1):
+                a, b = short[k], short[k + span]
+                if a == b:
+                    continue
+                seg = np.asarray(short[k : k + span + 1])
+                t_seg = float(T[seg[:-1], seg[1:]].sum())
+                w_seg = float(W[seg[:-1], seg[1:]].sum() + s[seg].sum())
+                found = best_path(network, a, b, t_seg + slack,
+                                  forbidden=on_route - {a, b},
+                                  incumbent=w_seg + lost + 1e-9, config=config)
+                if found.path is None:
+                    continue
+                cand = short[:k] + tuple(found.path) + short[k + span + 1:]
+                distinct = cand[1:] if network.is_tour else cand  # a tour's depot closes it
+                if len(set(distinct)) != len(distinct):
+                    continue
+                w, t = route_value(network, cand)
+                if t <= network.budget * (1 + 1e-12) and w > w_best + 1e-9:
+                    best, w_best = cand, w
     return best, best != route
+
+
+__all__ = ["SWAP_LEVELS", "PathResult", "RerouteConfig", "best_path", "reoptimise_windows",
+           "swap_detours"]

@@ -70,6 +70,7 @@ def test_memetic_is_orienteering_only():
 @pytest.mark.parametrize("field,value", [
     ("ls_every", 0), ("ils_starts", -1), ("ils_start_iterations", 2.5), ("ils_accept", 0.9),
     ("ils_strength", -0.1), ("ils_restart", 0), ("recombine", -1), ("recombine_elite", 1),
+    ("swap_spend", 0), ("swap_spend", 1.5),
 ])
 def test_bad_memetic_settings(field, value):
     with pytest.raises(ConfigError, match=field):

@@ -107,6 +107,43 @@ def test_a_detour_swap_makes_the_coupled_change_the_search_missed():
     assert full.extra["ls_swaps"] >= 1
 
 
+def test_a_detour_swap_frees_time_by_re_routing_a_window():
+    """``unseen`` k26-bT=14400: every seed of de-ls stopped 2.28 % below the CP-SAT
+    optimum, which re-routes 8-25-3-18-10-13-4 onto the faster 8-18-9-4 and spends the
+    time on 20-7-21-2-15 in place of 20-24-15 (a stretch of two edges, not one)."""
+    from armpa_opt.mission.corpus import corpus_path, load_corpus
+
+    inst = next(i for i in load_corpus(corpus_path("unseen")) if i.name == "k26-bT=14400")
+    net = inst.network()
+    stuck = get_solver("de-ls", swap_drops=0).solve(net, seed=1)
+    assert stuck.objective < inst.optimum * 0.98
+    one_edge, changed = swap_detours(net, tuple(stuck.solution), spend=1)
+    assert not changed and one_edge == tuple(stuck.solution)
+    route, changed = swap_detours(net, tuple(stuck.solution), spend=2)
+    assert changed and check_route(net, route) == []
+    assert route_metrics(net, route)["weight"] == pytest.approx(inst.optimum, rel=1e-9)
+    assert route_metrics(net, route)["route_time"] <= net.budget
+
+
+@settings(max_examples=30, deadline=None)
+@given(net=networks(), seed=st.integers(0, 10_000), spend=st.integers(1, 3))
+def test_give_ups_are_shorter_valid_routes(net, seed, spend):
+    from armpa_opt.mission.reroute import _give_ups
+
+    start, before = _feasible_start(net, seed)
+    for ratio, _, short, lost, t1 in _give_ups(net, start, 3, None):
+        after = route_metrics(net, short)
+        assert check_route(net, short) == []
+        assert short[0] == start[0] and short[-1] == start[-1]
+        assert after["route_time"] == pytest.approx(t1, rel=1e-12)
+        assert t1 < before["route_time"]
+        assert lost == pytest.approx(before["weight"] - after["weight"], abs=1e-9)
+        assert ratio >= 0
+    route, changed = swap_detours(net, start, drops=3, max_drop=3, spend=spend)
+    assert check_route(net, route) == []
+    assert route_metrics(net, route)["weight"] > before["weight"] if changed else route == start
+
+
 def test_bad_settings_name_the_field():
     with pytest.raises(ConfigError, match="buckets"):
         RerouteConfig(buckets=0)

@@ -40,10 +40,12 @@ engine with the same settings and add, by default:
   children at its score). The best route found is reported;
 * last, on sparse networks (mean degree up to ``DENSE_DEGREE``), detour swaps
   on that route (:func:`~armpa_opt.mission.reroute.swap_detours`): a light
-  stretch given up and its time spent on a heavy chain of unvisited nodes
-  elsewhere, found by labelling — the coupled two-segment change a kick does
-  not make (``swap_drops`` stretches tried, up to ``SWAP_ROUNDS`` rounds while
-  they gain; off with ``swap_drops = 0`` or without labelling).
+  stretch given up (dropped, or re-routed onto a faster path) and its time
+  spent on a heavy chain of unvisited nodes in place of a stretch of up to
+  ``swap_spend`` edges elsewhere, found by labelling — the coupled two-segment
+  change a kick does not make (``swap_drops`` give-ups tried, up to
+  ``SWAP_ROUNDS`` rounds while they gain; off with ``swap_drops = 0`` or
+  without labelling).
 
 Optionally (``ls_individuals > 0``) every ``ls_every`` generations the
 ``ls_individuals`` best distinct routes are improved by the local search and
@@ -131,7 +133,9 @@ class MemeticConfig(MissionMetaheuristicConfig):
             (rounds go on while a child enters them).
         swap_drops: Light stretches of the final route tried as the time for a new
             detour elsewhere (:func:`~armpa_opt.mission.reroute.swap_detours`; 0: none).
-        swap_span: Most inner nodes of one such stretch.
+        swap_span: Most inner nodes of a dropped stretch (a re-routed window: two
+            edges more).
+        swap_spend: Most edges of the stretch a new detour replaces (1: one edge).
     """
 
     local_search: LocalSearchConfig = field(default_factory=LocalSearchConfig)
@@ -152,6 +156,7 @@ class MemeticConfig(MissionMetaheuristicConfig):
     recombine_elite: int = 5
     swap_drops: int = 6
     swap_span: int = 4
+    swap_spend: int = 2
 
     def __post_init__(self) -> None:
         for name, lo in (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0),
@@ -159,7 +164,7 @@ class MemeticConfig(MissionMetaheuristicConfig):
                          ("ils_starts", 0), ("ils_ratio_starts", 0), ("ils_start_iterations", 0),
                          ("swap_drops", 0), ("ils_max_cut", 1), ("recombine", 0),
                          ("recombine_elite", 2),
-                         ("swap_span", 1)):
+                         ("swap_span", 1), ("swap_spend", 1)):
             check_int(self, name, lo)
         check_range(self, "ils_strength", 0.0, 1.0)
         check_range(self, "ils_accept", 0.0, 0.5)
@@ -308,7 +313,8 @@ class _Improver:
             if deadline is not None and time.perf_counter() > deadline:
                 break
             route, changed = swap_detours(self.problem.network, best, drops=cfg.swap_drops,
-                                          max_drop=cfg.swap_span, config=cfg.reroute)
+                                          max_drop=cfg.swap_span, spend=cfg.swap_spend,
+                                          config=cfg.reroute)
             if not changed:
                 break
             self.state.swaps += 1
