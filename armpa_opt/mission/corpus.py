@@ -67,6 +67,7 @@ CORPORA = {
     "whitsunday": Path(__file__).parent / "data" / "corpus_whitsunday.json",
     "unseen": Path(__file__).parent / "data" / "corpus_unseen.json",
     "sealed": Path(__file__).parent / "data" / "corpus_sealed.json",
+    "blind": Path(__file__).parent / "data" / "corpus_blind.json",
 }
 """Bundled corpora by name, 4 budgets on each network as in the binding corpus:
 ``binding`` (open water, 15-50 nodes: the corpus the memetic solvers were tuned
@@ -79,7 +80,9 @@ been looked at while the multi-start iterated local search was chosen, and run
 only in the study; its worst cases were then looked at while the detour swap
 was written) and ``sealed`` (open water, root 161803, 14-50 nodes: built before
 the detour swap was written into the solvers, run once with seeds no study uses
-to check it, and not tuned on)."""
+to check it, and not tuned on) and ``blind`` (open water, root 577215, 14-50
+nodes: built after the detour swap learnt to re-route windows, and run only in
+the study)."""
 
 
 def corpus_path(name: str) -> Path:
