@@ -359,8 +359,7 @@ def _give_ups(network: OperationNetwork, route: tuple[int, ...], max_drop: int,
     out: dict[tuple[int, ...], _GiveUp] = {}
 
     def keep(i: int, short: tuple[int, ...]) -> None:
-        distinct = short[1:] if network.is_tour else short  # a tour's depot closes it
-        if short in out or len(set(distinct)) != len(distinct):
+        if short in out or not g.valid(short):
             return
         w1, t1 = route_value(network, short)
         if t1 < t0 - 1e-9:
@@ -416,11 +415,10 @@ def swap_detours(
     three-node detour in place of one node (20-7-21-2-15 for 20-24-15): neither a
     dropped stretch nor a detour on one edge.
     """
-    from armpa_opt.mission.localsearch import route_value
+    from armpa_opt.mission.localsearch import _graph, route_value
 
-    T = np.asarray(network.time_matrix)
-    W = np.asarray(network.weight_matrix)
-    s = np.asarray(network.scores)
+    g = _graph(network)
+    T, W, s = g.T, g.W, g.s
     w0, _ = route_value(network, route)
     best, w_best = route, w0
     for _, _, short, lost, t1 in _give_ups(network, route, max_drop, config)[:drops]:
@@ -441,8 +439,7 @@ def swap_detours(
                 if found.path is None:
                     continue
                 cand = short[:k] + tuple(found.path) + short[k + span + 1:]
-                distinct = cand[1:] if network.is_tour else cand  # a tour's depot closes it
-                if len(set(distinct)) != len(distinct):
+                if not g.valid(cand):
                     continue
                 w, t = route_value(network, cand)
                 if t <= network.budget * (1 + 1e-12) and w > w_best + 1e-9:
