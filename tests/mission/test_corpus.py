@@ -92,3 +92,10 @@ def test_small_bundled_optima_are_reproven_by_branch_and_cut(name, inst):
     res = get_solver("milp-bc").solve(inst.network(), time_limit=60.0)
     assert res.status is Status.OPTIMAL
     assert res.objective == pytest.approx(inst.optimum, rel=1e-6)
+
+
+def test_the_study_task_names_every_bundled_corpus():
+    from armpa_opt.studies.tasks.mission import MissionCorpus
+
+    text = MissionCorpus.factors["corpus"]
+    assert all(name in text for name in CORPORA)

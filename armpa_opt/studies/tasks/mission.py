@@ -270,7 +270,8 @@ class MissionCorpus(StudyTask):
     """
 
     factors = {
-        "corpus": "bundled corpus: binding (default), fresh or holdout",
+        "corpus": ("bundled corpus: binding (default), fresh, holdout, whitsunday, unseen, "
+                   "sealed or blind"),
         "instance": "corpus instance name (k<nodes>-b<group>), or 'all'",
         **solver_factors("mission", variants=True),
     }
