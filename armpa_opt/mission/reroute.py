@@ -334,27 +334,38 @@ def reoptimise_windows(
     return tuple(r), improved
 
 
-SWAP_LEVELS = (1 / 3, 2 / 3, 1.0)
-"""How far a re-routed stretch's time is brought down towards its fastest path's time."""
+def _fastest_path(finite: np.ndarray, a: int, b: int, avoid: list[int]) -> tuple[int, ...] | None:
+    """The fastest ``a``-``b`` path through no node of ``avoid`` (``finite``: 0 = no edge)."""
+    from scipy.sparse.csgraph import dijkstra
+
+    m = finite.copy()
+    m[avoid, :] = 0.0
+    m[:, avoid] = 0.0
+    dist, pred = dijkstra(m, directed=False, indices=a, return_predecessors=True)
+    if not np.isfinite(dist[b]):
+        return None
+    out = [b]
+    while out[-1] != a:
+        out.append(int(pred[out[-1]]))
+    return tuple(out[::-1])
 
 
 _GiveUp = tuple[float, int, tuple[int, ...], float, float]
 
 
-def _give_ups(network: OperationNetwork, route: tuple[int, ...], max_drop: int,
-              config: RerouteConfig | None) -> list[_GiveUp]:
+def _give_ups(network: OperationNetwork, route: tuple[int, ...], max_drop: int
+              ) -> list[_GiveUp]:
     """Shortened routes ``(lost per second saved, position, route, lost, time)``, distinct.
 
     Two kinds: a stretch of 1 to ``max_drop`` inner nodes dropped where its ends
     are joined by an edge; and a window of 2 to ``max_drop + 2`` edges re-routed
-    onto the heaviest path between its ends through nodes off the rest of the
-    route (its own may stay) that is faster, its time brought down
-    :data:`SWAP_LEVELS` of the way to the fastest path's in the whole network.
+    onto the fastest path between its ends through no other node of the route
+    (its own nodes may stay), when that is faster.
     """
     from armpa_opt.mission.localsearch import _graph, route_value
 
     g = _graph(network)
-    T, D = g.T, g.shortest[0]
+    T = g.T
     w0, t0 = route_value(network, route)
     out: dict[tuple[int, ...], _GiveUp] = {}
 
@@ -371,19 +382,16 @@ def _give_ups(network: OperationNetwork, route: tuple[int, ...], max_drop: int,
             u, v = route[i - 1], route[j + 1]
             if u != v and np.isfinite(T[u, v]):
                 keep(i, route[:i] + route[j + 1:])
+    finite = np.where(np.isfinite(T), T, 0.0)
     for i in range(n - 2):
         for j in range(i + 2, min(i + max_drop + 3, n)):
             a, b = route[i], route[j]
-            seg = np.asarray(route[i : j + 1])
-            t_seg = float(T[seg[:-1], seg[1:]].sum())
-            if a == b or t_seg - D[a, b] <= 1e-9:
+            if a == b:
                 continue
-            outside = (set(route[:i]) | set(route[j + 1:])) - {a, b}
-            for level in SWAP_LEVELS:
-                found = best_path(network, a, b, t_seg - level * (t_seg - float(D[a, b])) + 1e-9,
-                                  forbidden=outside, config=config)
-                if found.path is not None:
-                    keep(i, route[:i] + found.path + route[j + 1:])
+            avoid = sorted((set(route[:i]) | set(route[j + 1:])) - {a, b})
+            path = _fastest_path(finite, a, b, avoid)
+            if path is not None:
+                keep(i, tuple(route[:i]) + path + tuple(route[j + 1:]))
     return sorted(out.values(), key=lambda d: (d[0], d[1]))
 
 
@@ -403,7 +411,8 @@ def swap_detours(
     elsewhere. The ``drops`` shortened routes that give up the least weight per
     second saved are tried in turn: a stretch of 1 to ``max_drop`` inner nodes
     dropped (its ends joined by an edge), or a window of up to ``max_drop + 2``
-    edges re-routed onto a faster path (:func:`_give_ups`). For each, every
+    edges re-routed onto the fastest path through no other route node
+    (:func:`_give_ups`). For each, every
     stretch of 1 to ``spend`` edges of the shortened route is replaced by the
     heaviest path between its ends through unvisited nodes that fits the
     stretch's time plus the new slack (:func:`best_path`). Returns the heaviest
@@ -421,7 +430,7 @@ def swap_detours(
     T, W, s = g.T, g.W, g.s
     w0, _ = route_value(network, route)
     best, w_best = route, w0
-    for _, _, short, lost, t1 in _give_ups(network, route, max_drop, config)[:drops]:
+    for _, _, short, lost, t1 in _give_ups(network, route, max_drop)[:drops]:
         slack = network.budget - t1
         on_route = set(short)
         m = len(short)
@@ -447,5 +456,5 @@ def swap_detours(
     return best, best != route
 
 
-__all__ = ["SWAP_LEVELS", "PathResult", "RerouteConfig", "best_path", "reoptimise_windows",
+__all__ = ["PathResult", "RerouteConfig", "best_path", "reoptimise_windows",
            "swap_detours"]

@@ -131,7 +131,7 @@ def test_give_ups_are_shorter_valid_routes(net, seed, spend):
     from armpa_opt.mission.reroute import _give_ups
 
     start, before = _feasible_start(net, seed)
-    for ratio, _, short, lost, t1 in _give_ups(net, start, 3, None):
+    for ratio, _, short, lost, t1 in _give_ups(net, start, 3):
         after = route_metrics(net, short)
         assert check_route(net, short) == []
         assert short[0] == start[0] and short[-1] == start[-1]
