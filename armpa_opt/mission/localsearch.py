@@ -151,11 +151,7 @@ class _Graph:
 
     def path(self, a: int, b: int) -> list[int]:
         """Nodes of the fastest path from ``a`` to ``b``, both ends included."""
-        _, pred, _ = self.shortest
-        out = [b]
-        while out[-1] != a:
-            out.append(int(pred[a, out[-1]]))
-        return out[::-1]
+        return walk_back(self.shortest[1][a], a, b)
 
     def weight(self, r: Sequence[int]) -> float:
         a = np.asarray(r)
@@ -183,6 +179,14 @@ class _Graph:
         extra = np.where(np.isfinite(extra), extra, np.inf)
         p = int(np.argmin(extra))
         return p, float(extra[p])
+
+
+def walk_back(pred: np.ndarray, a: int, b: int) -> list[int]:
+    """The path ``a`` … ``b`` read back along a shortest-path predecessor row of ``a``."""
+    out = [b]
+    while out[-1] != a:
+        out.append(int(pred[out[-1]]))
+    return out[::-1]
 
 
 _GRAPHS: dict[int, tuple[weakref.ref, _Graph]] = {}

@@ -276,8 +276,6 @@ def best_path(
     return PathResult(tuple(path), best, exact, n_labels)
 
 
-
-
 def reoptimise_windows(
     network: OperationNetwork,
     route: tuple[int, ...],
@@ -341,13 +339,10 @@ def _fastest_path(finite: np.ndarray, a: int, b: int, avoid: list[int]) -> tuple
     m = finite.copy()
     m[avoid, :] = 0.0
     m[:, avoid] = 0.0
+    from armpa_opt.mission.localsearch import walk_back
+
     dist, pred = dijkstra(m, directed=False, indices=a, return_predecessors=True)
-    if not np.isfinite(dist[b]):
-        return None
-    out = [b]
-    while out[-1] != a:
-        out.append(int(pred[out[-1]]))
-    return tuple(out[::-1])
+    return tuple(walk_back(pred, a, b)) if np.isfinite(dist[b]) else None
 
 
 _GiveUp = tuple[float, int, tuple[int, ...], float, float]
