@@ -75,11 +75,12 @@ def _better(gw, gt, bw, bt, over):
 
 @jit
 def best_moves(T, TT, W, WT, s, r, slack, budget, tour, max_insert, max_release, two_opt,
-               relocate):
+               relocate, blocked):
     """Best re-route, 2-opt and relocate move of route ``r`` (node ids, int64).
 
     ``TT`` and ``WT`` are the transposes of ``T`` and ``W`` (C-contiguous), so
-    that the one-node re-route reads ``T[x, b]`` along a row.
+    that the one-node re-route reads ``T[x, b]`` along a row. No re-route passes
+    through a node where ``blocked`` (bool, one per node) is True.
 
     Returns:
         ``(ints, gains)``: rows 0 (re-route), 1 (2-opt), 2 (relocate); ``ints[m]``
@@ -163,7 +164,8 @@ def best_moves(T, TT, W, WT, s, r, slack, budget, tour, max_insert, max_release,
                     i, j, ot, ow = pi[p], pj[p], old_t[p], old_w[p]
                     for x in range(k):
                         nt = T[a, x] + TT[b, x]  # TT[b, x] is T[x, b], read along a row
-                        if not np.isfinite(nt) or (on[x] and not (pos[x] > i and pos[x] < j)):
+                        if not np.isfinite(nt) or blocked[x] or (
+                                on[x] and not (pos[x] > i and pos[x] < j)):
                             continue
                         t1 = ot - nt
                         if not (over or t1 >= lim):
@@ -206,7 +208,7 @@ def best_moves(T, TT, W, WT, s, r, slack, budget, tour, max_insert, max_release,
                     if np.isfinite(T[r[q], v]):
                         near = True
                         break
-                if near and ((not on[v]) or released[v]):
+                if near and ((not on[v]) or released[v]) and not blocked[v]:
                     cand[nc] = v
                     nc += 1
             if nc >= 2:

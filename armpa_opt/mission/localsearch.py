@@ -29,6 +29,7 @@ iterated local search) and :func:`perturb` its kicks.
 
 from __future__ import annotations
 
+import dataclasses
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -119,6 +120,7 @@ class _Graph:
         self.depot = network.start
         self._sp = None
         self._frozen: tuple[np.ndarray, ...] | None = None
+        self.unblocked = np.zeros(self.k, dtype=bool)  # no node barred (the compiled scan's)
 
     @property
     def frozen(self) -> tuple[np.ndarray, ...]:
@@ -207,6 +209,8 @@ def improve(
     network: OperationNetwork,
     route: Sequence[int],
     config: LocalSearchConfig | None = None,
+    *,
+    forbid: Sequence[int] = (),
 ) -> LocalSearchResult:
     """Improve a route by local search (see the module docstring).
 
@@ -215,13 +219,27 @@ def improve(
         route: A simple S-D path; if it overruns T_nabla, moves that save time are
             taken until it fits (weight is then secondary).
         config: Move settings.
+        forbid: Nodes no move may bring onto the route (a kick's removed nodes
+            while the route is refilled, :func:`scatter`); with any, the
+            path-insertion moves are off (their fastest paths may pass through them).
 
     Returns:
         The local optimum reached (the input route if nothing improves it).
+
+    Raises:
+        ConfigError: A forbidden node is not a node of the network.
     """
     cfg = config or LocalSearchConfig()
     g = _graph(network)
     r = [int(n) for n in route]
+    blocked = None
+    if len(forbid):
+        bad = [v for v in forbid if not 0 <= int(v) < g.k]
+        if bad:
+            raise ConfigError("forbid", f"must be node ids in [0, {g.k - 1}], got {bad[0]!r}")
+        blocked = np.zeros(g.k, dtype=bool)
+        blocked[np.asarray(forbid, dtype=np.int64)] = True
+        cfg = dataclasses.replace(cfg, path_insert=False)
     moves = scans = 0
     if g.tour and len(r) == 1:  # the empty tour: the best triangle opens it
         scans += 1
@@ -231,7 +249,7 @@ def improve(
     while moves < cfg.max_moves:
         slack = g.budget - g.time(r)
         scans += 1
-        best = _best_move(g, r, slack, cfg)
+        best = _best_move(g, r, slack, cfg, blocked)
         if best is None:
             break
         r = best.route
@@ -255,15 +273,16 @@ def _best_triangle(g: _Graph) -> list[int] | None:
     return [d, x, y, d]
 
 
-def _best_move(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _Move | None:
+def _best_move(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig,
+               blocked: np.ndarray | None = None) -> _Move | None:
     over = slack < 0
     best: _Move | None = None
     from armpa_opt.world import _kernels
 
     if _kernels.enabled():
-        reroute, two_opt, relocate = _compiled_moves(g, r, slack, cfg)
+        reroute, two_opt, relocate = _compiled_moves(g, r, slack, cfg, blocked)
     else:
-        reroute = _reroute(g, r, slack, cfg)
+        reroute = _reroute(g, r, slack, cfg, blocked)
         two_opt = _two_opt(g, r, slack) if cfg.two_opt else None
         relocate = _relocate(g, r, slack) if cfg.relocate else None
     path = _path_insert(g, r, slack, cfg) if cfg.path_insert and not over else None
@@ -279,7 +298,8 @@ def _best_move(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) ->
 
 
 def _compiled_moves(
-    g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig
+    g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig,
+    blocked: np.ndarray | None = None,
 ) -> list[_Move | None]:
     """The best re-route, 2-opt and relocate moves, priced by the compiled scan.
 
@@ -291,6 +311,7 @@ def _compiled_moves(
     ints, gains = K.best_moves(
         *g.frozen, np.asarray(r, dtype=np.int64), float(slack), float(g.budget), g.tour,
         cfg.max_insert, cfg.max_release, cfg.two_opt, cfg.relocate,
+        g.unblocked if blocked is None else blocked,
     )
     out: list[_Move | None] = []
     for (kind, i, j, x, y), (gw, gt) in zip(ints.tolist(), gains.tolist(), strict=True):
@@ -359,14 +380,20 @@ def _segments(g: _Graph, ra: np.ndarray, pairs: list[tuple[int, int]]
     return lo_i, hi_j, old_t, old_w, free
 
 
-def _reroute(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig) -> _Move | None:
-    """Best replacement of the inner nodes of a segment ``r[i..j]`` by <= max_insert nodes."""
+def _reroute(g: _Graph, r: list[int], slack: float, cfg: LocalSearchConfig,
+             blocked: np.ndarray | None = None) -> _Move | None:
+    """Best replacement of the inner nodes of a segment ``r[i..j]`` by <= max_insert nodes.
+
+    No new path passes through a node where ``blocked`` is True.
+    """
     n = len(r)
     ra = np.asarray(r)
     pairs = [(i, j) for i in range(n - 1) for j in range(i + 1, min(n, i + cfg.max_release + 2))]
     if not pairs:
         return None
     lo_i, hi_j, old_t, old_w, free = _segments(g, ra, pairs)
+    if blocked is not None:
+        free &= ~blocked
     a, b = ra[lo_i], ra[hi_j]
     over = slack < 0
     best: _Move | None = None
@@ -614,6 +641,43 @@ def perturb(
     return tuple(r)
 
 
+def scatter(
+    network: OperationNetwork,
+    route: Sequence[int],
+    rng: np.random.Generator,
+    max_cut: int,
+) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """A kick that removes 1 to ``max_cut`` inner nodes from anywhere on the route.
+
+    The nodes are drawn at random and taken out one at a time where their two
+    route neighbours are joined by an edge (else the node stays); a depot tour
+    keeps two nodes besides the depot. Refilled by :func:`improve` with the
+    removed nodes forbidden, the route must take up *other* nodes: the segment cut
+    of :func:`perturb` is refilled mostly with the nodes it cut, while this kick
+    moves the route to another set of nodes of the same weight and length (a
+    unit-score OPLib tour of 36 nodes whose slack no 37th node fits, where the
+    optimum visits another set).
+
+    Returns:
+        ``(route, removed)``; ``removed`` is empty when no node could be taken out.
+    """
+    if not isinstance(max_cut, int) or isinstance(max_cut, bool) or max_cut < 1:
+        raise ConfigError("max_cut", f"must be an integer >= 1, got {max_cut!r}")
+    g = _graph(network)
+    r = [int(n) for n in route]
+    keep = 4 if g.tour else 2  # a tour: the depot twice and two nodes
+    want = int(rng.integers(1, max_cut + 1))
+    removed: list[int] = []
+    for x in rng.permutation(r[1:-1]).tolist():
+        if len(removed) == want or len(r) <= keep:
+            break
+        i = r.index(x)
+        if np.isfinite(g.T[r[i - 1], r[i + 1]]):
+            r = r[:i] + r[i + 1:]
+            removed.append(x)
+    return tuple(r), tuple(removed)
+
+
 def random_insertion(network: OperationNetwork, rng: np.random.Generator) -> tuple[int, ...]:
     """A random route within the budget: nodes in random order, each at its cheapest place.
 
@@ -792,8 +856,57 @@ def recombine(network: OperationNetwork, a: Sequence[int], b: Sequence[int],
             on[run] = True
             added = True
         i = j
-    if not added:
+    return _cut_to_budget(g, r) if added else None
+
+
+def overfill(
+    network: OperationNetwork,
+    route: Sequence[int],
+    rng: np.random.Generator,
+    max_add: int,
+) -> tuple[int, ...] | None:
+    """A kick that adds a cluster of nodes whatever the budget, then cuts back to it.
+
+    EA4OP's add-then-drop mutation (Kobeaga, Merino & Lozano 2018) with a cluster:
+    a random node off the route and its nearest off-route nodes (by the time
+    there and back; 1 to ``max_add`` nodes in all) are inserted, each at its
+    cheapest place between two consecutive nodes (both edges present); then the
+    inner node whose removal loses the least weight per second saved is dropped
+    until the route fits T_nabla (as in :func:`recombine`). A cluster that no
+    single insertion pays for (each of its nodes far from the route, together
+    cheap) so comes in for other nodes, which the local search alone never
+    trades. Returns ``None`` when no node could be inserted or the route cannot
+    be brought within the budget.
+    """
+    if not isinstance(max_add, int) or isinstance(max_add, bool) or max_add < 1:
+        raise ConfigError("max_add", f"must be an integer >= 1, got {max_add!r}")
+    g = _graph(network)
+    r = [int(n) for n in route]
+    if g.tour and len(r) == 1:
         return None
+    on = np.zeros(g.k, dtype=bool)
+    on[r] = True
+    off = np.flatnonzero(~on)
+    if not len(off):
+        return None
+    x = int(rng.choice(off))
+    near = off[np.argsort(g.T[x, off] + g.T[off, x], kind="stable")]
+    cluster = [x] + [int(y) for y in near if y != x][: int(rng.integers(1, max_add + 1)) - 1]
+    added = False
+    for y in cluster:
+        p, cost = g.cheapest_place(r, y)
+        if np.isfinite(cost):
+            r.insert(p + 1, y)
+            added = True
+    return _cut_to_budget(g, r) if added else None
+
+
+def _cut_to_budget(g: _Graph, r: list[int]) -> tuple[int, ...] | None:
+    """``r`` with the lightest nodes per second saved dropped until it fits T_nabla.
+
+    ``None`` when no node can be dropped (the edge joining its neighbours missing)
+    before the route fits, or the result visits a node twice.
+    """
     while g.time(r) > g.budget * (1 + 1e-12):
         ra = np.asarray(r)
         prev, mid, nxt = ra[:-2], ra[1:-1], ra[2:]

@@ -292,3 +292,74 @@ def test_recombination_keeps_both_parents_when_they_fit_and_cuts_by_ratio_otherw
     assert cut is not None and check_structure(tight, cut) == []
     assert route_metrics(tight, cut)["feasible"]
     assert 3 < len(cut) < len(child)
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_kicks_give_valid_routes_and_barred_nodes_stay_out(data):
+    """scatter takes out 1..max_cut inner nodes where their neighbours are joined (a
+    valid route over existing edges, a subset of the start); refilled with those nodes
+    forbidden, no move brings one back; overfill gives a valid route within T_nabla or
+    None; both the same for the same seed (paths and tours, sparse and complete)."""
+    from armpa_opt.mission.localsearch import overfill, random_insertion, scatter
+
+    if data.draw(st.booleans()):
+        net = data.draw(random_tours())
+    else:
+        net = small_network(data.draw(st.integers(0, 10_000)), data.draw(st.integers(6, 30)))
+    seed = data.draw(st.integers(0, 10_000))
+    cut = data.draw(st.integers(1, 8))
+    r = improve(net, random_insertion(net, np.random.default_rng(seed))).route
+    kicked, removed = scatter(net, r, np.random.default_rng(seed), cut)
+    assert (kicked, removed) == scatter(net, r, np.random.default_rng(seed), cut)
+    assert len(removed) <= cut and not set(removed) & set(kicked)
+    assert set(kicked) | set(removed) == set(r) and kicked[0] == r[0] and kicked[-1] == r[-1]
+    assert check_structure(net, kicked) == []
+    refilled = improve(net, kicked, forbid=removed)
+    assert not set(removed) & set(refilled.route)
+    assert check_structure(net, refilled.route) == []
+    assert refilled.time <= net.budget * (1 + 1e-12)
+    child = overfill(net, r, np.random.default_rng(seed), cut)
+    assert child == overfill(net, r, np.random.default_rng(seed), cut)
+    if child is not None:
+        assert check_structure(net, child) == [] and route_metrics(net, child)["feasible"]
+
+
+def test_kick_settings_are_checked():
+    from armpa_opt.mission.localsearch import overfill, random_insertion, scatter
+
+    net = NETS[1]
+    rng = np.random.default_rng(0)
+    r = improve(net, random_insertion(net, rng)).route
+    for bad in (0, -1, 2.5, True):
+        with pytest.raises(ConfigError, match="max_cut"):
+            scatter(net, r, rng, bad)
+        with pytest.raises(ConfigError, match="max_add"):
+            overfill(net, r, rng, bad)
+    with pytest.raises(ConfigError, match="forbid"):
+        improve(net, r, forbid=[net.n_nodes])
+
+
+def test_overfill_trades_a_route_for_a_cluster_no_single_insertion_pays_for():
+    """berlin52-gen1 (unit scores): a 36-node tour that is TSP-optimal for its nodes
+    (3 688 of 3 771) and that no move of the local search improves; the optimum
+    (37, proven by milp-bc) visits another set. Walks of 300 kicks from it reach 37
+    at every seed with the default kicks and at none with the double bridge and
+    segment cut alone."""
+    from armpa_opt.mission.problem import MissionProblem
+    from armpa_opt.mission.solvers.memetic import MemeticConfig, _Improver
+    from armpa_opt.mission.tsplib import load_oplib, oplib_path
+
+    net = load_oplib(oplib_path("berlin52-gen1"))
+    problem = MissionProblem(net, objective="orienteering")
+    r0 = (0, 21, 31, 44, 18, 9, 8, 7, 40, 2, 17, 30, 20, 29, 22, 19, 49, 28, 15, 43, 45, 24, 3,
+          5, 14, 4, 23, 47, 37, 36, 39, 38, 33, 34, 35, 48, 0)
+    assert improve(net, r0, LocalSearchConfig(max_insert=1, path_insert=False)).route == r0
+
+    def walk(cfg, seed):
+        imp = _Improver(problem, cfg)
+        return route_metrics(net, imp.iterate(r0, np.random.default_rng(seed), None, 300))
+
+    for seed in range(4):
+        assert walk(MemeticConfig(), seed)["weight"] == 37
+        assert walk(MemeticConfig(ils_overfill=0.0, ils_scatter=0.0), seed)["weight"] == 36

@@ -72,6 +72,26 @@ def test_compiled_scan_gives_the_numpy_moves(name):
 
 
 @pytest.mark.parametrize("name", NETWORKS)
+def test_compiled_scan_bars_the_same_nodes_as_numpy(name):
+    """With nodes barred (a scatter kick's refill) both scans give the same re-route,
+    and it passes through none of them."""
+    net = NETWORKS[name]()
+    rng = np.random.default_rng(23)
+    g = LS._graph(net)
+    cfg = LS.LocalSearchConfig()
+    for r in _random_routes(net, rng, 25):
+        blocked = rng.random(net.n_nodes) < 0.3
+        blocked[r] = False
+        slack = net.budget - g.time(r)
+        fast = LS._compiled_moves(g, r, slack, cfg, blocked)[0]
+        ref = LS._reroute(g, r, slack, cfg, blocked)
+        assert (fast is None) == (ref is None)
+        if ref is not None:
+            assert (fast.route, fast.gain_w, fast.gain_t) == (ref.route, ref.gain_w, ref.gain_t)
+            assert not blocked[fast.route].any()
+
+
+@pytest.mark.parametrize("name", NETWORKS)
 def test_improve_is_the_same_with_and_without_the_kernel(name, monkeypatch):
     net = NETWORKS[name]()
     rng = np.random.default_rng(5)

@@ -70,11 +70,21 @@ def test_memetic_is_orienteering_only():
 @pytest.mark.parametrize("field,value", [
     ("ls_every", 0), ("ils_starts", -1), ("ils_start_iterations", 2.5), ("ils_accept", 0.9),
     ("ils_strength", -0.1), ("ils_restart", 0), ("recombine", -1), ("recombine_elite", 1),
-    ("swap_spend", 0), ("swap_spend", 1.5),
+    ("swap_spend", 0), ("swap_spend", 1.5), ("ils_overfill", 1.5), ("ils_scatter", -0.1),
 ])
 def test_bad_memetic_settings(field, value):
     with pytest.raises(ConfigError, match=field):
         get_solver("de-ls", **{field: value})
+
+
+PERTURB_ONLY = {"ils_overfill": 0.0, "ils_scatter": 0.0}
+"""The walks' kicks before the overfill and scatter kicks: double bridge and segment cut."""
+
+
+def test_kick_shares_must_sum_to_at_most_one():
+    with pytest.raises(ConfigError, match="ils_overfill \\+ ils_scatter must be at most 1"):
+        get_solver("de-ls", ils_overfill=0.7, ils_scatter=0.4)
+    get_solver("de-ls", ils_overfill=0.75, ils_scatter=0.25)  # all kicks of the two kinds
 
 
 def test_random_starts_reach_another_basin():
@@ -82,14 +92,15 @@ def test_random_starts_reach_another_basin():
 
     OPLib att48-gen3: the iterated local search from the population's best alone
     ends at 947 (a far, sparse tour) for these seeds; with the random-insertion
-    starts it reaches EA4OP's 1 049 (proven optimal by ``milp-bc``).
+    starts it reaches EA4OP's 1 049 (proven optimal by ``milp-bc``). (With the
+    perturb kicks only: the overfill kicks reach it from the best route alone.)
     """
     from armpa_opt.mission.tsplib import load_oplib, oplib_path
 
     net = load_oplib(oplib_path("att48-gen3"))
-    alone = [get_solver("de-ls", ils_starts=0, ils_ratio_starts=0).solve(net, seed=s).objective
-             for s in (1, 2)]
-    starts = [get_solver("de-ls").solve(net, seed=s) for s in (1, 2)]
+    alone = [get_solver("de-ls", ils_starts=0, ils_ratio_starts=0, **PERTURB_ONLY)
+             .solve(net, seed=s).objective for s in (1, 2)]
+    starts = [get_solver("de-ls", **PERTURB_ONLY).solve(net, seed=s) for s in (1, 2)]
     assert max(alone) < 1049 - 1e-9
     assert [r.objective for r in starts] == [1049.0, 1049.0]
     assert all(r.extra["ls_starts"] == 3 + 8 + 4 for r in starts)
@@ -97,13 +108,14 @@ def test_random_starts_reach_another_basin():
 
 def test_recombination_joins_what_the_walks_found_apart():
     """OPLib pr226-gen1 (unit scores, clustered): for this seed the short and long walks
-    end 5 nodes below EA4OP's tour; children of their best routes reach its score."""
+    end 5 nodes below EA4OP's tour; children of their best routes reach its score
+    (with the perturb kicks only: the overfill kicks reach it without children)."""
     from armpa_opt.mission.tsplib import check_tour, load_oplib, oplib_path, oplib_reference
 
     net = load_oplib(oplib_path("pr226-gen1"))
     ea4op = check_tour(net, oplib_reference("pr226-gen1").route).score
-    without = get_solver("de-ls", recombine=0).solve(net, seed=1)
-    with_children = get_solver("de-ls").solve(net, seed=1)
+    without = get_solver("de-ls", recombine=0, **PERTURB_ONLY).solve(net, seed=1)
+    with_children = get_solver("de-ls", **PERTURB_ONLY).solve(net, seed=1)
     assert without.extra["ls_children"] == 0
     assert without.objective < ea4op - 1e-9
     assert with_children.extra["ls_children"] > 0

@@ -66,16 +66,19 @@ from typing import Any, ClassVar
 import numpy as np
 
 from armpa_opt.core.checks import check_int, check_range
+from armpa_opt.core.errors import ConfigError
 from armpa_opt.mission.decode import decode_batch, encode, routes_from_batch
 from armpa_opt.mission.evaluate import orienteering_fitness
 from armpa_opt.mission.localsearch import (
     LocalSearchConfig,
     improve,
+    overfill,
     perturb,
     random_insertion,
     ratio_insertion,
     recombine,
     route_value,
+    scatter,
 )
 from armpa_opt.mission.problem import MissionProblem
 from armpa_opt.mission.reroute import (
@@ -119,6 +122,14 @@ class MemeticConfig(MissionMetaheuristicConfig):
             refills: kroB200-gen1 ended 3.4 % below EA4OP on both tuning seeds,
             1.7 % and 0.8 % with the cap).
         ils_accept: Relative loss of W_R a kick may bring and still be walked from.
+        ils_overfill: Share of the kicks that add a cluster of up to
+            ``ils_max_cut`` nodes whatever the budget and cut the route back to it
+            (:func:`~armpa_opt.mission.localsearch.overfill`).
+        ils_scatter: Share of the kicks that take out up to ``ils_max_cut`` nodes
+            from anywhere on the route and refill it with those nodes barred
+            (:func:`~armpa_opt.mission.localsearch.scatter`). The other kicks (and
+            those of the two kinds that cannot apply) are a double bridge and a
+            segment cut (:func:`~armpa_opt.mission.localsearch.perturb`).
         ils_restart: Kicks after which the walk returns to the best route.
         ils_starts: Random-insertion routes from which short walks start besides
             the population's best routes (0: none; the long walk starts from the
@@ -148,6 +159,8 @@ class MemeticConfig(MissionMetaheuristicConfig):
     ils_strength: float = 0.2
     ils_max_cut: int = 6
     ils_accept: float = 0.002
+    ils_overfill: float = 0.5
+    ils_scatter: float = 0.25
     ils_restart: int = 60
     ils_starts: int = 8
     ils_ratio_starts: int = 4
@@ -168,6 +181,11 @@ class MemeticConfig(MissionMetaheuristicConfig):
             check_int(self, name, lo)
         check_range(self, "ils_strength", 0.0, 1.0)
         check_range(self, "ils_accept", 0.0, 0.5)
+        check_range(self, "ils_overfill", 0.0, 1.0)
+        check_range(self, "ils_scatter", 0.0, 1.0)
+        if self.ils_overfill + self.ils_scatter > 1.0 + 1e-12:
+            raise ConfigError("ils_scatter", "ils_overfill + ils_scatter must be at most 1, got "
+                                             f"{self.ils_overfill} + {self.ils_scatter}")
 
 
 @dataclass
@@ -257,8 +275,7 @@ class _Improver:
         for it in range(cfg.ils_iterations if kicks is None else kicks):
             if deadline is not None and time.perf_counter() > deadline:
                 break
-            cand = self.polish(perturb(net, cur, rng, cfg.ils_strength,
-                                        max_cut=cfg.ils_max_cut))
+            cand = self.kick(cur, rng)
             w, t = route_value(net, cand)
             self.state.kicks += 1
             if not t <= net.budget * (1 + 1e-12):
@@ -273,6 +290,30 @@ class _Improver:
             if (it + 1) % cfg.ils_restart == 0:
                 cur, wc, tc = best, wb, tb
         return best
+
+    def kick(self, route: tuple[int, ...], rng: np.random.Generator) -> tuple[int, ...]:
+        """``route`` kicked and polished: an overfill, a scatter or a perturb kick.
+
+        The kind is drawn with the shares ``ils_overfill`` and ``ils_scatter`` (the
+        rest: :func:`perturb`). A scatter kick's route is refilled with its removed
+        nodes barred, then polished with every node allowed (which may bring them
+        back where the new nodes left room). A kick that cannot apply (no node to
+        add or to take out) is a perturb kick instead.
+        """
+        cfg, net = self.cfg, self.problem.network
+        u = rng.random() if cfg.ils_overfill or cfg.ils_scatter else 1.0
+        if u < cfg.ils_overfill:
+            child = overfill(net, route, rng, cfg.ils_max_cut)
+            if child is not None:
+                return self.polish(child)
+        elif u < cfg.ils_overfill + cfg.ils_scatter:
+            kicked, removed = scatter(net, route, rng, cfg.ils_max_cut)
+            if removed:
+                refilled = improve(net, kicked, self.moves, forbid=removed)
+                self.state.moves += refilled.moves
+                self.state.scans += refilled.scans
+                return self.polish(refilled.route)
+        return self.polish(perturb(net, route, rng, cfg.ils_strength, max_cut=cfg.ils_max_cut))
 
     def recombine(self, ranked: list[tuple[int, ...]], rng: np.random.Generator,
                   deadline: float | None) -> list[tuple[int, ...]]:
