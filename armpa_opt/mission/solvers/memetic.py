@@ -26,7 +26,17 @@ engine with the same settings and add, by default:
   clustered OPLib pr264-gen1 polished random starts stay near 56 % of the best
   known score and ratio starts reach it), then a long walk (``ils_iterations``
   kicks, each cutting out at most ``ils_max_cut`` nodes) from the best route of
-  all. One walk from the best route stays in that route's basin (on OPLib's
+  all. On dense networks (mean degree above ``DENSE_DEGREE``: complete OPLib
+  instances) a walk's kicks are of three kinds: the double bridge and segment cut
+  (:func:`~armpa_opt.mission.localsearch.perturb`), an overfill (EA4OP's
+  add-then-drop with a cluster of nodes, :func:`~armpa_opt.mission.localsearch.
+  overfill`) and a scatter (nodes taken out anywhere, the route refilled with them
+  barred, :func:`~armpa_opt.mission.localsearch.scatter`); on berlin52-gen1
+  (unit scores) walks from a 36-node tour that is TSP-optimal for its nodes reach
+  the optimum of 37 with them and never without. On sparse networks they found
+  nothing the detour swap does not, at twice the CPU time (the
+  ``memetic_generalisation`` corpora, paired), so their walks keep to the first
+  kind. One walk from the best route stays in that route's basin (on OPLib's
   att48-gen3 every seed ended at 947 where 1 049 exists); the random starts
   put other basins within reach, and different seeds reach different ones.
   Between the short walks and the long one, the best distinct routes are
@@ -122,14 +132,16 @@ class MemeticConfig(MissionMetaheuristicConfig):
             refills: kroB200-gen1 ended 3.4 % below EA4OP on both tuning seeds,
             1.7 % and 0.8 % with the cap).
         ils_accept: Relative loss of W_R a kick may bring and still be walked from.
-        ils_overfill: Share of the kicks that add a cluster of up to
-            ``ils_max_cut`` nodes whatever the budget and cut the route back to it
-            (:func:`~armpa_opt.mission.localsearch.overfill`).
-        ils_scatter: Share of the kicks that take out up to ``ils_max_cut`` nodes
+        ils_overfill: Share of the kicks on a dense network that add a cluster of
+            up to ``ils_max_cut`` nodes whatever the budget and cut the route back
+            to it (:func:`~armpa_opt.mission.localsearch.overfill`).
+        ils_scatter: Share of the kicks on a dense network that take out up to
+            ``ils_max_cut`` nodes
             from anywhere on the route and refill it with those nodes barred
-            (:func:`~armpa_opt.mission.localsearch.scatter`). The other kicks (and
-            those of the two kinds that cannot apply) are a double bridge and a
-            segment cut (:func:`~armpa_opt.mission.localsearch.perturb`).
+            (:func:`~armpa_opt.mission.localsearch.scatter`). The other kicks (on a
+            sparse network all, and those of the two kinds that cannot apply) are
+            a double bridge and a segment cut
+            (:func:`~armpa_opt.mission.localsearch.perturb`).
         ils_restart: Kicks after which the walk returns to the best route.
         ils_starts: Random-insertion routes from which short walks start besides
             the population's best routes (0: none; the long walk starts from the
@@ -295,13 +307,15 @@ class _Improver:
         """``route`` kicked and polished: an overfill, a scatter or a perturb kick.
 
         The kind is drawn with the shares ``ils_overfill`` and ``ils_scatter`` (the
-        rest: :func:`perturb`). A scatter kick's route is refilled with its removed
-        nodes barred, then polished with every node allowed (which may bring them
-        back where the new nodes left room). A kick that cannot apply (no node to
-        add or to take out) is a perturb kick instead.
+        rest: :func:`perturb`) on a dense network; on a sparse one every kick is a
+        perturb (no draw: the walks are those of the solver without the two kinds).
+        A scatter kick's route is refilled with its removed nodes barred, then
+        polished with every node allowed (which may bring them back where the new
+        nodes left room). A kick that cannot apply (no node to add or to take out)
+        is a perturb kick instead.
         """
         cfg, net = self.cfg, self.problem.network
-        u = rng.random() if cfg.ils_overfill or cfg.ils_scatter else 1.0
+        u = rng.random() if self.dense and (cfg.ils_overfill or cfg.ils_scatter) else 1.0
         if u < cfg.ils_overfill:
             child = overfill(net, route, rng, cfg.ils_max_cut)
             if child is not None:
