@@ -815,16 +815,8 @@ def recombine(network: OperationNetwork, a: Sequence[int], b: Sequence[int],
         r = [g.depot, g.depot]
     on = np.zeros(g.k, dtype=bool)
     on[r] = True
-    added = False
-    for x in rng.permutation([int(n) for n in b if not on[int(n)]]).tolist():
-        if g.tour and len(r) == 2:  # the depot alone: out and back
-            p, cost = 0, float(g.T[g.depot, x] + g.T[x, g.depot])
-        else:
-            p, cost = g.cheapest_place(r, x)
-        if np.isfinite(cost):
-            r.insert(p + 1, x)
-            on[x] = True
-            added = True
+    added = _insert_each(g, r, rng.permutation([int(n) for n in b if not on[int(n)]]).tolist(),
+                         on)
     # on a sparse network a node of b may have no place between two child nodes:
     # b's own stretch through it replaces the child's between the stretch's ends
     bb = [int(n) for n in b]
@@ -892,13 +884,26 @@ def overfill(
     x = int(rng.choice(off))
     near = off[np.argsort(g.T[x, off] + g.T[off, x], kind="stable")]
     cluster = [x] + [int(y) for y in near if y != x][: int(rng.integers(1, max_add + 1)) - 1]
+    return _cut_to_budget(g, r) if _insert_each(g, r, cluster, on) else None
+
+
+def _insert_each(g: _Graph, r: list[int], nodes: list[int], on: np.ndarray) -> bool:
+    """Insert ``nodes`` in turn into ``r``, each at its cheapest place, whatever the budget.
+
+    A node with no place (an edge missing on either side) is left out; ``on``
+    marks the nodes inserted. Whether any was.
+    """
     added = False
-    for y in cluster:
-        p, cost = g.cheapest_place(r, y)
+    for x in nodes:
+        if g.tour and len(r) == 2:  # the depot alone: out and back
+            p, cost = 0, float(g.T[g.depot, x] + g.T[x, g.depot])
+        else:
+            p, cost = g.cheapest_place(r, x)
         if np.isfinite(cost):
-            r.insert(p + 1, y)
+            r.insert(p + 1, x)
+            on[x] = True
             added = True
-    return _cut_to_budget(g, r) if added else None
+    return added
 
 
 def _cut_to_budget(g: _Graph, r: list[int]) -> tuple[int, ...] | None:

@@ -136,11 +136,10 @@ class MemeticConfig(MissionMetaheuristicConfig):
             up to ``ils_max_cut`` nodes whatever the budget and cut the route back
             to it (:func:`~armpa_opt.mission.localsearch.overfill`).
         ils_scatter: Share of the kicks on a dense network that take out up to
-            ``ils_max_cut`` nodes
-            from anywhere on the route and refill it with those nodes barred
-            (:func:`~armpa_opt.mission.localsearch.scatter`). The other kicks (on a
-            sparse network all, and those of the two kinds that cannot apply) are
-            a double bridge and a segment cut
+            ``ils_max_cut`` nodes from anywhere on the route and refill it with
+            those nodes barred (:func:`~armpa_opt.mission.localsearch.scatter`).
+            The other kicks (on a sparse network all, and those of the two kinds
+            that cannot apply) are a double bridge and a segment cut
             (:func:`~armpa_opt.mission.localsearch.perturb`).
         ils_restart: Kicks after which the walk returns to the best route.
         ils_starts: Random-insertion routes from which short walks start besides
