@@ -158,19 +158,16 @@ def layer_value(tab, si, layer, x, y, x0, y0, inv_h, nx, ny):
 def blend_value(tab, si, l0, w0, two, x, y, x0, y0, inv_h, nx, ny):
     """Tabulated ``(u, v, w, inside)`` of layers ``l0, l0 + 1`` blended with ``w0, 1 − w0``.
 
-    ``two``: whether there is a second layer (a field of one layer has ``w0 = 1``).
+    ``two``: whether there is a second layer (a field of one layer has ``w0 = 1``; its
+    one layer is then read twice, the second time with weight 0). Branch-free: an
+    inlined helper called under a condition keeps a reference-count update of the
+    table per call (an atomic operation: a quarter of a path's cost in a hot loop).
     """
+    l1 = l0 + 1 if two else l0
+    g = 1.0 - w0 if two else 0.0
     u, v, w, inside = layer_value(tab, si, l0, x, y, x0, y0, inv_h, nx, ny)
-    u *= w0
-    v *= w0
-    w *= w0
-    if two:
-        a, b, c, _ = layer_value(tab, si, l0 + 1, x, y, x0, y0, inv_h, nx, ny)
-        g = 1.0 - w0
-        u += g * a
-        v += g * b
-        w += g * c
-    return u, v, w, inside
+    a, b, c, _ = layer_value(tab, si, l1, x, y, x0, y0, inv_h, nx, ny)
+    return u * w0 + g * a, v * w0 + g * b, w * w0 + g * c, inside
 
 
 @K.jit(inline="always")
