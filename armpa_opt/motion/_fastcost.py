@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from armpa_opt.core.threads import run_chunks
-from armpa_opt.motion._marchkernel import _ground_speed, _split_vortex
+from armpa_opt.motion._marchkernel import _ground_speed, split_segment
 from armpa_opt.motion.kinematics import MIN_GROUND_FRACTION
 from armpa_opt.motion.penalty import VIOLATION_KINDS
 from armpa_opt.world import _gridkernel
@@ -726,7 +726,7 @@ def _cost_kernel(X, basis_t, start, goal, t0, speed, crab, floor, mode, cpre,
             # (6-13) t_{k+1} = t_k + ds / v_g; a snapshot change inside the segment cuts it
             seg_dt = ds / step
             if mode == 1 and ks < n_snap - 1 and t_k + seg_dt > (ks + 1.0) * period:
-                seg_dt, ok_cut = _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_k, ks, speed,
+                seg_dt, ok_cut = split_segment(px, py, pz, k, tx, ty, tz, ds, t_k, ks, speed,
                                                crab, floor, depths, cx, cy, g2pi, inv_ell2,
                                                wfac, period, n_snap, tab, tab_x0, tab_y0,
                                                tab_ih, tab_nx, tab_ny, tab_first, use_tab)

@@ -33,32 +33,34 @@ def _ground_speed(cu, cv, cw, tx, ty, tz, speed, crab, floor):
 @K.jit(inline="always")
 def _field(x, y, z, kk, depths, cx, cy, g2pi, inv_ell2, wfac, tab, tab_x0, tab_y0, tab_ih,
            tab_nx, tab_ny, tab_first, use_tab):
-    """The vortex field at one point in snapshot ``kk``.
+    """``(u, v, w, inside)``: the vortex field at one point in snapshot ``kk``.
 
-    Read from the table where it covers the point (with ``use_tab``), else analytically.
+    With ``use_tab`` read from the table only (``inside``: whether it covers the
+    point; the values are not the field's where it does not), else analytically.
+    (No analytic fallback after a table read: a call under that condition keeps
+    reference-count updates of the arrays, atomic operations, on every read.)
     """
-    u = v = w = 0.0
-    inside = False
     if use_tab:  # (a table's slots are its snapshots from tab_first on)
-        u, v, w, inside = VT.point_value(tab, kk - tab_first, x, y, z, depths, tab_x0, tab_y0,
-                                         tab_ih, tab_nx, tab_ny)
-    if not inside:
-        u, v, w = K.vortex_point(x, y, z, kk, depths, cx, cy, g2pi, inv_ell2, wfac)
-    return u, v, w
+        return VT.point_value(tab, kk - tab_first, x, y, z, depths, tab_x0, tab_y0, tab_ih,
+                              tab_nx, tab_ny)
+    u, v, w = K.vortex_point(x, y, z, kk, depths, cx, cy, g2pi, inv_ell2, wfac)
+    return u, v, w, True
 
 
 @K.jit(inline="always")
 def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, depths, cx, cy,
                   g2pi, inv_ell2, wfac, period, n_snap, tab, tab_x0, tab_y0, tab_ih, tab_nx,
                   tab_ny, tab_first, use_tab):
-    """``(dt, ok)`` of segment ``k`` entered at ``t_in`` in snapshot ``ks``, cut where it changes.
+    """``(dt, ok, inside)`` of segment ``k`` entered at ``t_in`` (snapshot ``ks``), cut at changes.
 
     :func:`armpa_opt.motion.kinematics._split_time` step by step: each piece between
     snapshot changes is flown at the ground speed at its own midpoint in its own
     snapshot (the piece's length from the speed at the remaining midpoint, then
     corrected with the speed at the piece's midpoint). With ``use_tab`` the field is
-    read from the bicubic table (slot ``snapshot − tab_first``) where it covers the
-    point (:mod:`armpa_opt.world._vortextable`).
+    read from the bicubic table (slot ``snapshot − tab_first``,
+    :mod:`armpa_opt.world._vortextable`), and ``inside`` says whether it covered every
+    point read (if not, the caller flies the segment again on the analytic field:
+    :func:`split_segment`).
     """
     ax, ay, az = px[k], py[k], pz[k]
     bx, by, bz = px[k + 1] - ax, py[k + 1] - ay, pz[k + 1] - az
@@ -67,12 +69,14 @@ def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, d
     t = t_in
     kk = ks
     ok = True
+    inside = True
     for _ in range(n_snap + 1):
         rem = ds - sigma
         f = (sigma + 0.5 * rem) * inv
-        u, v, w = _field(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy, g2pi,
-                         inv_ell2, wfac, tab, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny,
-                         tab_first, use_tab)
+        u, v, w, in_a = _field(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy,
+                               g2pi, inv_ell2, wfac, tab, tab_x0, tab_y0, tab_ih, tab_nx,
+                               tab_ny, tab_first, use_tab)
+        inside = inside and in_a
         _, vg, ok_a = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
         step = max(vg, floor) if ok_a else floor
         dt = rem / step
@@ -84,9 +88,10 @@ def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, d
         span = max(t_switch - t, 0.0)
         s1 = min(span * step, rem)
         f = (sigma + 0.5 * s1) * inv
-        u, v, w = _field(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy, g2pi,
-                         inv_ell2, wfac, tab, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny,
-                         tab_first, use_tab)
+        u, v, w, in_1 = _field(ax + f * bx, ay + f * by, az + f * bz, kk, depths, cx, cy,
+                               g2pi, inv_ell2, wfac, tab, tab_x0, tab_y0, tab_ih, tab_nx,
+                               tab_ny, tab_first, use_tab)
+        inside = inside and in_1
         _, vg1, ok1 = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
         step1 = max(vg1, floor) if ok1 else floor
         s1 = span * step1
@@ -96,7 +101,30 @@ def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, d
             break
         sigma += s1
         kk += 1
-    return t - t_in, ok
+    return t - t_in, ok, inside
+
+
+@K.jit(inline="always")
+def split_segment(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, depths, cx, cy,
+                  g2pi, inv_ell2, wfac, period, n_snap, tab, tab_x0, tab_y0, tab_ih, tab_nx,
+                  tab_ny, tab_first, use_tab):
+    """``(dt, ok)`` of a segment a snapshot change falls inside (:func:`_split_vortex`).
+
+    With ``use_tab`` on the table, flown again on the analytic field if a point read
+    lies outside it; each call passes ``use_tab`` as a constant, so that each copy
+    of the inlined split has no branch between the two fields.
+    """
+    dt, ok, inside = 0.0, True, False
+    if use_tab:
+        dt, ok, inside = _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab,
+                                       floor, depths, cx, cy, g2pi, inv_ell2, wfac, period,
+                                       n_snap, tab, tab_x0, tab_y0, tab_ih, tab_nx, tab_ny,
+                                       tab_first, True)
+    if not inside:
+        dt, ok, _ = _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor,
+                                  depths, cx, cy, g2pi, inv_ell2, wfac, period, n_snap, tab,
+                                  tab_x0, tab_y0, tab_ih, tab_nx, tab_ny, tab_first, False)
+    return dt, ok
 
 
 @K.jit
@@ -136,10 +164,10 @@ def march_vortex(pts, t0, speed, crab, floor, depths, cx, cy, g2pi, inv_ell2, wf
             _, vg, ok = _ground_speed(u, v, w, tx, ty, tz, speed, crab, floor)
             seg_dt = ds / (max(vg, floor) if ok else floor)
             if ks < n_snap - 1 and t + seg_dt > (ks + 1.0) * period:
-                seg_dt, ok_cut = _split_vortex(px, py, pz, k, tx, ty, tz, ds, t, ks, speed,
-                                               crab, floor, depths, cx, cy, g2pi, inv_ell2,
-                                               wfac, period, n_snap, no_tab, 0.0, 0.0, 1.0,
-                                               2, 2, 0, False)
+                seg_dt, ok_cut, _ = _split_vortex(px, py, pz, k, tx, ty, tz, ds, t, ks, speed,
+                                                  crab, floor, depths, cx, cy, g2pi, inv_ell2,
+                                                  wfac, period, n_snap, no_tab, 0.0, 0.0, 1.0,
+                                                  2, 2, 0, False)
                 ok = ok and ok_cut
             cum += seg_dt
             t = t0 + cum

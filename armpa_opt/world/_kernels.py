@@ -222,17 +222,21 @@ def _layer_sum(x, y, k, layer, cx, cy, g2pi, inv_ell2, wfac):
 
 @jit(inline="always")
 def depth_layer(z, depths):
-    """Lower layer ``l0`` of depth ``z`` and its weight ``w0`` (the upper one has ``1 − w0``)."""
-    n_layers = depths.shape[0]
+    """Lower layer ``l0`` of depth ``z`` and its weight ``w0`` (the upper one has ``1 − w0``).
+
+    ``l0 = searchsorted(depths, zc, side="right") − 1`` clipped to ``[0, L−2]`` (``zc``:
+    ``z`` clipped to the layers), counted without an exit from the loop and without a
+    branch on the number of layers (one layer: ``l0 = 0, w0 = 1``): an inlined helper
+    with branches keeps reference-count updates of its arrays in the caller's loop.
+    """
+    top = depths.shape[0] - 1
+    zc = min(max(z, depths[0]), depths[top])
     l0 = 0
-    w0 = 1.0
-    if n_layers > 1:
-        zc = min(max(z, depths[0]), depths[n_layers - 1])
-        # searchsorted(depths, zc, side="right") - 1, clipped to [0, L-2]
-        while l0 + 1 < n_layers and depths[l0 + 1] <= zc:
-            l0 += 1
-        l0 = min(l0, n_layers - 2)
-        w0 = (depths[l0 + 1] - zc) / (depths[l0 + 1] - depths[l0])
+    for i in range(1, top):
+        l0 += 1 if depths[i] <= zc else 0
+    hi = min(l0 + 1, top)
+    span = depths[hi] - depths[l0]
+    w0 = (depths[hi] - zc) / span if span > 0.0 else 1.0
     return l0, w0
 
 

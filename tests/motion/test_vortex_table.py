@@ -105,6 +105,53 @@ def test_a_table_out_of_reach_falls_back_to_the_field(monkeypatch):
     _fastcost._BAKED.clear()
 
 
+@pytest.mark.parametrize("seed", [2, 6])
+def test_points_outside_the_table_are_read_from_the_field(monkeypatch, seed):
+    """A table covering only part of the leg window: the midpoints and the split pieces
+    (snapshot changes inside a segment) beyond it are read analytically."""
+    p = build_scenario("ch6-s2", seed=seed).problem()
+    X = _random_paths(p, seed)
+    _fastcost._BAKED.clear()
+    whole = p.replace(current_sampling="table").cost(X)  # a table over the whole window
+    build = VT.build
+
+    def western_half(vortex, snaps, bounds, tol):
+        xmin, xmax, ymin, ymax = bounds
+        return build(vortex, snaps, (xmin, 0.5 * (xmin + xmax), ymin, ymax), tol)
+
+    monkeypatch.setattr(VT, "build", western_half)
+    _fastcost._BAKED.clear()
+    q = p.replace(current_sampling="table")
+    pts = p.sample(X)
+    half = 0.5 * (p.bounds[0] + p.bounds[1])
+    assert (pts[..., 0] > half).any() and (pts[..., 0] < half).any()
+    ref = reference_cost(p, X)
+    fast = q.cost(X)
+    _fastcost._BAKED.clear()
+    fin = np.isfinite(ref)
+    assert np.array_equal(fin, np.isfinite(fast))
+    rel = np.abs(fast[fin] - ref[fin]) / ref[fin]
+    assert 0.0 < rel.max() <= 1e-4
+    assert not np.array_equal(fast, whole)  # the eastern reads were not the table's
+
+
+def test_a_table_beside_the_leg_gives_the_exact_costs(monkeypatch):
+    """Every point outside the table (one built beside the window): the analytic costs."""
+    p = build_scenario("ch6-s2", seed=3).problem()
+    build = VT.build
+
+    def beside(vortex, snaps, bounds, tol):
+        xmin, xmax, ymin, ymax = bounds
+        return build(vortex, snaps, (xmax + 10.0, 2 * xmax - xmin, ymin, ymax), tol)
+
+    monkeypatch.setattr(VT, "build", beside)
+    _fastcost._BAKED.clear()
+    X = _random_paths(p, 3)
+    fast = p.replace(current_sampling="table").cost(X)
+    _fastcost._BAKED.clear()
+    np.testing.assert_allclose(fast, p.cost(X), rtol=1e-12)
+
+
 def test_bad_sampling_is_refused_by_name():
     p = build_scenario("ch6-s2", seed=1).problem()
     with pytest.raises(ConfigError, match="current_sampling.*exact, table"):
