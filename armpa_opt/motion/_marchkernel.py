@@ -104,7 +104,7 @@ def _split_vortex(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, d
     return t - t_in, ok, inside
 
 
-@K.jit(inline="always")
+@K.jit
 def split_segment(px, py, pz, k, tx, ty, tz, ds, t_in, ks, speed, crab, floor, depths, cx, cy,
                   g2pi, inv_ell2, wfac, period, n_snap, tab, tab_x0, tab_y0, tab_ih, tab_nx,
                   tab_ny, tab_first, use_tab):

@@ -23,32 +23,43 @@ import numpy as np
 from armpa_opt.world._kernels import jit
 
 
+@jit
+def _bisect(a, xc):
+    """The largest ``lo`` in ``[0, n − 2]`` with ``a[lo] <= xc`` (``a`` increasing, ``n >= 2``)."""
+    lo = 0
+    hi = a.shape[0] - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if a[mid] <= xc:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
 @jit(inline="always")
 def grid_axis(a, x):
     """Cell ``(i0, i1, f)`` of coordinate ``x`` on axis ``a``, held at the axis ends.
 
     ``i0`` is the last node with ``a[i0] <= x`` (clipped to ``[0, n − 2]``), ``i1 = i0 + 1``
-    and ``f`` the fraction in the cell; a one-node axis gives ``(0, 0, 0.0)``.
+    and ``f`` the fraction in the cell; a one-node axis gives ``(0, 0, 0.0)``. The
+    cell is guessed as on an evenly spaced axis and checked; a wrong guess (an uneven
+    axis) is corrected by bisection (:func:`_bisect`, a call of its own: the inlined
+    body has no loop or branch around array reads, which would keep reference-count
+    updates of ``a`` in the caller's loop).
     """
     n = a.shape[0]
-    lo = 0
-    f = 0.0
-    if n > 1:
-        xc = min(max(x, a[0]), a[n - 1])
-        g = (xc - a[0]) / (a[n - 1] - a[0]) * (n - 1)
-        lo = min(max(int(math.floor(g)), 0), n - 2)
-        if not (a[lo] <= xc and (lo == n - 2 or xc < a[lo + 1])):
-            # bisection: the largest lo in [0, n − 2] with a[lo] <= xc
-            lo = 0
-            hi = n - 1
-            while hi - lo > 1:
-                mid = (lo + hi) >> 1
-                if a[mid] <= xc:
-                    lo = mid
-                else:
-                    hi = mid
-        f = (xc - a[lo]) / (a[lo + 1] - a[lo])
-    return lo, min(lo + 1, n - 1), f
+    last = n - 1
+    xc = min(max(x, a[0]), a[last])
+    span = a[last] - a[0]
+    g = (xc - a[0]) / span * last if span > 0.0 else 0.0
+    lo = min(max(int(math.floor(g)), 0), max(n - 2, 0))
+    hi = min(lo + 1, last)
+    if not (a[lo] <= xc and (lo >= n - 2 or xc < a[hi])):
+        lo = _bisect(a, xc)
+        hi = lo + 1
+    f = (xc - a[lo]) / (a[hi] - a[lo]) if hi > lo else 0.0
+    return lo, hi, f
 
 
 @jit(inline="always")
