@@ -71,6 +71,7 @@ def test_memetic_is_orienteering_only():
     ("ls_every", 0), ("ils_starts", -1), ("ils_start_iterations", 2.5), ("ils_accept", 0.9),
     ("ils_strength", -0.1), ("ils_restart", 0), ("recombine", -1), ("recombine_elite", 1),
     ("swap_spend", 0), ("swap_spend", 1.5), ("ils_overfill", 1.5), ("ils_scatter", -0.1),
+    ("ils_long_starts", -1), ("ils_long_starts", 1.5),
 ])
 def test_bad_memetic_settings(field, value):
     with pytest.raises(ConfigError, match=field):
@@ -98,7 +99,8 @@ def test_random_starts_reach_another_basin():
     from armpa_opt.mission.tsplib import load_oplib, oplib_path
 
     net = load_oplib(oplib_path("att48-gen3"))
-    alone = [get_solver("de-ls", ils_starts=0, ils_ratio_starts=0, **PERTURB_ONLY)
+    alone = [get_solver("de-ls", ils_starts=0, ils_ratio_starts=0, ils_long_starts=0,
+                        **PERTURB_ONLY)
              .solve(net, seed=s).objective for s in (1, 2)]
     starts = [get_solver("de-ls", **PERTURB_ONLY).solve(net, seed=s) for s in (1, 2)]
     assert max(alone) < 1049 - 1e-9
@@ -114,13 +116,42 @@ def test_recombination_joins_what_the_walks_found_apart():
 
     net = load_oplib(oplib_path("pr226-gen1"))
     ea4op = check_tour(net, oplib_reference("pr226-gen1").route).score
-    without = get_solver("de-ls", recombine=0, **PERTURB_ONLY).solve(net, seed=1)
-    with_children = get_solver("de-ls", **PERTURB_ONLY).solve(net, seed=1)
+    without = get_solver("de-ls", recombine=0, ils_long_starts=0,
+                         **PERTURB_ONLY).solve(net, seed=1)
+    with_children = get_solver("de-ls", ils_long_starts=0, **PERTURB_ONLY).solve(net, seed=1)
     assert without.extra["ls_children"] == 0
     assert without.objective < ea4op - 1e-9
     assert with_children.extra["ls_children"] > 0
     assert with_children.objective >= ea4op - 1e-9
     assert check_route(net, with_children.solution) == []
+
+
+def test_long_walks_from_random_starts_reach_a_basin_several_regions_away():
+    """OPLib pr136-gen2, seed 3: every walk from the population's routes, the short
+    random-start walks and their children end at 4 179 (97.0 % of EA4OP's 4 309; the
+    better tours differ in several clusters at once); the long walks from three
+    random-insertion routes reach 4 263. They only add candidates after the rest, so
+    the route cannot get lighter for a seed, and each adds ``ils_iterations`` kicks."""
+    from armpa_opt.mission.tsplib import load_oplib, oplib_path
+
+    net = load_oplib(oplib_path("pr136-gen2"))
+    without = get_solver("de-ls", ils_long_starts=0).solve(net, seed=3)
+    with_walks = get_solver("de-ls").solve(net, seed=3)
+    assert without.objective == 4179.0
+    assert with_walks.objective == 4263.0
+    assert with_walks.extra["ls_kicks"] == without.extra["ls_kicks"] + 3 * 300
+    assert check_route(net, with_walks.solution) == []
+
+
+def test_long_random_walks_are_for_dense_networks_only():
+    """On a sparse edge-task network the extra long walks do not run: same run."""
+    from armpa_opt.mission.solvers.memetic import DENSE_DEGREE
+
+    net = CORPUS["k45-b50%"].network()
+    assert 2 * net.n_edges / net.n_nodes <= DENSE_DEGREE
+    runs = [get_solver("de-ls", ils_long_starts=k).solve(net, seed=4) for k in (0, 5)]
+    assert runs[0].solution == runs[1].solution
+    assert runs[0].extra["ls_kicks"] == runs[1].extra["ls_kicks"]
 
 
 def test_anytime_proves_a_corpus_instance():

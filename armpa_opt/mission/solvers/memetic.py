@@ -47,7 +47,15 @@ engine with the same settings and add, by default:
   ``recombine`` children): local optima of different basins hold different
   valuable regions, which no kick of a few nodes moves between (on OPLib's
   pr226-gen1 the short walks of two seeds ended 3-4 % below EA4OP, their
-  children at its score). The best route found is reported;
+  children at its score). On dense networks
+  ``ils_long_starts`` more long walks follow the one from the best route, each
+  from a new random-insertion route: where the better tours differ from the
+  population's in several regions at once, neither the kicks nor the children
+  get there (OPLib's pr136-gen2, seed 3: every other stage ends at 97.0 % of
+  EA4OP's score, a long random walk at 98.9 %), while a random start walked long
+  enough sometimes does (short walks of the same starts are still far below the
+  elite after 50 kicks, so the recombination never sees them). The best route
+  found is reported;
 * last, on sparse networks (mean degree up to ``DENSE_DEGREE``), detour swaps
   on that route (:func:`~armpa_opt.mission.reroute.swap_detours`): a light
   stretch given up (dropped, or re-routed onto a faster path) and its time
@@ -153,6 +161,9 @@ class MemeticConfig(MissionMetaheuristicConfig):
             other's nodes, cut to the budget), each polished (0: none).
         recombine_elite: How many of the best distinct routes are paired in a round
             (rounds go on while a child enters them).
+        ils_long_starts: Long walks (``ils_iterations`` kicks each) from new
+            random-insertion routes after the one from the best route, on dense
+            networks only (0: none; on sparse networks the detour swaps follow instead).
         swap_drops: Light stretches of the final route tried as the time for a new
             detour elsewhere (:func:`~armpa_opt.mission.reroute.swap_detours`; 0: none).
         swap_span: Most inner nodes of a dropped stretch (a re-routed window: two
@@ -178,6 +189,7 @@ class MemeticConfig(MissionMetaheuristicConfig):
     ils_start_iterations: int = 50
     recombine: int = 60
     recombine_elite: int = 5
+    ils_long_starts: int = 3
     swap_drops: int = 6
     swap_span: int = 4
     swap_spend: int = 2
@@ -187,7 +199,7 @@ class MemeticConfig(MissionMetaheuristicConfig):
                          ("ls_final", 0), ("ils_iterations", 0), ("ils_restart", 1),
                          ("ils_starts", 0), ("ils_ratio_starts", 0), ("ils_start_iterations", 0),
                          ("swap_drops", 0), ("ils_max_cut", 1), ("recombine", 0),
-                         ("recombine_elite", 2),
+                         ("recombine_elite", 2), ("ils_long_starts", 0),
                          ("swap_span", 1), ("swap_spend", 1)):
             check_int(self, name, lo)
         check_range(self, "ils_strength", 0.0, 1.0)
@@ -445,6 +457,13 @@ class _Memetic:
                                         deadline)
         if cfg.ils_iterations and not late():
             candidates.append(imp.iterate(min(candidates, key=fitness), rng, deadline))
+            for _ in range(cfg.ils_long_starts if imp.dense else 0):
+                # more long walks, from random-insertion routes: where the best
+                # basin differs from the short walks' in several regions at once
+                if late():
+                    break
+                candidates.append(imp.iterate(random_insertion(problem.network, rng), rng,
+                                              deadline))
         route = min(candidates, key=fitness)
         if cfg.swap_drops and cfg.reroute is not None and not imp.dense and not late():
             route = min([route, imp.swap(route, deadline)], key=fitness)
