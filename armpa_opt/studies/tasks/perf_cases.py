@@ -435,13 +435,17 @@ def _bytecode_compiled() -> None:
 
 @functools.cache
 def _warm_kernels() -> None:
-    """Fly one small untimed mission, once per process, before any timed one.
+    """Fly two untimed missions, once per process, before any timed one.
 
-    A timed mission then finds every compiled kernel in numba's disk cache (the first
-    run after an install compiles them: the ``numba`` case measures that cold start).
+    A small one (``armpa_quick``) and one of the timed configuration (``armpa_ch7``,
+    seed 0, not a timed seed): its mission objective and leg sizes compile kernels
+    of their own. A timed mission then finds every compiled kernel in numba's disk
+    cache (the first run after an install compiles them, in the timed process's own
+    CPU time and peak RSS: the ``numba`` case measures that cold start).
     """
     with tempfile.TemporaryDirectory() as tmp:
-        _child(_run_args(0, "armpa_quick", tmp))
+        for config in ("armpa_quick", "armpa_ch7"):
+            _child(_run_args(0, config, tmp))
 
 
 def _child(args: list[str], env: dict | None = None) -> tuple[float, float, float]:
