@@ -68,6 +68,7 @@ CORPORA = {
     "unseen": Path(__file__).parent / "data" / "corpus_unseen.json",
     "sealed": Path(__file__).parent / "data" / "corpus_sealed.json",
     "blind": Path(__file__).parent / "data" / "corpus_blind.json",
+    "untouched": Path(__file__).parent / "data" / "corpus_untouched.json",
 }
 """Bundled corpora by name, 4 budgets on each network as in the binding corpus:
 ``binding`` (open water, 15-50 nodes: the corpus the memetic solvers were tuned
@@ -82,7 +83,9 @@ was written) and ``sealed`` (open water, root 161803, 14-50 nodes: built before
 the detour swap was written into the solvers, run once with seeds no study uses
 to check it, and not tuned on) and ``blind`` (open water, root 577215, 14-50
 nodes: built after the detour swap learnt to re-route windows, and run only in
-the study)."""
+the study) and ``untouched`` (open water, root 141421, 14-50 nodes: built after
+the re-plans around a kept stretch were written and before their number of
+draws was chosen on the other corpora, and run only in the study)."""
 
 
 def corpus_path(name: str) -> Path:

@@ -451,5 +451,101 @@ def swap_detours(
     return best, best != route
 
 
+SHORT_STRETCH = 4
+"""Most inner nodes of a short stretch in :func:`replan_around`."""
+
+
+def replan_around(
+    network: OperationNetwork,
+    route: tuple[int, ...],
+    rng: np.random.Generator,
+    *,
+    tries: int = 40,
+    config: RerouteConfig | None = None,
+) -> tuple[tuple[int, ...], int]:
+    """Keep one stretch of ``route``, either way round, and re-plan the rest by labelling.
+
+    A stretch ``r[i..j]`` (at least two inner nodes) is kept as it is or reversed;
+    the way from S to its new first node and from its new last node to D are
+    re-planned by :func:`best_path` through no node of the stretch, one after the
+    other: the first with the second's fastest time held back, the second in what
+    is left (which of the two goes first is drawn too). Where a whole-route
+    re-plan loses the best route to the labelling's cap, the stretch anchors the
+    search: each part spans fewer nodes and less time, so fewer labels compete.
+    And where the better route covers a long stretch the other way round, no
+    move that keeps the stretch's direction gets there (the ``unseen`` corpus's
+    k50 at half of T_full: every seed of ``de-ls`` 1.25 % below the optimum,
+    which runs the route's middle ten nodes in the opposite direction with a new
+    way in and out).
+
+    Stretches are drawn from ``rng`` without replacement, short ones (at most
+    :data:`SHORT_STRETCH` inner nodes) and longer ones in turn, each with a drawn
+    orientation and order (first improvement); the search stops at the first
+    heavier route or after ``tries`` draws that give none (at most every stretch
+    once). Returns the route (``route`` itself if none is heavier) and the number
+    of draws made.
+    """
+    from scipy.sparse.csgraph import shortest_path
+
+    from armpa_opt.mission.localsearch import _graph, route_value
+
+    g = _graph(network)
+    T = g.T
+    n = len(route)
+    pairs = [(i, j) for i in range(1, n - 1) for j in range(i + 1, n - 1)]
+    if not pairs or tries <= 0:
+        return route, 0
+    finite = np.where(np.isfinite(T), T, 0.0)
+    fastest = shortest_path(finite, method="D", directed=True)
+    s, d = route[0], route[-1]
+    w0, _ = route_value(network, route)
+
+    def time_of(path: tuple[int, ...]) -> float:
+        a = np.asarray(path)
+        return float(T[a[:-1], a[1:]].sum())
+
+    # stretches without replacement, short (at most SHORT_STRETCH inner nodes) and
+    # long ones in turn: both kinds gain, and short ones are the fewer
+    short = [p for p in pairs if p[1] - p[0] < SHORT_STRETCH]
+    long_ = [p for p in pairs if p[1] - p[0] >= SHORT_STRETCH]
+    a = [short[k] for k in rng.permutation(len(short))]
+    b = [long_[k] for k in rng.permutation(len(long_))]
+    order = [x for pair in zip(a, b, strict=False) for x in pair]
+    order += a[len(b):] + b[len(a):]
+    tries = min(tries, len(order))
+    for draw in range(1, tries + 1):
+        i, j = order[draw - 1]
+        kept = list(route[i : j + 1])
+        if rng.random() < 0.5:
+            kept.reverse()
+        t_kept = time_of(tuple(kept))
+        if not np.isfinite(t_kept):
+            continue
+        rest = network.budget - t_kept
+        if not rest > 0:
+            continue
+        if rng.random() < 0.5:  # the way in first
+            head = best_path(network, s, kept[0], rest - fastest[kept[-1], d],
+                             forbidden=kept[1:], config=config).path
+            tail = None if head is None else best_path(
+                network, kept[-1], d, rest - time_of(head),
+                forbidden=[*head, *kept[:-1]], config=config).path
+        else:
+            tail = best_path(network, kept[-1], d, rest - fastest[s, kept[0]],
+                             forbidden=kept[:-1], config=config).path
+            head = None if tail is None else best_path(
+                network, s, kept[0], rest - time_of(tail),
+                forbidden=[*tail, *kept[1:]], config=config).path
+        if head is None or tail is None:
+            continue
+        cand = head + tuple(kept[1:-1]) + tail
+        if not g.valid(cand):
+            continue
+        w, t = route_value(network, cand)
+        if t <= network.budget * (1 + 1e-12) and w > w0 + 1e-9:
+            return cand, draw
+    return route, tries
+
+
 __all__ = ["PathResult", "RerouteConfig", "best_path", "reoptimise_windows",
-           "swap_detours"]
+           "replan_around", "swap_detours"]

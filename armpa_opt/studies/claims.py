@@ -151,25 +151,36 @@ def check_mixed(df: Any, store_path: Any, *, allow_mixed: bool) -> None:
             "--allow-mixed to report them together (the page then says so)")
 
 
-def provenance_section(store: Any, df: Any) -> list[str]:
-    """``## Provenance``: the code versions, dependency versions and machines of the cells."""
+def provenance_section(store: Any, df: Any, spec: Any = None) -> list[str]:
+    """``## Provenance``: the code versions, dependency versions and machines of the cells.
+
+    When the cells come from several code versions, the page says so, gives the
+    spec's ``mixed_code`` reason and, per version, which factor levels its cells hold.
+    """
     from armpa_opt.studies.markdown import markdown_table
 
     by_code: dict[str, dict[str, Any]] = {}
     for c in store.cells():
         entry = by_code.setdefault(c.code, {"n": 0, "first": c.finished, "last": c.finished,
-                                            "machines": Counter(), "packages": None})
+                                            "machines": Counter(), "packages": None,
+                                            "levels": {}})
         entry["n"] += 1
         entry["first"] = min(entry["first"], c.finished)
         entry["last"] = max(entry["last"], c.finished)
+        for name, value in c.factors.items():
+            entry["levels"].setdefault(name, Counter())[str(value)] += 1
         p = c.provenance or {}
         if p:
             entry["machines"][f"{p.get('cpu')} × {p.get('cores')} cores"] += 1
             entry["packages"] = entry["packages"] or p.get("packages")
     lines = ["## Provenance", ""]
-    if len(by_code) > 1:
-        lines += [f"**This page mixes {len(by_code)} code versions** (reported with "
-                  "`--allow-mixed`); compare their cells with care.", ""]
+    mixed = len(by_code) > 1
+    if mixed:
+        why = getattr(spec, "mixed_code", "") if spec is not None else ""
+        lines += [f"**This page mixes {len(by_code)} code versions** "
+                  + (f"(the spec's `mixed_code`): {why.strip()}" if why
+                     else "(reported with `--allow-mixed`); compare their cells with care."),
+                  ""]
     rows = []
     for code, e in sorted(by_code.items(), key=lambda t: t[1]["first"]):
         machines = "; ".join(f"{m} ({n})" for m, n in e["machines"].items()) or "not recorded"
@@ -178,7 +189,31 @@ def provenance_section(store: Any, df: Any) -> list[str]:
         label = code if code != "unrecorded" else \
             "not recorded (stored before cells recorded their code; the commit that added " \
             "the store says which code ran)"
-        rows.append([label, e["n"], f"{e['first']} – {e['last']}", machines, pkgs])
-    lines += [markdown_table(["code (git commit)", "cells", "finished", "machine", "packages"],
-                             rows, ["l", "r", "l", "l", "l"]), ""]
+        row = [label, e["n"], f"{e['first']} – {e['last']}", machines, pkgs]
+        if mixed:
+            row.insert(2, _levels_held(e["levels"], by_code))
+        rows.append(row)
+    head = ["code (git commit)", "cells", "finished", "machine", "packages"]
+    if mixed:
+        head.insert(2, "cells of")
+    lines += [markdown_table(head, rows, ["l", "r"] + ["l"] * (len(head) - 2)), ""]
     return lines
+
+
+def _levels_held(levels: dict[str, Counter], by_code: dict[str, dict[str, Any]]) -> str:
+    """The factor levels one code version's cells hold, where versions differ.
+
+    For each factor whose levels differ between versions: each level with its
+    count, or the count of levels when there are more than six.
+    """
+    parts = []
+    for name, counts in levels.items():
+        seen = [set(e["levels"].get(name, {})) for e in by_code.values()]
+        if all(s == seen[0] for s in seen):
+            continue
+        if len(counts) > 6:
+            parts.append(f"{name}: {len(counts)} levels")
+        else:
+            parts.append(f"{name}: " + ", ".join(f"{v} ({n})" for v, n in sorted(counts.items())))
+    return "; ".join(parts) or "the same factor levels"
+

@@ -483,7 +483,8 @@ def write_report(spec: StudySpec, store_path: str | Path, out: str | Path,
         out: The Markdown page to write.
         spec_file: The spec's path as the page's "Reproduce" lines show it.
         allow_mixed: Report cells computed by different code versions together (the
-            page says so); otherwise such a store is refused.
+            page says so); otherwise such a store is refused unless the spec's
+            ``mixed_code`` says why it may mix them.
         strict: Fail when a claim of the book the store does not reproduce has no why.
         store_label: The store's path as the page's "Reproduce" lines show it (default:
             the path given, or its name if absolute).
@@ -501,9 +502,9 @@ def write_report(spec: StudySpec, store_path: str | Path, out: str | Path,
             raise InputError(f"--store {store_path}: holds study {meta.get('study')!r}, "
                              f"not {spec.name!r}")
         df = frame(store, spec, scalars=True)
-        check_mixed(df, store_path, allow_mixed=allow_mixed)
+        check_mixed(df, store_path, allow_mixed=allow_mixed or bool(spec.mixed_code))
         timing = _timing(store)
-        provenance = provenance_section(store, df)
+        provenance = provenance_section(store, df, spec)
         quick = meta.get("quick") == "true"
         stale = meta.get("spec_hash") != spec.spec_hash() and not quick
     book_lines, unexplained = book_section(df, spec)

@@ -216,6 +216,9 @@ class StudySpec(_Strict):
     claims: list[ClaimSpec] = Field(
         default_factory=list, description="the book's claims the study touches, with why")
     quick: QuickSpec | None = None
+    mixed_code: str = Field(
+        "", description="why the store may hold cells of several code versions: the page "
+        "then reports them together and says why; empty: such a store is refused")
 
     @field_validator("factors")
     @classmethod

@@ -71,7 +71,8 @@ def test_memetic_is_orienteering_only():
     ("ls_every", 0), ("ils_starts", -1), ("ils_start_iterations", 2.5), ("ils_accept", 0.9),
     ("ils_strength", -0.1), ("ils_restart", 0), ("recombine", -1), ("recombine_elite", 1),
     ("swap_spend", 0), ("swap_spend", 1.5), ("ils_overfill", 1.5), ("ils_scatter", -0.1),
-    ("ils_long_starts", -1), ("ils_long_starts", 1.5),
+    ("ils_long_starts", -1), ("ils_long_starts", 1.5), ("anchor_tries", -1),
+    ("anchor_tries", 2.5),
 ])
 def test_bad_memetic_settings(field, value):
     with pytest.raises(ConfigError, match=field):
@@ -152,6 +153,31 @@ def test_long_random_walks_are_for_dense_networks_only():
     runs = [get_solver("de-ls", ils_long_starts=k).solve(net, seed=4) for k in (0, 5)]
     assert runs[0].solution == runs[1].solution
     assert runs[0].extra["ls_kicks"] == runs[1].extra["ls_kicks"]
+
+
+def test_replans_around_a_stretch_are_for_sparse_networks_only():
+    """On a complete OPLib network the re-plans around a kept stretch do not run
+    (the labelling would fight every node's edges): the same run with or without."""
+    from armpa_opt.mission.tsplib import load_oplib, oplib_path
+
+    net = load_oplib(oplib_path("att48-gen1"))
+    fast = {"iterations": 10, "pop_size": 12, "ils_iterations": 20, "ils_starts": 1,
+            "ils_ratio_starts": 0, "recombine": 4, "ils_long_starts": 0}
+    runs = [get_solver("de-ls", anchor_tries=k, **fast).solve(net, seed=2) for k in (0, 40)]
+    assert runs[0].solution == runs[1].solution
+    assert runs[1].extra["ls_anchors"] == 0
+
+
+def test_replans_around_a_stretch_only_add_to_a_sparse_run():
+    """They come last: with them, a run's route is as heavy or heavier, seed for seed."""
+    inst = CORPUS["k45-b50%"]
+    net = inst.network()
+    for seed in (4, 5):
+        off = get_solver("de-ls", anchor_tries=0).solve(net, seed=seed)
+        on = get_solver("de-ls").solve(net, seed=seed)
+        assert on.extra["ls_anchors"] >= 40 and off.extra["ls_anchors"] == 0
+        assert on.objective >= off.objective - 1e-9
+        assert check_route(net, on.solution) == []
 
 
 def test_anytime_proves_a_corpus_instance():

@@ -7,7 +7,13 @@ from hypothesis import strategies as st
 
 from armpa_opt.core.errors import ConfigError
 from armpa_opt.mission import check_route, check_structure, decode, route_metrics
-from armpa_opt.mission.reroute import RerouteConfig, best_path, reoptimise_windows, swap_detours
+from armpa_opt.mission.reroute import (
+    RerouteConfig,
+    best_path,
+    reoptimise_windows,
+    replan_around,
+    swap_detours,
+)
 from armpa_opt.mission.solvers import get_solver
 
 from .conftest import small_network
@@ -97,7 +103,7 @@ def test_a_detour_swap_makes_the_coupled_change_the_search_missed():
 
     inst = next(i for i in load_corpus(corpus_path("fresh")) if i.name == "k38-bT=14400")
     net = inst.network()
-    stuck = get_solver("de-ls", swap_drops=0).solve(net, seed=1)
+    stuck = get_solver("de-ls", swap_drops=0, anchor_tries=0).solve(net, seed=1)
     assert stuck.objective < inst.optimum * 0.95
     route, changed = swap_detours(net, tuple(stuck.solution))
     assert changed and check_route(net, route) == []
@@ -115,7 +121,7 @@ def test_a_detour_swap_frees_time_by_re_routing_a_window():
 
     inst = next(i for i in load_corpus(corpus_path("unseen")) if i.name == "k26-bT=14400")
     net = inst.network()
-    stuck = get_solver("de-ls", swap_drops=0).solve(net, seed=1)
+    stuck = get_solver("de-ls", swap_drops=0, anchor_tries=0).solve(net, seed=1)
     assert stuck.objective < inst.optimum * 0.98
     one_edge, changed = swap_detours(net, tuple(stuck.solution), spend=1)
     assert not changed and one_edge == tuple(stuck.solution)
@@ -123,6 +129,70 @@ def test_a_detour_swap_frees_time_by_re_routing_a_window():
     assert changed and check_route(net, route) == []
     assert route_metrics(net, route)["weight"] == pytest.approx(inst.optimum, rel=1e-9)
     assert route_metrics(net, route)["route_time"] <= net.budget
+
+
+@settings(max_examples=30, deadline=None)
+@given(net=networks(), seed=st.integers(0, 10_000), tries=st.integers(0, 30))
+def test_replans_around_a_stretch_keep_routes_valid_and_never_worse(net, seed, tries):
+    start, before = _feasible_start(net, seed)
+    route, draws = replan_around(net, start, np.random.default_rng(seed), tries=tries,
+                                 config=RerouteConfig(buckets=8, per_bucket=2))
+    after = route_metrics(net, route)
+    assert check_route(net, route) == []
+    n = len(start)
+    assert draws == min(tries, (n - 3) * (n - 2) // 2) if route == start else 1 <= draws <= tries
+    if route != start:
+        assert after["weight"] > before["weight"]
+
+
+def test_replans_around_a_stretch_on_a_depot_tour():
+    from armpa_opt.mission.tsplib import check_tour, load_oplib, oplib_path
+
+    net = load_oplib(oplib_path("eil51-gen2"))
+    start = get_solver("de-ls", iterations=5, pop_size=10, ils_iterations=0, ils_starts=0,
+                       ils_ratio_starts=0, ils_start_iterations=0, recombine=0,
+                       ils_long_starts=0).solve(net, seed=0)
+    tour = tuple(start.solution)
+    route, _ = replan_around(net, tour, np.random.default_rng(1), tries=20)
+    assert route[0] == route[-1] == net.start
+    assert check_route(net, route) == []
+    assert check_tour(net, route).score >= check_tour(net, tour).score
+
+
+def test_a_replan_around_a_reversed_stretch_reaches_the_optimum():
+    """``unseen`` k50 at half of T_full: de-ls (seeds 101 and 103 of my own) stops at
+    1 495.23, 1.25 % below the CP-SAT optimum 1 514.19, which runs ten of the route's
+    middle nodes in the opposite direction with a new way in and out (15-17-14-6 in,
+    44-7-9-43-2 out, for 15-18-44 and 6-36-2): no move keeping that stretch's
+    direction gets there; a re-plan around the reversed stretch does."""
+    from armpa_opt.mission.corpus import corpus_path, load_corpus
+
+    inst = next(i for i in load_corpus(corpus_path("unseen")) if i.name == "k50-b50%")
+    net = inst.network()
+    stuck = (15, 18, 44, 41, 10, 22, 12, 1, 39, 46, 42, 23, 4, 24, 30, 37, 35, 11, 0, 17,
+             14, 6, 36, 2, 21)
+    assert check_route(net, stuck) == []
+    assert route_metrics(net, stuck)["weight"] == pytest.approx(1495.232, abs=1e-3)
+    assert inst.optimum == pytest.approx(1514.194, abs=1e-3)
+    # the labelling alone, from S to D, does not find it under its cap
+    assert best_path(net, net.start, net.end, net.budget,
+                     incumbent=route_metrics(net, stuck)["weight"] + 1e-9).path is None
+    hits = 0
+    for seed in range(20):  # re-planned again from each heavier route, as de-ls does
+        rng, route = np.random.default_rng(seed), stuck
+        while (found := replan_around(net, route, rng, tries=100)[0]) != route:
+            assert check_route(net, found) == []
+            assert route_metrics(net, found)["weight"] > route_metrics(net, route)["weight"]
+            route = found
+        assert route != stuck  # every seed finds a heavier route
+        hits += route_metrics(net, route)["weight"] == pytest.approx(inst.optimum, rel=1e-9)
+    assert hits >= 15  # 17 of these 20 seeds
+    i, j = stuck.index(44), stuck.index(0)  # the optimum holds that stretch reversed
+    full = get_solver("de-ls").solve(net, seed=101)
+    assert full.objective == pytest.approx(inst.optimum, rel=1e-9)
+    assert tuple(stuck[i:j + 1][::-1]) == tuple(
+        full.solution[full.solution.index(0):full.solution.index(44) + 1])
+    assert full.extra["ls_anchored"] >= 1
 
 
 @settings(max_examples=30, deadline=None)

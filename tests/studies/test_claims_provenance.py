@@ -89,6 +89,35 @@ def test_report_over_mixed_code_versions_needs_allow_mixed(write_spec, tmp_path)
     assert res.returncode == 0, res.stderr
 
 
+def test_spec_declared_mixed_code_reports_the_reason_and_what_each_version_ran(
+        write_spec, tmp_path):
+    spec = load_spec(write_spec())
+    store = tmp_path / "s.sqlite"
+    run_study(spec, store)
+    other = {**provenance(), "commit": "1" * 40, "dirty": False}
+    conn = sqlite3.connect(store)
+    conn.execute("UPDATE cells SET provenance = ? WHERE json_extract(factors, '$.solver') = 'b'",
+                 (json.dumps(other),))
+    conn.commit()
+    conn.close()
+    with pytest.raises(MixedCodeError):
+        write_report(spec, store, tmp_path / "page.md")
+    declared = spec.model_copy(update={"mixed_code": "solver b was re-run after a fix."})
+    text = write_report(declared, store, tmp_path / "page.md").read_text()
+    section = text.split("## Provenance")[1]
+    assert "**This page mixes 2 code versions** (the spec's `mixed_code`): solver b was " \
+           "re-run after a fix." in section
+    rows = {r.split("|")[1].strip(): r.split("|")[3].strip()
+            for r in section.splitlines() if r.startswith("| ") and "code (git" not in r}
+    assert rows["111111111111"] == "solver: b (9)"  # 3 replicates x 3 levels of x
+    assert [v for k, v in rows.items() if k != "111111111111"] == ["solver: a (9)"]
+    # one version: no mixing is reported, whatever the spec declares
+    single = tmp_path / "one.sqlite"
+    run_study(spec, single)
+    text = write_report(declared, single, tmp_path / "one.md").read_text()
+    assert "mixes" not in text and "cells of" not in text
+
+
 def test_claims_table_verdicts_and_strict(write_spec, tmp_path):
     spec_file = _spec_with(write_spec)
     spec = load_spec(spec_file)

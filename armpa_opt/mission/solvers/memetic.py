@@ -63,7 +63,15 @@ engine with the same settings and add, by default:
   ``swap_spend`` edges elsewhere, found by labelling — the coupled two-segment
   change a kick does not make (``swap_drops`` give-ups tried, up to
   ``SWAP_ROUNDS`` rounds while they gain; off with ``swap_drops = 0`` or
-  without labelling).
+  without labelling);
+* and then, on sparse networks too, re-plans around a kept stretch
+  (:func:`~armpa_opt.mission.reroute.replan_around`): a stretch of the route
+  kept as it is or reversed and the ways to and from it re-planned by
+  labelling, each heavier route polished and searched again until
+  ``anchor_tries`` draws in a row bring nothing (off with ``anchor_tries = 0``
+  or without labelling). A reversed stretch reaches a route that runs part of
+  the network the other way round with a new way in and out, which no move
+  keeping the stretch's direction makes.
 
 Optionally (``ls_individuals > 0``) every ``ls_every`` generations the
 ``ls_individuals`` best distinct routes are improved by the local search and
@@ -103,6 +111,7 @@ from armpa_opt.mission.reroute import (
     RerouteConfig,
     best_path,
     reoptimise_windows,
+    replan_around,
     swap_detours,
 )
 from armpa_opt.mission.solvers.base import REGISTRY
@@ -169,6 +178,9 @@ class MemeticConfig(MissionMetaheuristicConfig):
         swap_span: Most inner nodes of a dropped stretch (a re-routed window: two
             edges more).
         swap_spend: Most edges of the stretch a new detour replaces (1: one edge).
+        anchor_tries: Re-plans around a kept stretch of the final route
+            (:func:`~armpa_opt.mission.reroute.replan_around`) drawn in a row without
+            gain before the search stops, on sparse networks with labelling (0: none).
     """
 
     local_search: LocalSearchConfig = field(default_factory=LocalSearchConfig)
@@ -193,6 +205,7 @@ class MemeticConfig(MissionMetaheuristicConfig):
     swap_drops: int = 6
     swap_span: int = 4
     swap_spend: int = 2
+    anchor_tries: int = 40
 
     def __post_init__(self) -> None:
         for name, lo in (("reroute_at", 0), ("ls_every", 1), ("ls_individuals", 0),
@@ -200,7 +213,7 @@ class MemeticConfig(MissionMetaheuristicConfig):
                          ("ils_starts", 0), ("ils_ratio_starts", 0), ("ils_start_iterations", 0),
                          ("swap_drops", 0), ("ils_max_cut", 1), ("recombine", 0),
                          ("recombine_elite", 2), ("ils_long_starts", 0),
-                         ("swap_span", 1), ("swap_spend", 1)):
+                         ("swap_span", 1), ("swap_spend", 1), ("anchor_tries", 0)):
             check_int(self, name, lo)
         check_range(self, "ils_strength", 0.0, 1.0)
         check_range(self, "ils_accept", 0.0, 0.5)
@@ -227,6 +240,8 @@ class _LearningState:
     starts: int = 0
     children: int = 0
     swaps: int = 0
+    anchors: int = 0
+    anchored: int = 0
 
 
 class _Improver:
@@ -387,6 +402,23 @@ class _Improver:
             best = self.polish(route)
         return best
 
+    def anchor(self, best: tuple[int, ...], rng: np.random.Generator,
+               deadline: float | None) -> tuple[int, ...]:
+        """``best`` after re-plans around kept stretches (:func:`replan_around`), polished.
+
+        Each heavier route found is polished and searched again, until
+        ``anchor_tries`` draws in a row bring nothing or ``deadline`` passes.
+        """
+        while deadline is None or time.perf_counter() <= deadline:
+            route, draws = replan_around(self.problem.network, best, rng,
+                                         tries=self.cfg.anchor_tries, config=self.cfg.reroute)
+            self.state.anchors += draws
+            if route == best:
+                break
+            self.state.anchored += 1
+            best = self.polish(route)  # heavier within the budget; polishing only gains
+        return best
+
     def windows(self, best: tuple[int, ...]) -> tuple[int, ...]:
         """``best`` re-optimised window by window by labelling, polished."""
         route, n = reoptimise_windows(self.problem.network, best, config=self.cfg.reroute)
@@ -467,6 +499,8 @@ class _Memetic:
         route = min(candidates, key=fitness)
         if cfg.swap_drops and cfg.reroute is not None and not imp.dense and not late():
             route = min([route, imp.swap(route, deadline)], key=fitness)
+        if cfg.anchor_tries and cfg.reroute is not None and not imp.dense and not late():
+            route = imp.anchor(route, rng, deadline)
         extra = dataclasses.asdict(imp.state)
         return res, list(route), {f"ls_{k}": v for k, v in extra.items()}
 

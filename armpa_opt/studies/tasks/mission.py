@@ -271,7 +271,7 @@ class MissionCorpus(StudyTask):
 
     factors = {
         "corpus": ("bundled corpus: binding (default), fresh, holdout, whitsunday, unseen, "
-                   "sealed or blind"),
+                   "sealed, blind or untouched"),
         "instance": "corpus instance name (k<nodes>-b<group>), or 'all'",
         **solver_factors("mission", variants=True),
     }
