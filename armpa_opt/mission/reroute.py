@@ -500,10 +500,6 @@ def replan_around(
     s, d = route[0], route[-1]
     w0, _ = route_value(network, route)
 
-    def time_of(path: tuple[int, ...]) -> float:
-        a = np.asarray(path)
-        return float(T[a[:-1], a[1:]].sum())
-
     # stretches without replacement, short (at most SHORT_STRETCH inner nodes) and
     # long ones in turn: both kinds gain, and short ones are the fewer
     short = [p for p in pairs if p[1] - p[0] < SHORT_STRETCH]
@@ -518,7 +514,7 @@ def replan_around(
         kept = list(route[i : j + 1])
         if rng.random() < 0.5:
             kept.reverse()
-        t_kept = time_of(tuple(kept))
+        t_kept = g.time(tuple(kept))
         if not np.isfinite(t_kept):
             continue
         rest = network.budget - t_kept
@@ -528,13 +524,13 @@ def replan_around(
             head = best_path(network, s, kept[0], rest - fastest[kept[-1], d],
                              forbidden=kept[1:], config=config).path
             tail = None if head is None else best_path(
-                network, kept[-1], d, rest - time_of(head),
+                network, kept[-1], d, rest - g.time(head),
                 forbidden=[*head, *kept[:-1]], config=config).path
         else:
             tail = best_path(network, kept[-1], d, rest - fastest[s, kept[0]],
                              forbidden=kept[:-1], config=config).path
             head = None if tail is None else best_path(
-                network, s, kept[0], rest - time_of(tail),
+                network, s, kept[0], rest - g.time(tail),
                 forbidden=[*tail, *kept[1:]], config=config).path
         if head is None or tail is None:
             continue
